@@ -1,0 +1,176 @@
+# Makefile - bezierrt. `make test` and `make bench` are the two entry points; each installs the
+# Debian packages it needs first (as root), so on a fresh Debian 12 machine they are the set-up.
+VERSION := $(shell sed -n 's/^.define BRT_VERSION_\(MAJOR\|MINOR\|PATCH\) *\([0-9]*\).*/\2/p' \
+             include/bezierrt.h | paste -sd.)
+SOMAJOR := $(firstword $(subst ., ,$(VERSION)))
+PREFIX  ?= /usr/local
+LIBDIR  ?= $(PREFIX)/lib
+INCDIR  ?= $(PREFIX)/include
+BUILD   ?= build
+SHARED  ?= ../shared
+# The shared stress pairs when ../shared is beside the checkout, else the copy in tests/data.
+PAIRS   ?= $(firstword $(wildcard $(SHARED)/testdata/pairs.txt) tests/data/pairs.txt)
+
+WARN := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
+        -Wcast-align -Wpointer-arith -Wundef -Wvla -Wformat=2 -Wwrite-strings -Werror
+CFLAGS ?= -O2 -g
+override CFLAGS += -std=c11 $(WARN) -fPIC -Iinclude -Ihost -Ibench -Itests \
+                   -DCL_TARGET_OPENCL_VERSION=120 -D_POSIX_C_SOURCE=200809L
+CL_LIBS := -lOpenCL
+SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+
+# The kernel sources in build order. KERNEL_LIB_SRC is what another OpenCL program includes
+# (README.md, "Using the intersector in your own OpenCL program").
+KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.cl
+KERNEL_SRC := $(KERNEL_LIB_SRC) kernels/probe.cl kernels/entry.cl
+
+HOST_SRC := host/context.c host/error.c host/program.c host/intersect.c
+HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
+LIB := $(BUILD)/libbezierrt.so
+SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/bench/score.o
+
+TESTS_DEVICE := test_api test_kernels test_budan
+TESTS_HOST := test_reference test_pairs_io
+TESTS := $(TESTS_HOST) $(TESTS_DEVICE)
+TEST_BIN := $(TESTS:%=$(BUILD)/tests/%)
+
+DEPS_PKGS := pocl-opencl-icd ocl-icd-opencl-dev opencl-c-headers libcmocka-dev \
+             libopenimageio-dev libembree-dev xxd pkg-config clinfo valgrind
+
+.PHONY: all test bench install uninstall clean deps run-tests check-exports test-install \
+        asan valgrind lib tests format
+all: $(LIB) $(BUILD)/clbench
+
+lib: $(LIB)
+
+# deps: installs whatever of DEPS_PKGS dpkg says is missing (apt-get update once, then install).
+deps:
+	@missing=""; for p in $(DEPS_PKGS); do \
+	  dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing missing packages:$$missing"; \
+	  if [ "$$(id -u)" != 0 ]; then echo "error: run as root to install:$$missing" >&2; exit 1; fi; \
+	  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
+	fi
+
+$(BUILD)/kernel_source.c: $(KERNEL_SRC) Makefile
+	@mkdir -p $(@D)
+	{ echo '/* Generated from $(KERNEL_SRC); do not edit. */'; \
+	  echo 'const unsigned char brt__kernel_source[] = {'; \
+	  for f in $(KERNEL_SRC); do printf '#line 1 "%s"\n' "$$f"; cat "$$f"; done | xxd -i; \
+	  echo ', 0x00 };'; \
+	  echo 'const unsigned long brt__kernel_source_len = sizeof brt__kernel_source - 1;'; } > $@
+
+$(BUILD)/kernel_source.o: $(BUILD)/kernel_source.c
+	$(CC) -c $(CFLAGS) -Wno-missing-variable-declarations -fvisibility=hidden -o $@ $<
+
+$(BUILD)/host/%.o: host/%.c host/internal.h include/bezierrt.h include/bezierrt_types.h Makefile
+	@mkdir -p $(@D)
+	$(CC) -c $(CFLAGS) -fvisibility=hidden -o $@ $<
+
+$(LIB): $(HOST_OBJ) $(BUILD)/kernel_source.o host/exports.map
+	$(CC) -shared $(LDFLAGS) -Wl,-soname,libbezierrt.so.$(SOMAJOR) \
+	      -Wl,--version-script=host/exports.map -o $@ $(HOST_OBJ) $(BUILD)/kernel_source.o $(CL_LIBS)
+	ln -sf libbezierrt.so $(BUILD)/libbezierrt.so.$(SOMAJOR)
+
+$(BUILD)/tests/%.o: tests/%.c include/bezierrt.h include/bezierrt_types.h tests/ref_exact.h \
+                    bench/score.h bench/pairs_io.h Makefile
+	@mkdir -p $(@D)
+	$(CC) -c $(CFLAGS) -DBRT_SOURCE_ROOT='"$(CURDIR)"' \
+	      -DBRT_KERNEL_LIB_SRC='"$(KERNEL_LIB_SRC)"' -o $@ $<
+
+$(BUILD)/bench/%.o: bench/%.c include/bezierrt.h include/bezierrt_types.h bench/pairs_io.h \
+                    bench/score.h tests/ref_exact.h Makefile
+	@mkdir -p $(@D)
+	$(CC) -c $(CFLAGS) -o $@ $<
+
+$(BUILD)/clbench: $(BUILD)/bench/clbench.o $(SUPPORT_OBJ) $(LIB)
+	$(CC) $(LDFLAGS) -o $@ $(BUILD)/bench/clbench.o $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
+	      -Wl,-rpath,'$$ORIGIN' -lm
+
+# Tests link the library through an rpath, except the host-only ones (no OpenCL at all).
+$(BUILD)/tests/test_kernels: $(BUILD)/tests/test_kernels.o $(SUPPORT_OBJ) $(LIB)
+	$(CC) $(LDFLAGS) -o $@ $< $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt -Wl,-rpath,'$$ORIGIN/..' \
+	      $(CL_LIBS) -lcmocka -lm
+$(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(SUPPORT_OBJ) $(LIB)
+	$(CC) $(LDFLAGS) -o $@ $< $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt -Wl,-rpath,'$$ORIGIN/..' \
+	      -lcmocka -lm
+
+tests: $(TEST_BIN)
+
+# The kernel build uses -Werror in tests so that kernel warnings fail the suite; programs are
+# cached under $(BUILD)/cache, away from the user's cache.
+TEST_ENV := BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache BRT_BUILD_OPTIONS=-Werror \
+            BRT_TESTDATA=$(CURDIR)/tests/data
+run-tests: $(TEST_BIN) check-exports
+	@set -e; for t in $(TESTS); do echo "== $$t"; $(TEST_ENV) $(BUILD)/tests/$$t; done
+	@echo "== clbench command-line checks"
+	@$(TEST_ENV) sh tests/test_clbench.sh $(BUILD)/clbench
+
+check-exports: $(LIB)
+	@bad=$$(nm -D --defined-only $(LIB) | awk '$$2 ~ /[TDBR]/ {print $$3}' | grep -v '^brt_' ; \
+	        nm -D --defined-only $(LIB) | awk '{print $$3}' | grep '^brt__'); \
+	if [ -n "$$bad" ]; then echo "non-API symbols exported: $$bad"; exit 1; fi; \
+	echo "exports: only brt_* ($$(nm -D --defined-only $(LIB) | grep -c ' T brt_') functions)"
+
+# Everything under AddressSanitizer + UBSan, in its own build directory. Leaks inside the OpenCL
+# driver and loader are suppressed by tests/lsan.supp; ours still fail.
+asan:
+	$(MAKE) BUILD=$(BUILD)/asan CFLAGS="-O1 -g $(SAN)" LDFLAGS="$(SAN)" all tests
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
+	UBSAN_OPTIONS=print_stacktrace=1 $(MAKE) BUILD=$(BUILD)/asan CFLAGS="-O1 -g $(SAN)" \
+	    LDFLAGS="$(SAN)" run-tests
+
+# The host-only code under valgrind: the parser's tests, and the reference and scoring through
+# clbench's host path. (test_reference's accuracy asserts are not run here: valgrind computes x87
+# long double in 64-bit double, which is below what they check. They run natively and under ASan.)
+valgrind: $(BUILD)/tests/test_pairs_io $(BUILD)/clbench
+	@echo "== valgrind test_pairs_io"
+	@valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
+	  $(BUILD)/tests/test_pairs_io
+	@echo "== valgrind clbench pairs --method reference"
+	@valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
+	  $(BUILD)/clbench pairs --method reference --in tests/data/pairs.txt --out $(BUILD)/ref.out
+	@echo "valgrind: clean"
+
+test: deps
+	$(MAKE) all tests
+	$(MAKE) run-tests
+	$(MAKE) valgrind
+	$(MAKE) asan
+	$(MAKE) test-install
+
+bench: deps
+	$(MAKE) all
+	$(BUILD)/clbench pairs --method all --in $(PAIRS) --json $(BUILD)/pairs.json
+	$(BUILD)/clbench pairs --method all --in $(PAIRS)
+
+install: all
+	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR)
+	install -m 755 $(LIB) $(DESTDIR)$(LIBDIR)/libbezierrt.so.$(VERSION)
+	ln -sf libbezierrt.so.$(VERSION) $(DESTDIR)$(LIBDIR)/libbezierrt.so.$(SOMAJOR)
+	ln -sf libbezierrt.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/libbezierrt.so
+	install -m 644 include/bezierrt.h include/bezierrt_types.h $(DESTDIR)$(INCDIR)
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(LIBDIR)|' -e 's|@INCDIR@|$(INCDIR)|' \
+	    -e 's|@VERSION@|$(VERSION)|' host/bezierrt.pc.in > $(DESTDIR)$(LIBDIR)/pkgconfig/bezierrt.pc
+
+uninstall:
+	rm -f $(DESTDIR)$(LIBDIR)/libbezierrt.so* $(DESTDIR)$(LIBDIR)/pkgconfig/bezierrt.pc \
+	      $(DESTDIR)$(INCDIR)/bezierrt.h $(DESTDIR)$(INCDIR)/bezierrt_types.h
+
+# Installs into a scratch DESTDIR and builds the README's example against it with pkg-config.
+test-install:
+	rm -rf $(BUILD)/stage
+	$(MAKE) install DESTDIR=$(CURDIR)/$(BUILD)/stage PREFIX=/usr
+	PKG_CONFIG_SYSROOT_DIR=$(CURDIR)/$(BUILD)/stage \
+	PKG_CONFIG_PATH=$(CURDIR)/$(BUILD)/stage/usr/lib/pkgconfig \
+	  sh -c '$(CC) -std=c11 -Wall -Wextra -Werror -o $(BUILD)/stage/example tests/example.c \
+	         $$(pkg-config --cflags --libs bezierrt) -Wl,-rpath,$(CURDIR)/$(BUILD)/stage/usr/lib'
+	BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache $(BUILD)/stage/example
+	@echo "test-install: ok"
+
+format:
+	clang-format -i include/*.h host/*.c host/*.h bench/*.c bench/*.h tests/*.c tests/*.h
+
+clean:
+	rm -rf $(BUILD)

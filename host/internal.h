@@ -1,0 +1,58 @@
+/* internal.h - the library's private structs and helpers (brt__ names are hidden). */
+#ifndef BRT_INTERNAL_H
+#define BRT_INTERNAL_H
+
+#define CL_TARGET_OPENCL_VERSION 120
+#include <CL/cl.h>
+
+#include "bezierrt.h"
+
+/* Longest detail message kept (a whole build log fits in practice; longer is cut, and says so). */
+#define BRT__ERR_CAP 65536
+
+struct brt_context {
+    cl_platform_id platform;
+    cl_device_id device;
+    cl_context cl;
+    cl_command_queue queue;
+    cl_program program;
+    cl_kernel pairs[BRT_METHOD_COUNT]; /* brt_pairs_<method> */
+    cl_mem rays, curves, hits;         /* pair buffers, grown on demand */
+    size_t capacity;                   /* pairs the buffers hold */
+    brt_pair_hit *staging;             /* read-back, copied out only on success */
+    brt_context_info info;
+    char err[BRT__ERR_CAP];
+};
+
+/* Records a failure on ctx (or, for NULL, on this thread) and returns `status`. */
+brt_status brt__fail(brt_context *ctx, brt_status status, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+void brt__clear_error(brt_context *ctx);
+/* Appends text to the detail message of ctx (or this thread) without changing the status. */
+void brt__append_error(brt_context *ctx, const char *text);
+const char *brt__cl_error_name(cl_int err);
+
+/* Builds ctx->program for ctx->device, through the disk cache in `cache_dir` ("" for none). */
+brt_status brt__program_build(brt_context *ctx, const char *cache_dir, const char *extra_options);
+
+/* Milliseconds from a monotonic clock. */
+double brt__now_ms(void);
+
+/* The kernel sources, concatenated in the Makefile's KERNEL_SRC order (build/kernel_source.c). */
+extern const unsigned char brt__kernel_source[];
+extern const unsigned long brt__kernel_source_len;
+
+/* Quotes the failing call, its error name and code; ctx may be NULL. */
+#define BRT_TRY_CL(ctx, call)                                                                      \
+    do {                                                                                           \
+        cl_int err_ = (call);                                                                      \
+        if (err_ != CL_SUCCESS)                                                                    \
+            return brt__fail((ctx), err_ == CL_OUT_OF_HOST_MEMORY ||                               \
+                                            err_ == CL_MEM_OBJECT_ALLOCATION_FAILURE ||            \
+                                            err_ == CL_OUT_OF_RESOURCES                            \
+                                        ? BRT_ERR_OUT_OF_MEMORY                                    \
+                                        : BRT_ERR_OPENCL,                                          \
+                             "%s: %s (%d)", #call, brt__cl_error_name(err_), (int)err_);           \
+    } while (0)
+
+#endif /* BRT_INTERNAL_H */

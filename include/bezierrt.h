@@ -1,0 +1,140 @@
+/* bezierrt.h - ray tracing of cubic Bezier curves (hair, fur, grass) with OpenCL kernels.
+ *
+ * The library owns an OpenCL context (PoCL on the CPU by default), builds its kernels once per
+ * context from sources embedded at build time, caches the built program on disk, and runs
+ * per-ray kernels. No OpenCL type appears in this header.
+ *
+ * Parameters: a curve segment is a cubic Bezier C(t), t in [0,1] (the curve parameter); a ray
+ * is o + s*d, s in [tmin, tmax] (the ray parameter, in units of |d|).
+ *
+ * Threads: a context is not thread-safe. Use one per thread, or lock outside.
+ * Errors: every fallible call returns a brt_status; on failure its outputs are left NULL or
+ * untouched, and brt_last_error() says what failed (the OpenCL call and its error code, the
+ * whole kernel build log, or the argument at fault). */
+#ifndef BEZIERRT_H
+#define BEZIERRT_H
+
+#include "bezierrt_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define BRT_VERSION_MAJOR 0
+#define BRT_VERSION_MINOR 1
+#define BRT_VERSION_PATCH 0
+#define BRT_STR_(x) #x
+#define BRT_STR(x) BRT_STR_(x)
+#define BRT_VERSION_STRING                                                                         \
+    BRT_STR(BRT_VERSION_MAJOR) "." BRT_STR(BRT_VERSION_MINOR) "." BRT_STR(BRT_VERSION_PATCH)
+#define BRT_VERSION_NUMBER (BRT_VERSION_MAJOR * 10000 + BRT_VERSION_MINOR * 100 + BRT_VERSION_PATCH)
+
+#if defined(__GNUC__)
+#define BRT_API __attribute__((visibility("default")))
+#else
+#define BRT_API
+#endif
+
+/* Status codes. The values are pinned: append only. */
+typedef enum brt_status {
+    BRT_OK = 0,
+    BRT_ERR_INVALID_ARG = 1,   /* NULL pointer, zero count, unknown method, malformed value */
+    BRT_ERR_OUT_OF_MEMORY = 2, /* host or device allocation failed */
+    BRT_ERR_NO_DEVICE = 3,     /* no OpenCL platform or no device matched the request */
+    BRT_ERR_BUILD = 4,         /* the kernel build failed; brt_last_error() holds the log */
+    BRT_ERR_OPENCL = 5         /* an OpenCL call failed; brt_last_error() names it */
+} brt_status;
+#define BRT_STATUS_COUNT 6
+
+/* Intersection methods. The values are pinned: append only. */
+typedef enum brt_method {
+    BRT_METHOD_BUDAN = 0 /* Budan-Fourier / Vincent root isolation + one Ridders step */
+} brt_method;
+#define BRT_METHOD_COUNT 1
+
+typedef struct brt_context brt_context;
+
+/* How to create a context. A NULL descriptor, or a zero-initialised one, means the defaults. */
+typedef struct brt_context_desc {
+    /* Platform: a decimal index, or a case-insensitive substring of CL_PLATFORM_NAME.
+     * NULL: $BRT_PLATFORM if set, else the PoCL platform if present, else the first one. */
+    const char *platform;
+    /* Device of that platform: a decimal index, or a substring of CL_DEVICE_NAME.
+     * NULL: $BRT_DEVICE if set, else the platform's first device. */
+    const char *device;
+    /* Directory of the on-disk program cache. NULL: $BRT_CACHE_DIR if set, else
+     * $XDG_CACHE_HOME/bezierrt, else $HOME/.cache/bezierrt. "" turns the disk cache off. */
+    const char *cache_dir;
+    /* Extra OpenCL build options appended after the library's own (e.g. "-DBRT_BUDAN_K=4").
+     * $BRT_BUILD_OPTIONS is appended after these. NULL: none. */
+    const char *build_options;
+} brt_context_desc;
+
+/* What a context runs on, and how its program was obtained. */
+typedef struct brt_context_info {
+    char platform[128];      /* CL_PLATFORM_NAME */
+    char device[128];        /* CL_DEVICE_NAME */
+    char driver[64];         /* CL_DRIVER_VERSION */
+    char device_version[64]; /* CL_DEVICE_VERSION */
+    char build_options[512]; /* the final build options, as hashed into the cache key */
+    unsigned compute_units;  /* CL_DEVICE_MAX_COMPUTE_UNITS */
+    int from_cache;          /* 1: the program binary came from the disk cache */
+    double build_ms;         /* wall time of program creation and build (or cache load) */
+} brt_context_info;
+
+/* brt_context_create() :
+ * Picks a platform and device, builds the kernels (or loads them from the disk cache, falling
+ * back to a build from source when the entry is missing, unreadable or rejected).
+ * `desc` may be NULL. Blocks until the program is built.
+ * @return BRT_OK and *out set; or an error with *out == NULL, and brt_last_error(NULL) says why
+ *         (BRT_ERR_NO_DEVICE names the package to install when no OpenCL platform exists). */
+BRT_API brt_status brt_context_create(const brt_context_desc *desc, brt_context **out);
+
+/* brt_context_release() : frees the context and its device buffers. NULL is a no-op. */
+BRT_API void brt_context_release(brt_context *ctx);
+
+/* brt_context_get_info() : fills *info. @return BRT_ERR_INVALID_ARG on a NULL argument. */
+BRT_API brt_status brt_context_get_info(const brt_context *ctx, brt_context_info *info);
+
+/* brt_intersect_pairs() :
+ * Intersects `count` independent pairs: ray rays[i] against segment curves[i], with `method`,
+ * under the distance semantics (see brt_pair_hit), both curve ends counting as possible minima.
+ * Writes hits[i]. Blocks until `hits` is filled. Device buffers are kept in the context and
+ * reused by the next call of the same or smaller size.
+ * kernel_ns: if not NULL, receives the kernel's execution time from OpenCL profiling events
+ * (upload and read-back excluded).
+ * @return BRT_OK; BRT_ERR_INVALID_ARG for a NULL pointer, count == 0 or an unknown method;
+ *         BRT_ERR_OUT_OF_MEMORY or BRT_ERR_OPENCL from the device. */
+BRT_API brt_status brt_intersect_pairs(brt_context *ctx,
+                                       brt_method method,
+                                       const brt_ray *rays,
+                                       const brt_curve *curves,
+                                       brt_pair_hit *hits,
+                                       uint32_t count,
+                                       double *kernel_ns);
+
+/* brt_method_name() : "budan", ...; NULL for an unknown value. */
+BRT_API const char *brt_method_name(brt_method method);
+
+/* brt_method_from_name() : the inverse of brt_method_name(). @return BRT_ERR_INVALID_ARG for an
+ * unknown name (or a NULL argument), *out untouched. */
+BRT_API brt_status brt_method_from_name(const char *name, brt_method *out);
+
+/* brt_status_string() : the fixed name of a status code; static, never NULL. */
+BRT_API const char *brt_status_string(brt_status status);
+
+/* brt_last_error() : the detail of the last failure on `ctx`, or, with ctx == NULL, of the last
+ * failure on this thread that had no context (brt_context_create). "" if none. Valid until the
+ * next call on the same context or thread. */
+BRT_API const char *brt_last_error(const brt_context *ctx);
+
+/* brt_version_number() : BRT_VERSION_NUMBER of the library actually loaded. */
+BRT_API unsigned brt_version_number(void);
+
+/* brt_version_string() : BRT_VERSION_STRING of the library actually loaded. */
+BRT_API const char *brt_version_string(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* BEZIERRT_H */

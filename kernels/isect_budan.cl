@@ -1,0 +1,432 @@
+/* isect_budan.cl - ray/cubic-Bezier intersection by root isolation (Reshetov, "Exploiting
+ * Budan-Fourier and Vincent's Theorems for Ray Tracing 3D Bezier Curves", HPG 2017).
+ * The segment is moved into a ray-centric frame whose x axis kills the cubic term of one
+ * coordinate; slabs |q| <= w in that frame cut [0,1] into at most two short intervals; the
+ * Vincent (Alesina-Galuzzi) sign-variation count of the distance's derivative, built from its
+ * values and two derivatives at the interval ends, decides whether an interval holds a minimum;
+ * intervals with two or more variations are split (the parameter only, never the control
+ * points); an isolated minimum is bisected BRT_BUDAN_K times and finished with one Ridders step.
+ * ALGORITHM.md section 4 gives the derivations, section 5 the float32 safeguards used here.
+ *
+ * Use from another OpenCL program: concatenate include/bezierrt_types.h, kernels/math.cl and
+ * this file ahead of your own code, and call brt_budan_intersect(). Nothing here touches global
+ * memory or assumes anything of the host. */
+
+/* Bisections of an isolated bracket before the Ridders step. 8 is the smallest K at which every
+ * stress category but `thin` reaches the float32 floor (coincident control points need it: their
+ * brackets are wide); 6 leaves 2.5e-4 of the radius there. See the K table in README.md. */
+#ifndef BRT_BUDAN_K
+#define BRT_BUDAN_K 8
+#endif
+/* Split depth cap. Measured on ../shared/testdata: never above 5 (curly loops, grazing rays). */
+#ifndef BRT_BUDAN_MAX_DEPTH
+#define BRT_BUDAN_MAX_DEPTH 8
+#endif
+/* At most 3 slab intervals are pushed; every split then pops one entry and pushes two. */
+#define BRT_BUDAN_STACK (BRT_BUDAN_MAX_DEPTH + 3)
+
+/* The segment in the ray-centric frame, relative to the ray origin:
+ * q(t) = ex.(C(t) - o) (quadratic: ex.A3 is zero by construction and never computed),
+ * c(t) = ey.(C(t) - o) (cubic), z(t) = dh.(C(t) - o) (cubic, the foot point along the ray), as
+ * power-basis coefficients, plus the data at t = 1 taken from the control points
+ * (C'(1) = 3(P3 - P2), C''(1) = 6(P3 - 2P2 + P1)), so that exact zeros there stay zero. */
+typedef struct brt_budan_seg {
+    float q[3], c[4], z[4];
+    float q1[3], c1[3], z1[2]; /* value, first and second derivative at t = 1 */
+    float r[4];                /* radii at the control points */
+    float inv_dlen;            /* 1 / |d|: z / |d| is the ray parameter s */
+    float wmax;                /* culling half-width: the largest radius */
+    float pad;                 /* rounding allowance of q, c and z (see brt_budan_setup) */
+} brt_budan_seg;
+
+/* Values and derivatives of q, c, z at one parameter. */
+typedef struct brt_budan_pt {
+    float q, dq, ddq, c, dc, ddc, z, dz;
+} brt_budan_pt;
+
+/* q and c re-expanded about a bracket's midpoint (Taylor coefficients), for the refinement. */
+typedef struct brt_budan_local {
+    float q0, q1, q2, c0, c1, c2, c3;
+} brt_budan_local;
+
+/* Ray-centric frame (ALGORITHM.md 4.2): ex = normalize(dh x A3), re-orthogonalized against dh
+ * (normalizing a tiny cross product amplifies its rounding, which would leak z into q), and
+ * ey = dh x ex. The arbitrary basis is used only when the cross product is exactly zero (A3 = 0
+ * or A3 parallel to d): every switch-over threshold tried produced wrong hits (section 5). */
+inline void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
+{
+    const float m = brt_max_abs3(a3);
+    float3 x = (m > 0.0f) ? cross(dh, a3 / m) : (float3)(0.0f);
+    if (x.x == 0.0f && x.y == 0.0f && x.z == 0.0f) {
+        brt_basis_perp(dh, ex, ey);
+        return;
+    }
+    x = brt_normalize3(x);
+    x = brt_normalize3(x - dot(x, dh) * dh);
+    *ex = x;
+    *ey = cross(dh, x);
+}
+
+/* Translates (before projecting, so that curves far from the world origin keep their digits),
+ * builds the frame and the coefficients. `dlen` is |d| > 0. */
+inline brt_budan_seg brt_budan_setup(float3 org, float3 dir, float dlen, float4 p0, float4 p1,
+                                     float4 p2, float4 p3)
+{
+    brt_budan_seg g;
+    const float3 dh = dir / dlen;
+    const float3 a0 = p0.xyz - org;
+    const float3 a1 = 3.0f * (p1.xyz - p0.xyz);
+    const float3 a2 = 3.0f * ((p2.xyz - p1.xyz) - (p1.xyz - p0.xyz));
+    const float3 a3 = (p3.xyz - p0.xyz) + 3.0f * (p1.xyz - p2.xyz);
+    const float3 e0 = p3.xyz - org;
+    const float3 e1 = 3.0f * (p3.xyz - p2.xyz);
+    const float3 e2 = 6.0f * ((p3.xyz - p2.xyz) - (p2.xyz - p1.xyz));
+    float3 ex, ey;
+    brt_budan_frame(dh, a3, &ex, &ey);
+
+    g.q[0] = dot(ex, a0);
+    g.q[1] = dot(ex, a1);
+    g.q[2] = dot(ex, a2);
+    g.c[0] = dot(ey, a0);
+    g.c[1] = dot(ey, a1);
+    g.c[2] = dot(ey, a2);
+    g.c[3] = dot(ey, a3);
+    g.z[0] = dot(dh, a0);
+    g.z[1] = dot(dh, a1);
+    g.z[2] = dot(dh, a2);
+    g.z[3] = dot(dh, a3);
+    g.q1[0] = dot(ex, e0);
+    g.q1[1] = dot(ex, e1);
+    g.q1[2] = dot(ex, e2);
+    g.c1[0] = dot(ey, e0);
+    g.c1[1] = dot(ey, e1);
+    g.c1[2] = dot(ey, e2);
+    g.z1[0] = dot(dh, e0);
+    g.z1[1] = dot(dh, e1);
+    g.r[0] = p0.w;
+    g.r[1] = p1.w;
+    g.r[2] = p2.w;
+    g.r[3] = p3.w;
+    g.inv_dlen = 1.0f / dlen;
+    g.wmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
+    /* Each coefficient is a 3-term dot product with a frame vector that is itself a few ulps off,
+     * and Horner on [0,1] adds one rounding per term: the evaluated q, c, z are within about
+     * 8u * sum|A_k| (u = 2^-24) of the exact projections. Culling uses w_max + pad so that it
+     * never drops a true minimum; acceptance uses the unpadded radius. */
+    g.pad = 4.0f * FLT_EPSILON *
+            (brt_max_abs3(a0) + brt_max_abs3(a1) + brt_max_abs3(a2) + brt_max_abs3(a3)) * 1.7320508f;
+    return g;
+}
+
+/* q, c, z and their derivatives at t by Horner; at t = 1 from the control-point end data. */
+inline brt_budan_pt brt_budan_eval(const brt_budan_seg *g, float t)
+{
+    brt_budan_pt p;
+    if (t == 1.0f) {
+        p.q = g->q1[0];
+        p.dq = g->q1[1];
+        p.ddq = g->q1[2];
+        p.c = g->c1[0];
+        p.dc = g->c1[1];
+        p.ddc = g->c1[2];
+        p.z = g->z1[0];
+        p.dz = g->z1[1];
+        return p;
+    }
+    p.q = fma(fma(g->q[2], t, g->q[1]), t, g->q[0]);
+    p.dq = fma(2.0f * g->q[2], t, g->q[1]);
+    p.ddq = 2.0f * g->q[2];
+    p.c = fma(fma(fma(g->c[3], t, g->c[2]), t, g->c[1]), t, g->c[0]);
+    p.dc = fma(fma(3.0f * g->c[3], t, 2.0f * g->c[2]), t, g->c[1]);
+    p.ddc = fma(6.0f * g->c[3], t, 2.0f * g->c[2]);
+    p.z = fma(fma(fma(g->z[3], t, g->z[2]), t, g->z[1]), t, g->z[0]);
+    p.dz = fma(fma(3.0f * g->z[3], t, 2.0f * g->z[2]), t, g->z[1]);
+    return p;
+}
+
+/* (F, F', F'') with F = D'/2 = q q' + c c' (a quintic) and q''' = 0 (ALGORITHM.md 4.3).
+ * c3 is the cubic coefficient of c, so c''' = 6 c3. */
+inline float3 brt_budan_fdata(brt_budan_pt p, float c3)
+{
+    const float f = fma(p.q, p.dq, p.c * p.dc);
+    const float df = fma(p.dq, p.dq, fma(p.q, p.ddq, fma(p.dc, p.dc, p.c * p.ddc)));
+    const float ddf = fma(3.0f, fma(p.dq, p.ddq, p.dc * p.ddc), 6.0f * c3 * p.c);
+    return (float3)(f, df, ddf);
+}
+
+/* Roots of A t^2 + B t + C in the open interval (0,1), appended to pts[np..]; returns the new
+ * count. Stable form q = -(B + sign(B) sqrt(disc))/2, roots q/A and C/q. */
+inline int brt_quad_roots01(float A, float B, float C, float *pts, int np)
+{
+    if (A == 0.0f) {
+        if (B != 0.0f) {
+            const float r = -C / B;
+            if (r > 0.0f && r < 1.0f)
+                pts[np++] = r;
+        }
+        return np;
+    }
+    const float disc = fma(B, B, -4.0f * A * C);
+    if (disc < 0.0f)
+        return np;
+    const float s = -0.5f * (B + copysign(sqrt(disc), B));
+    const float r1 = s / A;
+    const float r2 = (s != 0.0f) ? C / s : r1;
+    if (r1 > 0.0f && r1 < 1.0f)
+        pts[np++] = r1;
+    if (r2 > 0.0f && r2 < 1.0f && r2 != r1)
+        pts[np++] = r2;
+    return np;
+}
+
+/* The parameter intervals of [0,1] on which |q(t)| <= W, q quadratic (ALGORITHM.md 4.4): the
+ * roots of q = +W and q = -W sorted with 0 and 1, pieces kept by their midpoint, neighbours
+ * merged. Exactly at most two intervals; three slots absorb rounding. Returns the count and
+ * writes [iv[2i], iv[2i+1]]. No interval: the ray misses. */
+inline int brt_budan_slab(const float q[3], float W, float iv[6])
+{
+    float pts[6];
+    int np = 0;
+    pts[np++] = 0.0f;
+    np = brt_quad_roots01(q[2], q[1], q[0] - W, pts, np);
+    np = brt_quad_roots01(q[2], q[1], q[0] + W, pts, np);
+    pts[np++] = 1.0f;
+    for (int i = 2; i < np - 1; ++i) {
+        const float v = pts[i];
+        int j = i - 1;
+        while (j > 0 && pts[j] > v) {
+            pts[j + 1] = pts[j];
+            --j;
+        }
+        pts[j + 1] = v;
+    }
+    int n = 0;
+    for (int i = 0; i + 1 < np; ++i) {
+        const float a = pts[i], b = pts[i + 1];
+        if (!(b > a))
+            continue;
+        const float m = 0.5f * (a + b);
+        const float qm = fma(fma(q[2], m, q[1]), m, q[0]);
+        if (!(fabs(qm) <= W))
+            continue;
+        if (n > 0 && iv[2 * n - 1] == a) {
+            iv[2 * n - 1] = b;
+        } else if (n < 3) {
+            iv[2 * n] = a;
+            iv[2 * n + 1] = b;
+            ++n;
+        }
+    }
+    return n;
+}
+
+/* Vincent/Alesina-Galuzzi vector of F on [a, a + h] from (F, F', F'') at both ends
+ * (ALGORITHM.md 4.5): the coefficients of (1+x)^5 g(1/(1+x)) with g(u) = F(a + h u), which are
+ * (b5, 5b4, 10b3, 10b2, 5b1, b0) in terms of g's Bernstein coefficients. */
+inline void brt_budan_vag(float3 ea, float3 eb, float h, float v[6])
+{
+    const float a1 = ea.x, a2 = h * ea.y, a3 = h * h * ea.z;
+    const float b1 = eb.x, b2 = h * eb.y, b3 = h * h * eb.z;
+    v[0] = b1;
+    v[1] = fma(5.0f, b1, -b2);
+    v[2] = fma(10.0f, b1, fma(-4.0f, b2, 0.5f * b3));
+    v[3] = fma(10.0f, a1, fma(4.0f, a2, 0.5f * a3));
+    v[4] = fma(5.0f, a1, a2);
+    v[5] = a1;
+}
+
+/* Sign variations of v[0..5], zeros skipped (Descartes' rule: an upper bound on the roots of F
+ * in the open interval, of the same parity). */
+inline int brt_sign_changes6(const float v[6])
+{
+    int n = 0, last = 0;
+    for (int i = 0; i < 6; ++i) {
+        const int s = brt_sign(v[i]);
+        if (s != 0) {
+            n += (last != 0 && s != last);
+            last = s;
+        }
+    }
+    return n;
+}
+
+/* F at local parameter u about the bracket midpoint; also returns q(u) and c(u). */
+inline float brt_budan_flocal(const brt_budan_local *l, float u, float *q, float *c)
+{
+    *q = fma(fma(l->q2, u, l->q1), u, l->q0);
+    *c = fma(fma(fma(l->c3, u, l->c2), u, l->c1), u, l->c0);
+    const float dq = fma(2.0f * l->q2, u, l->q1);
+    const float dc = fma(fma(3.0f * l->c3, u, 2.0f * l->c2), u, l->c1);
+    return fma(*q, dq, *c * dc);
+}
+
+/* One Ridders step on a bracket [lo, hi] with f(lo) < 0 < f(hi) and fm = f((lo + hi)/2):
+ * x = m - (m - lo) fm / sqrt(fm^2 - f(lo) f(hi)), clamped into the bracket. */
+inline float brt_ridders_step(float lo, float hi, float flo, float fhi, float fm)
+{
+    const float m = 0.5f * (lo + hi);
+    const float s = sqrt(fma(fm, fm, -flo * fhi));
+    const float x = (s > 0.0f) ? m - (m - lo) * (fm / s) : m;
+    return clamp(x, lo, hi);
+}
+
+/* Refines the isolated minimum in [a, b] (F below zero just right of a, above zero just left
+ * of b; fa, fb the values, either possibly an exact zero at a zero-tangent curve end): q and c
+ * are re-expanded about the midpoint (3x better on thin radii, ALGORITHM.md 5), the bracket is
+ * bisected BRT_BUDAN_K times, and one Ridders step is taken. An end where F is exactly zero
+ * cannot anchor the Ridders step, so it is bisected away first. Returns t and q(t), c(t). */
+inline float brt_budan_refine(const brt_budan_seg *g, float a, float b, float fa, float fb,
+                              float *q, float *c)
+{
+    const float m0 = 0.5f * (a + b);
+    const brt_budan_pt pm = brt_budan_eval(g, m0);
+    brt_budan_local l;
+    l.q0 = pm.q;
+    l.q1 = pm.dq;
+    l.q2 = g->q[2];
+    l.c0 = pm.c;
+    l.c1 = pm.dc;
+    l.c2 = 0.5f * pm.ddc;
+    l.c3 = g->c[3];
+    float lo = a - m0, hi = b - m0, flo = fa, fhi = fb;
+    for (int k = 0; k < BRT_BUDAN_K + 24; ++k) {
+        if (k >= BRT_BUDAN_K && flo != 0.0f && fhi != 0.0f)
+            break;
+        const float u = 0.5f * (lo + hi);
+        const float fu = brt_budan_flocal(&l, u, q, c);
+        if (fu == 0.0f)
+            return m0 + u; /* an exact root; q, c are set */
+        if (fu < 0.0f) {
+            lo = u;
+            flo = fu;
+        } else {
+            hi = u;
+            fhi = fu;
+        }
+    }
+    const float um = 0.5f * (lo + hi);
+    const float fm = brt_budan_flocal(&l, um, q, c);
+    if (flo == 0.0f || fhi == 0.0f)
+        return m0 + um;
+    const float x = brt_ridders_step(lo, hi, flo, fhi, fm);
+    brt_budan_flocal(&l, x, q, c);
+    return m0 + x;
+}
+
+/* Acceptance (ALGORITHM.md 4.9): D(t) <= w(t)^2 and s = z(t)/|d| in [tmin, tmax]; the smallest
+ * s wins. */
+inline void brt_budan_accept(const brt_budan_seg *g, float t, float q, float c, float z,
+                             float tmin, float tmax, brt_pair_hit *best)
+{
+    const float w = brt_bernstein3(g->r[0], g->r[1], g->r[2], g->r[3], t);
+    const float d2 = fma(q, q, c * c);
+    const float s = z * g->inv_dlen;
+    if (d2 <= w * w && s >= tmin && s <= tmax && s < best->s) {
+        best->t = t;
+        best->s = s;
+        best->dist = sqrt(d2);
+        best->hit = 1u;
+    }
+}
+
+/* Bounds of a cubic on [t0, t0 + h] from its values and derivatives at the ends: the min and
+ * max of its Bernstein coefficients there. */
+inline float2 brt_cubic_bound(float v0, float d0, float v1, float d1, float h)
+{
+    const float b1 = fma(h / 3.0f, d0, v0);
+    const float b2 = fma(-h / 3.0f, d1, v1);
+    return (float2)(fmin(fmin(v0, v1), fmin(b1, b2)), fmax(fmax(v0, v1), fmax(b1, b2)));
+}
+
+/* brt_budan_intersect() : the distance-semantics hit of ray o + s d, s in [tmin, tmax], with the
+ * segment P0..P3 (xyz = point, w = radius): the local minimum of the distance from C(t) to the
+ * ray's line with the smallest s among those within the radius. `ends` (BRT_END_T0 | BRT_END_T1)
+ * says which curve ends may count as end-point minima. A zero or non-finite d never hits. */
+inline brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                        float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+{
+    brt_pair_hit best;
+    best.t = NAN;
+    best.s = INFINITY;
+    best.dist = NAN;
+    best.hit = 0u;
+    const float dm = brt_max_abs3(dir);
+    const float dlen = dm * length(dir / dm);
+    if (!(dlen > 0.0f) || !isfinite(dlen)) {
+        best.s = NAN;
+        return best;
+    }
+    const brt_budan_seg g = brt_budan_setup(org, dir, dlen, p0, p1, p2, p3);
+    const float W = g.wmax + g.pad;
+
+    float iv[6];
+    const int n = brt_budan_slab(g.q, W, iv);
+
+    float st_a[BRT_BUDAN_STACK], st_b[BRT_BUDAN_STACK];
+    float3 st_ea[BRT_BUDAN_STACK], st_eb[BRT_BUDAN_STACK];
+    int st_depth[BRT_BUDAN_STACK];
+    int sp = 0;
+    const float zlo = tmin * dlen - g.pad, zhi = tmax * dlen + g.pad;
+    for (int i = n - 1; i >= 0; --i) {
+        const float t0 = iv[2 * i], t1 = iv[2 * i + 1], h = t1 - t0;
+        const brt_budan_pt e0 = brt_budan_eval(&g, t0), e1 = brt_budan_eval(&g, t1);
+        /* The c slab: the interval's rectangle must reach the band |c| <= W. */
+        const float2 cb = brt_cubic_bound(e0.c, e0.dc, e1.c, e1.dc, h);
+        if (cb.x > W || cb.y < -W)
+            continue;
+        /* The ray's own extent: the foot point must be able to lie in [tmin, tmax]. */
+        const float2 zb = brt_cubic_bound(e0.z, e0.dz, e1.z, e1.dz, h);
+        if (zb.y < zlo || zb.x > zhi)
+            continue;
+        st_a[sp] = t0;
+        st_b[sp] = t1;
+        st_ea[sp] = brt_budan_fdata(e0, g.c[3]);
+        st_eb[sp] = brt_budan_fdata(e1, g.c[3]);
+        st_depth[sp] = 0;
+        ++sp;
+    }
+
+    while (sp > 0) {
+        --sp;
+        const float a = st_a[sp], b = st_b[sp];
+        const float3 ea = st_ea[sp], eb = st_eb[sp];
+        const int depth = st_depth[sp];
+        float v[6];
+        brt_budan_vag(ea, eb, b - a, v);
+        const int nv = brt_sign_changes6(v);
+        if (nv >= 2 && depth < BRT_BUDAN_MAX_DEPTH) {
+            const float m = 0.5f * (a + b);
+            const float3 em = brt_budan_fdata(brt_budan_eval(&g, m), g.c[3]);
+            st_a[sp] = m;
+            st_b[sp] = b;
+            st_ea[sp] = em;
+            st_eb[sp] = eb;
+            st_depth[sp] = depth + 1;
+            ++sp;
+            st_a[sp] = a;
+            st_b[sp] = m;
+            st_ea[sp] = ea;
+            st_eb[sp] = em;
+            st_depth[sp] = depth + 1;
+            ++sp;
+            continue;
+        }
+        /* The sign of F just inside each end, by its first non-zero derivative (an exact zero
+         * marks a zero tangent, P0 == P1 or P2 == P3, ALGORITHM.md 5). */
+        const int sa = brt_first_sign3(ea.x, ea.y, ea.z);
+        const int sb = brt_first_sign3(eb.x, -eb.y, eb.z);
+        if (a == 0.0f && (ends & BRT_END_T0) && sa > 0)
+            brt_budan_accept(&g, 0.0f, g.q[0], g.c[0], g.z[0], tmin, tmax, &best);
+        if (b == 1.0f && (ends & BRT_END_T1) && sb < 0)
+            brt_budan_accept(&g, 1.0f, g.q1[0], g.c1[0], g.z1[0], tmin, tmax, &best);
+        if (sa < 0 && sb > 0) {
+            float q, c;
+            const float t = brt_budan_refine(&g, a, b, ea.x, eb.x, &q, &c);
+            const float z = brt_budan_eval(&g, t).z;
+            brt_budan_accept(&g, t, q, c, z, tmin, tmax, &best);
+        }
+    }
+    if (!best.hit)
+        best.s = NAN;
+    return best;
+}

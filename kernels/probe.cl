@@ -1,0 +1,24 @@
+/* probe.cl - the device's view of the shared structs, compared with the host's in
+ * tests/test_kernels.c (OpenCL C 1.2 has no _Static_assert). */
+#define BRT_OFFSET(var, field) ((uint)((__private char *)&(var).field - (__private char *)&(var)))
+
+__kernel void brt_layout_probe(__global uint *out)
+{
+    brt_curve c;
+    brt_ray r;
+    brt_pair_hit h;
+    if (get_global_id(0) != 0)
+        return;
+    out[0] = (uint)sizeof(brt_curve);
+    out[1] = (uint)__alignof__(brt_curve);
+    out[2] = BRT_OFFSET(c, cp[3][3]);
+    out[3] = (uint)sizeof(brt_ray);
+    out[4] = (uint)__alignof__(brt_ray);
+    out[5] = BRT_OFFSET(r, tmin);
+    out[6] = BRT_OFFSET(r, dir_x);
+    out[7] = BRT_OFFSET(r, tmax);
+    out[8] = (uint)sizeof(brt_pair_hit);
+    out[9] = (uint)__alignof__(brt_pair_hit);
+    out[10] = BRT_OFFSET(h, dist);
+    out[11] = BRT_OFFSET(h, hit);
+}
