@@ -1,0 +1,301 @@
+/* ref_exact.c - exact reference intersector for the distance semantics (ALGORITHM.md 1, 2).
+ * Works in long double on coefficients formed from the float32 inputs (exact for them), in an
+ * orthonormal frame of the ray. The derivative D'/2 = F (a quintic) has its real roots in [0,1]
+ * isolated by the derivative chain: between consecutive roots of F' the function F is monotone,
+ * so a sign change there holds exactly one root, found by bisection to the last bit. This never
+ * depends on a tolerance and never uses a fast method. */
+#include <math.h>
+#include <string.h>
+
+#include "ref_exact.h"
+
+typedef long double real;
+
+/* Power-basis polynomial of degree <= 6. */
+typedef struct poly {
+    int deg;
+    real c[7];
+} poly;
+
+static real peval(const poly *p, real t)
+{
+    real v = 0;
+    for (int k = p->deg; k >= 0; --k)
+        v = v * t + p->c[k];
+    return v;
+}
+
+static poly pderiv(const poly *p)
+{
+    poly d = {0, {0}};
+    d.deg = p->deg > 0 ? p->deg - 1 : 0;
+    for (int k = 1; k <= p->deg; ++k)
+        d.c[k - 1] = (real)k * p->c[k];
+    return d;
+}
+
+static poly pmul(const poly *a, const poly *b)
+{
+    poly r = {a->deg + b->deg, {0}};
+    for (int i = 0; i <= a->deg; ++i)
+        for (int j = 0; j <= b->deg; ++j)
+            r.c[i + j] += a->c[i] * b->c[j];
+    return r;
+}
+
+static poly padd(const poly *a, const poly *b)
+{
+    poly r = {a->deg > b->deg ? a->deg : b->deg, {0}};
+    for (int k = 0; k <= r.deg; ++k)
+        r.c[k] = (k <= a->deg ? a->c[k] : 0) + (k <= b->deg ? b->c[k] : 0);
+    return r;
+}
+
+/* Drops exactly-zero leading coefficients. */
+static void ptrim(poly *p)
+{
+    while (p->deg > 0 && p->c[p->deg] == 0)
+        --p->deg;
+}
+
+static int sgn(real x)
+{
+    return (x > 0) - (x < 0);
+}
+
+/* Bisection of a bracket with a sign change, to the last representable point. */
+static real bisect(const poly *p, real a, real b)
+{
+    int sa = sgn(peval(p, a));
+    for (int i = 0; i < 200; ++i) {
+        real m = 0.5L * (a + b);
+        if (m <= a || m >= b)
+            break;
+        int sm = sgn(peval(p, m));
+        if (sm == 0)
+            return m;
+        if (sm == sa)
+            a = m;
+        else
+            b = m;
+    }
+    return 0.5L * (a + b);
+}
+
+/* All distinct real roots of p in [lo, hi], sorted; returns the count (<= deg). A polynomial
+ * that is identically zero has no isolated roots (returns 0; the caller handles it). */
+static int roots_in(const poly *pin, real lo, real hi, real *out)
+{
+    poly p = *pin;
+    ptrim(&p);
+    if (p.deg == 0)
+        return 0;
+    if (p.deg == 1) {
+        real r = -p.c[0] / p.c[1];
+        if (r >= lo && r <= hi) {
+            out[0] = r;
+            return 1;
+        }
+        return 0;
+    }
+    poly d = pderiv(&p);
+    real crit[8];
+    int nc = roots_in(&d, lo, hi, crit);
+    real pts[10];
+    int np = 0;
+    pts[np++] = lo;
+    for (int i = 0; i < nc; ++i)
+        if (crit[i] > lo && crit[i] < hi)
+            pts[np++] = crit[i];
+    pts[np++] = hi;
+    int n = 0;
+    for (int i = 0; i < np; ++i) {
+        real v = peval(&p, pts[i]);
+        if (v == 0 && (n == 0 || out[n - 1] != pts[i]))
+            out[n++] = pts[i];
+        if (i + 1 < np) {
+            real w = peval(&p, pts[i + 1]);
+            if (sgn(v) * sgn(w) < 0)
+                out[n++] = bisect(&p, pts[i], pts[i + 1]);
+        }
+    }
+    return n;
+}
+
+/* The segment in an orthonormal frame of the ray, expanded about one end: q, c are the in-plane
+ * coordinates of C - o, z the foot point along the unit direction, r the radius, all cubics in
+ * the parameter measured from that end. */
+typedef struct expansion {
+    poly q, c, z, r;
+    poly F; /* D'/2 = q q' + c c' in that parameter */
+} expansion;
+
+/* The segment expanded about t = 0 (fwd, parameter t) and about t = 1 (rev, parameter 1 - t).
+ * Each expansion is exact at its own end (C'(1) = 3(P3 - P2) is formed from the control points,
+ * so a zero tangent gives an exact zero), and is used on its own half of [0,1], where its
+ * rounding is relative to the terms near that end. */
+typedef struct frame_polys {
+    expansion fwd, rev;
+    real dlen;
+    real L;
+} frame_polys;
+
+static void expand(real P[4][3], const real R[4], const real o[3], const real ex[3],
+                   const real ey[3], const real n[3], expansion *e)
+{
+    real A[4][3];
+    for (int k = 0; k < 3; ++k) {
+        A[0][k] = P[0][k] - o[k];
+        A[1][k] = 3 * (P[1][k] - P[0][k]);
+        A[2][k] = 3 * ((P[2][k] - P[1][k]) - (P[1][k] - P[0][k]));
+        A[3][k] = (P[3][k] - P[0][k]) + 3 * (P[1][k] - P[2][k]);
+    }
+    e->q.deg = e->c.deg = e->z.deg = e->r.deg = 3;
+    for (int j = 0; j < 4; ++j) {
+        e->q.c[j] = ex[0] * A[j][0] + ex[1] * A[j][1] + ex[2] * A[j][2];
+        e->c.c[j] = ey[0] * A[j][0] + ey[1] * A[j][1] + ey[2] * A[j][2];
+        e->z.c[j] = n[0] * A[j][0] + n[1] * A[j][1] + n[2] * A[j][2];
+    }
+    e->r.c[0] = R[0];
+    e->r.c[1] = 3 * (R[1] - R[0]);
+    e->r.c[2] = 3 * (R[0] - 2 * R[1] + R[2]);
+    e->r.c[3] = R[3] - 3 * R[2] + 3 * R[1] - R[0];
+    poly dq = pderiv(&e->q), dc = pderiv(&e->c);
+    poly a = pmul(&e->q, &dq), b = pmul(&e->c, &dc);
+    e->F = padd(&a, &b);
+    ptrim(&e->F);
+}
+
+static int setup(const brt_ray *ray, const brt_curve *cv, frame_polys *f)
+{
+    real o[3] = {ray->org_x, ray->org_y, ray->org_z};
+    real d[3] = {ray->dir_x, ray->dir_y, ray->dir_z};
+    real dl = sqrtl(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(dl > 0) || !isfinite((double)dl))
+        return -1;
+    real n[3] = {d[0] / dl, d[1] / dl, d[2] / dl};
+    /* Duff et al. orthonormal basis, in long double. */
+    real sign = n[2] >= 0 ? 1.0L : -1.0L;
+    real a = -1.0L / (sign + n[2]);
+    real b = n[0] * n[1] * a;
+    real ex[3] = {1.0L + sign * n[0] * n[0] * a, sign * b, -sign * n[0]};
+    real ey[3] = {b, sign + n[1] * n[1] * a, -n[1]};
+    real P[4][3], R[4], Pr[4][3], Rr[4];
+    f->L = 0;
+    for (int i = 0; i < 4; ++i) {
+        real l2 = 0;
+        for (int k = 0; k < 3; ++k) {
+            P[i][k] = cv->cp[i][k];
+            Pr[3 - i][k] = cv->cp[i][k];
+            l2 += (P[i][k] - o[k]) * (P[i][k] - o[k]);
+        }
+        R[i] = Rr[3 - i] = cv->cp[i][3];
+        if (sqrtl(l2) > f->L)
+            f->L = sqrtl(l2);
+    }
+    expand(P, R, o, ex, ey, n, &f->fwd);
+    expand(Pr, Rr, o, ex, ey, n, &f->rev);
+    f->dlen = dl;
+    return 0;
+}
+
+/* F(t) = D'(t)/2 in the curve parameter, from the expansion of t's half. */
+static real eval_F(const frame_polys *f, real t)
+{
+    return t <= 0.5L ? peval(&f->fwd.F, t) : -peval(&f->rev.F, 1 - t);
+}
+
+static brt_ref_min make_min(const frame_polys *f, real t)
+{
+    const expansion *e = t <= 0.5L ? &f->fwd : &f->rev;
+    const real u = t <= 0.5L ? t : 1 - t;
+    real q = peval(&e->q, u), c = peval(&e->c, u);
+    brt_ref_min m;
+    m.t = (double)t;
+    m.s = (double)(peval(&e->z, u) / f->dlen);
+    m.dist = (double)sqrtl(q * q + c * c);
+    m.width = (double)peval(&e->r, u);
+    return m;
+}
+
+static int is_zero_poly(const poly *p)
+{
+    return p->deg == 0 && p->c[0] == 0;
+}
+
+int brt_ref_intersect(const brt_ray *ray, const brt_curve *cv, unsigned ends, brt_ref_result *out)
+{
+    memset(out, 0, sizeof *out);
+    frame_polys f;
+    if (setup(ray, cv, &f) != 0) {
+        out->min.t = out->min.s = out->min.dist = out->min.width = NAN;
+        return -1;
+    }
+    out->L = (double)f.L;
+    out->dlen = (double)f.dlen;
+
+    int nmin = 0;
+    brt_ref_min mins[BRT_REF_MAX_MIN];
+    if (is_zero_poly(&f.fwd.F)) {
+        mins[nmin++] = make_min(&f, 0); /* constant distance: every t is a minimum; report t = 0 */
+    } else {
+        /* Roots of F: [0, 1/2] from the expansion about 0, [1/2, 1] from the one about 1. */
+        real lo[6], hi[6], cuts[14];
+        int nlo = roots_in(&f.fwd.F, 0, 0.5L, lo);
+        int nhi = is_zero_poly(&f.rev.F) ? 0 : roots_in(&f.rev.F, 0, 0.5L, hi);
+        int nc = 0;
+        cuts[nc++] = 0;
+        for (int i = 0; i < nlo; ++i)
+            if (lo[i] > 0 && lo[i] < 1)
+                cuts[nc++] = lo[i];
+        for (int i = nhi - 1; i >= 0; --i) {
+            real t = 1 - hi[i];
+            if (t > 0 && t < 1 && !(t <= cuts[nc - 1] + 1e-18L))
+                cuts[nc++] = t;
+        }
+        cuts[nc++] = 1;
+        /* Sign of F on each open piece between consecutive roots, at the piece's midpoint. */
+        int piece_sign[14];
+        for (int i = 0; i + 1 < nc; ++i)
+            piece_sign[i] = sgn(eval_F(&f, 0.5L * (cuts[i] + cuts[i + 1])));
+        if (piece_sign[0] > 0)
+            mins[nmin++] = make_min(&f, 0);
+        for (int i = 1; i + 1 < nc; ++i)
+            if (piece_sign[i - 1] < 0 && piece_sign[i] > 0 && nmin < BRT_REF_MAX_MIN)
+                mins[nmin++] = make_min(&f, cuts[i]);
+        if (piece_sign[nc - 2] < 0 && nmin < BRT_REF_MAX_MIN)
+            mins[nmin++] = make_min(&f, 1);
+    }
+    out->nmin = nmin;
+    memcpy(out->mins, mins, (size_t)nmin * sizeof mins[0]);
+
+    int best = -1, global = -1;
+    for (int i = 0; i < nmin; ++i) {
+        const brt_ref_min *m = &mins[i];
+        if (global < 0 || m->dist < mins[global].dist)
+            global = i;
+        int end_ok = !((m->t == 0 && !(ends & BRT_END_T0)) || (m->t == 1 && !(ends & BRT_END_T1)));
+        if (end_ok && m->dist <= m->width && m->s >= ray->tmin && m->s <= ray->tmax &&
+            (best < 0 || m->s < mins[best].s))
+            best = i;
+    }
+    out->hit = best >= 0;
+    out->min = mins[best >= 0 ? best : global];
+    return 0;
+}
+
+double brt_ref_distance(const brt_ray *ray, const brt_curve *cv, double t)
+{
+    frame_polys f;
+    if (setup(ray, cv, &f) != 0)
+        return NAN;
+    return make_min(&f, t).dist;
+}
+
+double brt_ref_ray_param(const brt_ray *ray, const brt_curve *cv, double t)
+{
+    frame_polys f;
+    if (setup(ray, cv, &f) != 0)
+        return NAN;
+    return make_min(&f, t).s;
+}

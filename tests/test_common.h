@@ -1,0 +1,54 @@
+/* test_common.h - helpers shared by the cmocka tests: the test data location, the seed, and
+ * reading the pairs file. Header-only (static functions) so each test stays one file. */
+#ifndef BRT_TEST_COMMON_H
+#define BRT_TEST_COMMON_H
+
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h> /* cmocka 1.1 needs the four headers above first */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "pairs_io.h"
+
+/* The copy of ../shared/testdata kept in tests/data ($BRT_TESTDATA overrides). */
+static inline const char *test_data_path(const char *file, char *buf, size_t cap)
+{
+    const char *dir = getenv("BRT_TESTDATA");
+    snprintf(buf, cap, "%s/%s", dir && *dir ? dir : BRT_SOURCE_ROOT "/tests/data", file);
+    return buf;
+}
+
+static inline int test_load_pairs(brt_pairs *p)
+{
+    char path[1024], err[512];
+    test_data_path("pairs.txt", path, sizeof path);
+    if (brt_pairs_read(path, p, err, sizeof err) != 0) {
+        print_error("%s\n", err);
+        return -1;
+    }
+    return 0;
+}
+
+/* BRT_TEST_SEED replays a run; the seed is printed so a failure can be replayed. */
+static inline unsigned long test_seed(unsigned long fallback)
+{
+    const char *s = getenv("BRT_TEST_SEED");
+    unsigned long seed = s && *s ? strtoul(s, NULL, 0) : fallback;
+    print_message("seed = %lu (set BRT_TEST_SEED to replay)\n", seed);
+    return seed;
+}
+
+/* xorshift64*: a small deterministic generator. */
+static inline double test_rand(unsigned long long *st)
+{
+    *st ^= *st >> 12;
+    *st ^= *st << 25;
+    *st ^= *st >> 27;
+    return (double)((*st * 2685821657736338717ULL) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+#endif
