@@ -1,0 +1,455 @@
+/* clbench.c - runs the intersection methods over input files and reports time and accuracy side
+ * by side, accuracy always against the exact host reference (tests/ref_exact.c).
+ *
+ *   clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE] [--repeat N]
+ *                 [--budan-k K] [--min-batch N]
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "bezierrt.h"
+#include "pairs_io.h"
+#include "ref_exact.h"
+#include "score.h"
+
+#define METHOD_REFERENCE (-1)
+#define MAX_METHODS 8
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE]\n"
+            "                     [--repeat N] [--budan-k K] [--min-batch N]\n"
+            "  methods: reference (exact, host)");
+    for (unsigned m = 0; m < BRT_METHOD_COUNT; ++m)
+        fprintf(f, ", %s", brt_method_name((brt_method)m));
+    fprintf(f, "\n"
+               "  --out FILE    one line per pair: hit t s dist (one method only)\n"
+               "  --json FILE   {method, pairs, hits, ns_per_test, device, ...}\n"
+               "  --repeat N    timed runs (median reported) after one warm-up; default 5\n"
+               "  --budan-k K   bisections before the Ridders step (build option BRT_BUDAN_K)\n"
+               "  --min-batch N timing batch: the input repeated to at least N pairs (2^20)\n"
+               "  with neither --out nor --json: a summary per category against the reference\n"
+               "environment: BRT_PLATFORM, BRT_DEVICE pick the OpenCL device\n");
+}
+
+static int parse_uint(const char *opt, const char *s, unsigned long lo, unsigned long hi,
+                      unsigned long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    unsigned long v = strtoul(s, &end, 10);
+    if (!*s || *end || errno || v < lo || v > hi || *s == '-') {
+        fprintf(stderr, "clbench: %s '%s': expected an integer in [%lu, %lu]\n", opt, s, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+typedef struct options {
+    const char *method, *in, *out, *json;
+    unsigned long repeat, budan_k, min_batch;
+    int have_k;
+} options;
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Runs `method` over the pairs (hits out) and times it on a batch of at least opt->min_batch
+ * pairs (the input repeated), median of opt->repeat runs after a warm-up. */
+static int run_method(brt_context *ctx, int method, const brt_ray *rays, const brt_curve *curves,
+                      size_t n, const options *opt, brt_pair_hit *hits, double *ns_per_test)
+{
+    if (method == METHOD_REFERENCE) {
+        double t0 = now_ns();
+        for (size_t i = 0; i < n; ++i) {
+            brt_ref_result r;
+            brt_ref_intersect(&rays[i], &curves[i], BRT_END_T0 | BRT_END_T1, &r);
+            hits[i].hit = (brt_u32)r.hit;
+            hits[i].t = r.hit ? (float)r.min.t : NAN;
+            hits[i].s = r.hit ? (float)r.min.s : NAN;
+            hits[i].dist = r.hit ? (float)r.min.dist : NAN;
+        }
+        *ns_per_test = (now_ns() - t0) / (double)n;
+        return 0;
+    }
+    brt_status st = brt_intersect_pairs(ctx, (brt_method)method, rays, curves, hits,
+                                        (uint32_t)n, NULL);
+    if (st != BRT_OK) {
+        fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
+        return -1;
+    }
+    size_t reps = (opt->min_batch + n - 1) / n;
+    size_t batch = reps * n;
+    brt_ray *br = malloc(batch * sizeof *br);
+    brt_curve *bc = malloc(batch * sizeof *bc);
+    brt_pair_hit *bh = malloc(batch * sizeof *bh);
+    double *times = malloc((opt->repeat + 1) * sizeof *times);
+    int rc = 0;
+    if (!br || !bc || !bh || !times) {
+        fprintf(stderr, "clbench: out of memory for a batch of %zu pairs\n", batch);
+        rc = -1;
+    }
+    for (size_t r = 0; r < reps && !rc; ++r) {
+        memcpy(br + r * n, rays, n * sizeof *br);
+        memcpy(bc + r * n, curves, n * sizeof *bc);
+    }
+    for (unsigned long k = 0; k <= opt->repeat && !rc; ++k) {
+        double ns = 0;
+        st = brt_intersect_pairs(ctx, (brt_method)method, br, bc, bh, (uint32_t)batch, &ns);
+        if (st != BRT_OK) {
+            fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
+            rc = -1;
+        }
+        times[k] = ns; /* times[0] is the warm-up */
+    }
+    if (!rc) {
+        qsort(times + 1, opt->repeat, sizeof *times, cmp_double);
+        *ns_per_test = times[1 + opt->repeat / 2] / (double)batch;
+    }
+    free(br);
+    free(bc);
+    free(bh);
+    free(times);
+    return rc;
+}
+
+/* Writes to a temporary file beside `path`, then renames: never a partial file. */
+static FILE *open_atomic(const char *path, char *tmp, size_t cap)
+{
+    if (snprintf(tmp, cap, "%s.tmp.%ld", path, (long)getpid()) >= (int)cap) {
+        fprintf(stderr, "clbench: %s: path too long\n", path);
+        return NULL;
+    }
+    FILE *f = fopen(tmp, "w");
+    if (!f)
+        fprintf(stderr, "clbench: %s: cannot write: %s\n", path, strerror(errno));
+    return f;
+}
+
+static int close_atomic(FILE *f, const char *tmp, const char *path)
+{
+    int bad = ferror(f);
+    bad |= fclose(f) != 0;
+    if (bad || rename(tmp, path) != 0) {
+        fprintf(stderr, "clbench: %s: write failed: %s\n", path, strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; ++s) {
+        if (*s == '"' || *s == '\\')
+            fprintf(f, "\\%c", *s);
+        else if ((unsigned char)*s < 0x20)
+            fprintf(f, "\\u%04x", (unsigned)*s);
+        else
+            fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+static void json_score(FILE *f, const brt_score *s)
+{
+    fprintf(f,
+            "\"pairs\": %zu, \"hits\": %zu, \"ref_hits\": %zu, \"band\": %zu, "
+            "\"false_hits\": %zu, \"false_misses\": %zu, \"far\": %zu, \"wrong\": %zu, "
+            "\"dist_err_mean\": %.6g, \"dist_err_max\": %.6g, \"dist_err_abs_mean\": %.6g, "
+            "\"dist_err_abs_max\": %.6g, \"t_err_max\": %.6g, \"s_err_max\": %.6g",
+            s->pairs, s->hits, s->ref_hits, s->band, s->false_hits, s->false_misses, s->far,
+            brt_score_wrong(s), brt_score_dist_err_mean(s), s->dist_err_max,
+            s->scored ? s->dist_err_abs_sum / (double)s->scored : 0.0, s->dist_err_abs_max,
+            s->t_err_max, s->s_err_max);
+}
+
+typedef struct method_run {
+    int method;
+    const char *name;
+    brt_pair_hit *hits;
+    double ns;                             /* over the whole input */
+    double cat_ns[BRT_PAIRS_MAX_CATEGORIES];
+    brt_score total;
+    brt_score cat[BRT_PAIRS_MAX_CATEGORIES];
+} method_run;
+
+static void print_summary(const brt_pairs *p, const method_run *m, const char *device)
+{
+    printf("\n%s on %s: %zu pairs; errors against the exact reference; dist err in radii\n",
+           m->name, m->method == METHOD_REFERENCE ? "the host" : device, p->count);
+    if (m->method == METHOD_REFERENCE)
+        printf("(the exact answer rounded to float32 outputs: the floor of any float32 method)\n");
+    printf("%-13s %5s %5s %5s %5s %5s %5s %10s %10s %10s %10s %8s\n", "category", "pairs", "hits",
+           "ref", "wrong", "far", "band", "dist mean", "dist max", "|t-t*|max", "|s-s*|max",
+           "ns/test");
+    for (int c = 0; c <= p->ncat; ++c) {
+        const brt_score *s = c < p->ncat ? &m->cat[c] : &m->total;
+        const char *name = c < p->ncat ? p->names[c] : "all";
+        double ns = c < p->ncat ? m->cat_ns[c] : m->ns;
+        if (c == p->ncat)
+            printf("%.*s\n", 120, "--------------------------------------------------------------"
+                                  "----------------------------------------------------------");
+        printf("%-13s %5zu %5zu %5zu %5zu %5zu %5zu %10.3g %10.3g %10.3g %10.3g %8.1f\n", name,
+               s->pairs, s->hits, s->ref_hits, s->false_hits + s->false_misses, s->far, s->band,
+               brt_score_dist_err_mean(s), s->dist_err_max, s->t_err_max, s->s_err_max, ns);
+    }
+}
+
+static int cmd_pairs(int argc, char **argv)
+{
+    options opt = {NULL, NULL, NULL, NULL, 5, 0, 1u << 20, 0};
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int takes = strcmp(a, "--method") == 0 || strcmp(a, "--in") == 0 ||
+                    strcmp(a, "--out") == 0 || strcmp(a, "--json") == 0 ||
+                    strcmp(a, "--repeat") == 0 || strcmp(a, "--budan-k") == 0 ||
+                    strcmp(a, "--min-batch") == 0;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        }
+        if (!takes) {
+            fprintf(stderr, "clbench pairs: unknown option '%s'\n", a);
+            usage(stderr);
+            return 2;
+        }
+        if (!v) {
+            fprintf(stderr, "clbench pairs: %s needs a value\n", a);
+            return 2;
+        }
+        ++i;
+        if (strcmp(a, "--method") == 0)
+            opt.method = v;
+        else if (strcmp(a, "--in") == 0)
+            opt.in = v;
+        else if (strcmp(a, "--out") == 0)
+            opt.out = v;
+        else if (strcmp(a, "--json") == 0)
+            opt.json = v;
+        else if (strcmp(a, "--repeat") == 0) {
+            if (parse_uint(a, v, 1, 1000, &opt.repeat))
+                return 2;
+        } else if (strcmp(a, "--budan-k") == 0) {
+            if (parse_uint(a, v, 0, 30, &opt.budan_k))
+                return 2;
+            opt.have_k = 1;
+        } else if (parse_uint(a, v, 1, 1u << 26, &opt.min_batch))
+            return 2;
+    }
+    if (!opt.method || !opt.in) {
+        fprintf(stderr, "clbench pairs: --method and --in are required\n");
+        usage(stderr);
+        return 2;
+    }
+
+    int methods[MAX_METHODS], nm = 0;
+    if (strcmp(opt.method, "all") == 0) {
+        for (unsigned m = 0; m < BRT_METHOD_COUNT; ++m)
+            methods[nm++] = (int)m;
+        methods[nm++] = METHOD_REFERENCE;
+    } else if (strcmp(opt.method, "reference") == 0) {
+        methods[nm++] = METHOD_REFERENCE;
+    } else {
+        brt_method m;
+        if (brt_method_from_name(opt.method, &m) != BRT_OK) {
+            fprintf(stderr, "clbench pairs: unknown method '%s' (try --help)\n", opt.method);
+            return 2;
+        }
+        methods[nm++] = (int)m;
+    }
+    if (opt.out && nm != 1) {
+        fprintf(stderr, "clbench pairs: --out needs a single method, not '%s'\n", opt.method);
+        return 2;
+    }
+
+    brt_pairs p;
+    char err[512];
+    if (brt_pairs_read(opt.in, &p, err, sizeof err) != 0) {
+        fprintf(stderr, "clbench: %s\n", err);
+        return 1;
+    }
+    if (p.count > (1u << 26)) {
+        fprintf(stderr, "clbench: %s: %zu pairs, at most %u supported\n", opt.in, p.count,
+                1u << 26);
+        brt_pairs_free(&p);
+        return 1;
+    }
+
+    int rc = 0;
+    brt_context *ctx = NULL;
+    char device[400] = "host", build_options[512] = "";
+    int need_device = 0;
+    for (int i = 0; i < nm; ++i)
+        need_device |= methods[i] != METHOD_REFERENCE;
+    if (need_device) {
+        char kopt[64] = "";
+        if (opt.have_k)
+            snprintf(kopt, sizeof kopt, "-DBRT_BUDAN_K=%lu", opt.budan_k);
+        brt_context_desc desc = {NULL, NULL, NULL, kopt[0] ? kopt : NULL};
+        brt_status st = brt_context_create(&desc, &ctx);
+        if (st != BRT_OK) {
+            fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(NULL));
+            brt_pairs_free(&p);
+            return 1;
+        }
+        brt_context_info info;
+        brt_context_get_info(ctx, &info);
+        snprintf(device, sizeof device, "%s (%s, %s)", info.device, info.platform, info.driver);
+        memcpy(build_options, info.build_options, sizeof build_options);
+    }
+
+    /* The reference once, for scoring. */
+    brt_ref_result *ref = malloc(p.count * sizeof *ref);
+    method_run *runs = calloc((size_t)nm, sizeof *runs);
+    if (!ref || !runs) {
+        fprintf(stderr, "clbench: out of memory\n");
+        rc = 1;
+    }
+    for (size_t i = 0; i < p.count && !rc; ++i)
+        brt_ref_intersect(&p.rays[i], &p.curves[i], BRT_END_T0 | BRT_END_T1, &ref[i]);
+
+    const int summary = !opt.out && !opt.json;
+    for (int k = 0; k < nm && !rc; ++k) {
+        method_run *m = &runs[k];
+        m->method = methods[k];
+        m->name = m->method == METHOD_REFERENCE ? "reference" : brt_method_name(m->method);
+        m->hits = malloc(p.count * sizeof *m->hits);
+        if (!m->hits) {
+            rc = 1;
+            break;
+        }
+        if (run_method(ctx, m->method, p.rays, p.curves, p.count, &opt, m->hits, &m->ns)) {
+            rc = 1;
+            break;
+        }
+        for (size_t i = 0; i < p.count; ++i) {
+            brt_score_add(&m->total, &p.rays[i], &p.curves[i], &ref[i], &m->hits[i], i);
+            brt_score_add(&m->cat[p.category[i]], &p.rays[i], &p.curves[i], &ref[i], &m->hits[i],
+                          i);
+        }
+        if (summary) {
+            /* Time each category on its own batch. */
+            for (int c = 0; c < p.ncat && !rc; ++c) {
+                size_t first = 0, n = 0;
+                while (first < p.count && p.category[first] != c)
+                    ++first;
+                while (first + n < p.count && p.category[first + n] == c)
+                    ++n;
+                brt_pair_hit *tmp = malloc((n ? n : 1) * sizeof *tmp);
+                if (!tmp || !n ||
+                    run_method(ctx, m->method, p.rays + first, p.curves + first, n, &opt, tmp,
+                               &m->cat_ns[c]))
+                    m->cat_ns[c] = NAN;
+                free(tmp);
+            }
+            print_summary(&p, m, device);
+            if (m->total.scored) {
+                size_t w = m->total.worst_index;
+                printf("worst distance error: %s:%zu (%s)\n", opt.in, p.line[w],
+                       p.names[p.category[w]]);
+            }
+        }
+    }
+
+    if (!rc && opt.out) {
+        char tmp[4200];
+        FILE *f = open_atomic(opt.out, tmp, sizeof tmp);
+        if (!f)
+            rc = 1;
+        for (size_t i = 0; f && i < p.count; ++i) {
+            const brt_pair_hit *h = &runs[0].hits[i];
+            if (h->hit)
+                fprintf(f, "1 %.9g %.9g %.9g\n", (double)h->t, (double)h->s, (double)h->dist);
+            else
+                fprintf(f, "0 nan nan nan\n");
+        }
+        if (f && close_atomic(f, tmp, opt.out))
+            rc = 1;
+    }
+    if (!rc && opt.json) {
+        char tmp[4200];
+        FILE *f = open_atomic(opt.json, tmp, sizeof tmp);
+        if (!f)
+            rc = 1;
+        if (f) {
+            if (nm > 1) {
+                fprintf(f, "{\"device\": ");
+                json_string(f, device);
+                fprintf(f, ", \"input\": ");
+                json_string(f, opt.in);
+                fprintf(f, ", \"results\": [\n");
+            }
+            for (int k = 0; k < nm; ++k) {
+                const method_run *m = &runs[k];
+                fprintf(f, "%s{\"method\": ", nm > 1 ? "  " : "");
+                json_string(f, m->name);
+                fprintf(f, ", \"device\": ");
+                json_string(f, m->method == METHOD_REFERENCE ? "host" : device);
+                fprintf(f, ", \"ns_per_test\": %.6g, ", m->ns);
+                if (m->method != METHOD_REFERENCE) {
+                    fprintf(f, "\"build_options\": ");
+                    json_string(f, build_options);
+                    fprintf(f, ", ");
+                }
+                json_score(f, &m->total);
+                fprintf(f, ",\n   \"categories\": [");
+                for (int c = 0; c < p.ncat; ++c) {
+                    fprintf(f, "%s\n    {\"category\": ", c ? "," : "");
+                    json_string(f, p.names[c]);
+                    fprintf(f, ", ");
+                    json_score(f, &m->cat[c]);
+                    fprintf(f, "}");
+                }
+                fprintf(f, "]}%s\n", k + 1 < nm ? "," : "");
+            }
+            if (nm > 1)
+                fprintf(f, "]}\n");
+            if (close_atomic(f, tmp, opt.json))
+                rc = 1;
+        }
+    }
+
+    for (int k = 0; k < nm && runs; ++k)
+        free(runs[k].hits);
+    free(runs);
+    free(ref);
+    brt_context_release(ctx);
+    brt_pairs_free(&p);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    if (strcmp(argv[1], "--version") == 0) {
+        printf("clbench (bezierrt %s)\n", brt_version_string());
+        return 0;
+    }
+    if (strcmp(argv[1], "pairs") == 0)
+        return cmd_pairs(argc - 1, argv + 1);
+    fprintf(stderr, "clbench: unknown command '%s' (commands: pairs)\n", argv[1]);
+    return 2;
+}
