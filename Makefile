@@ -21,15 +21,17 @@ SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-po
 
 # The kernel sources in build order. KERNEL_LIB_SRC is what another OpenCL program includes
 # (README.md, "Using the intersector in your own OpenCL program").
-KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.cl
+KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.cl \
+                  kernels/isect_linear.cl
 KERNEL_SRC := $(KERNEL_LIB_SRC) kernels/probe.cl kernels/entry.cl
 
 HOST_SRC := host/context.c host/error.c host/program.c host/intersect.c
 HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
 LIB := $(BUILD)/libbezierrt.so
-SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/bench/score.o
+SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/bench/score.o \
+               $(BUILD)/bench/chart.o
 
-TESTS_DEVICE := test_api test_kernels test_budan
+TESTS_DEVICE := test_api test_kernels test_budan test_stability
 TESTS_HOST := test_reference test_pairs_io
 TESTS := $(TESTS_HOST) $(TESTS_DEVICE)
 TEST_BIN := $(TESTS:%=$(BUILD)/tests/%)
@@ -80,7 +82,7 @@ $(BUILD)/tests/%.o: tests/%.c include/bezierrt.h include/bezierrt_types.h tests/
 	      -DBRT_KERNEL_LIB_SRC='"$(KERNEL_LIB_SRC)"' -o $@ $<
 
 $(BUILD)/bench/%.o: bench/%.c include/bezierrt.h include/bezierrt_types.h bench/pairs_io.h \
-                    bench/score.h tests/ref_exact.h Makefile
+                    bench/score.h bench/chart.h tests/ref_exact.h Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -o $@ $<
 
@@ -144,6 +146,9 @@ bench: deps
 	$(MAKE) all
 	$(BUILD)/clbench pairs --method all --in $(PAIRS) --json $(BUILD)/pairs.json
 	$(BUILD)/clbench pairs --method all --in $(PAIRS)
+	$(BUILD)/clbench pairs --sweep --in $(PAIRS) --chart $(BUILD)/pairs_sweep.svg \
+	    --csv $(BUILD)/pairs_sweep.csv
+	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_sweep.svg, $(BUILD)/pairs_sweep.csv"
 
 install: all
 	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR)

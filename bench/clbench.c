@@ -3,6 +3,7 @@
  *
  *   clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE] [--repeat N]
  *                 [--budan-k K] [--min-batch N]
+ *   clbench pairs --sweep --in FILE --chart FILE.svg [--csv FILE] [--repeat N] [--min-batch N]
  */
 #include <errno.h>
 #include <math.h>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include "bezierrt.h"
+#include "chart.h"
 #include "pairs_io.h"
 #include "ref_exact.h"
 #include "score.h"
@@ -25,6 +27,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE]\n"
             "                     [--repeat N] [--budan-k K] [--min-batch N]\n"
+            "       clbench pairs --sweep --in FILE --chart FILE.svg [--csv FILE] [--repeat N]\n"
             "  methods: reference (exact, host)");
     for (unsigned m = 0; m < BRT_METHOD_COUNT; ++m)
         fprintf(f, ", %s", brt_method_name((brt_method)m));
@@ -35,6 +38,9 @@ static void usage(FILE *f)
                "  --budan-k K   bisections before the Ridders step (build option BRT_BUDAN_K)\n"
                "  --min-batch N timing batch: the input repeated to at least N pairs (2^20)\n"
                "  with neither --out nor --json: a summary per category against the reference\n"
+               "  --sweep       every method over its parameter range (budan K = 0..8, linear\n"
+               "                eps x1/4 x1 x4, uniform N = 2 4 8 16): a table, --csv, and\n"
+               "                --chart (SVG: ns per test against mean and max distance error)\n"
                "environment: BRT_PLATFORM, BRT_DEVICE pick the OpenCL device\n");
 }
 
@@ -53,9 +59,9 @@ static int parse_uint(const char *opt, const char *s, unsigned long lo, unsigned
 }
 
 typedef struct options {
-    const char *method, *in, *out, *json;
+    const char *method, *in, *out, *json, *chart, *csv;
     unsigned long repeat, budan_k, min_batch;
-    int have_k;
+    int have_k, sweep;
 } options;
 
 static double now_ns(void)
@@ -214,19 +220,157 @@ static void print_summary(const brt_pairs *p, const method_run *m, const char *d
     }
 }
 
+/* One point of the sweep: a method built with one parameter setting. */
+typedef struct sweep_setting {
+    brt_method method;
+    const char *define; /* the build option that sets the parameter */
+    const char *label;  /* for the table and the chart */
+} sweep_setting;
+
+static const sweep_setting sweep_settings[] = {
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=0", "K=0"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=1", "K=1"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=2", "K=2"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=3", "K=3"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=4", "K=4"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=5", "K=5"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=6", "K=6"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=7", "K=7"},
+    {BRT_METHOD_BUDAN, "-DBRT_BUDAN_K=8", "K=8"},
+    {BRT_METHOD_LINEAR, "-DBRT_LINEAR_EPS=0.025f", "eps x1/4"},
+    {BRT_METHOD_LINEAR, "-DBRT_LINEAR_EPS=0.1f", "eps x1"},
+    {BRT_METHOD_LINEAR, "-DBRT_LINEAR_EPS=0.4f", "eps x4"},
+    {BRT_METHOD_UNIFORM, "-DBRT_UNIFORM_N=2", "N=2"},
+    {BRT_METHOD_UNIFORM, "-DBRT_UNIFORM_N=4", "N=4"},
+    {BRT_METHOD_UNIFORM, "-DBRT_UNIFORM_N=8", "N=8"},
+    {BRT_METHOD_UNIFORM, "-DBRT_UNIFORM_N=16", "N=16"},
+};
+#define SWEEP_COUNT ((int)(sizeof sweep_settings / sizeof sweep_settings[0]))
+
+static int cmd_sweep(const options *opt)
+{
+    brt_pairs p;
+    char err[512];
+    if (brt_pairs_read(opt->in, &p, err, sizeof err) != 0) {
+        fprintf(stderr, "clbench: %s\n", err);
+        return 1;
+    }
+    brt_ref_result *ref = malloc(p.count * sizeof *ref);
+    brt_pair_hit *hits = malloc(p.count * sizeof *hits);
+    brt_score score[SWEEP_COUNT];
+    double ns[SWEEP_COUNT];
+    char device[400] = "";
+    int rc = (!ref || !hits) ? 1 : 0;
+    for (size_t i = 0; i < p.count && !rc; ++i)
+        brt_ref_intersect(&p.rays[i], &p.curves[i], BRT_END_T0 | BRT_END_T1, &ref[i]);
+    for (int k = 0; k < SWEEP_COUNT && !rc; ++k) {
+        const sweep_setting *w = &sweep_settings[k];
+        brt_context_desc desc = {NULL, NULL, NULL, w->define};
+        brt_context *ctx = NULL;
+        brt_status st = brt_context_create(&desc, &ctx);
+        if (st != BRT_OK) {
+            fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(NULL));
+            rc = 1;
+            break;
+        }
+        if (!device[0]) {
+            brt_context_info info;
+            brt_context_get_info(ctx, &info);
+            snprintf(device, sizeof device, "%s (%s, %s)", info.device, info.platform,
+                     info.driver);
+        }
+        fprintf(stderr, "clbench: sweep %d/%d: %s %s\n", k + 1, SWEEP_COUNT,
+                brt_method_name(w->method), w->label);
+        if (run_method(ctx, (int)w->method, p.rays, p.curves, p.count, opt, hits, &ns[k]))
+            rc = 1;
+        memset(&score[k], 0, sizeof score[k]);
+        for (size_t i = 0; i < p.count && !rc; ++i)
+            brt_score_add(&score[k], &p.rays[i], &p.curves[i], &ref[i], &hits[i], i);
+        brt_context_release(ctx);
+    }
+    if (!rc) {
+        printf("sweep over %s (%zu pairs) on %s\n", opt->in, p.count, device);
+        printf("%-8s %-9s %8s %11s %11s %10s %5s %5s %5s %5s\n", "method", "setting", "ns/test",
+               "dist mean", "dist max", "|t-t*|max", "f.hit", "f.mis", "far", "band");
+        for (int k = 0; k < SWEEP_COUNT; ++k) {
+            const brt_score *c = &score[k];
+            printf("%-8s %-9s %8.1f %11.3g %11.3g %10.3g %5zu %5zu %5zu %5zu\n",
+                   brt_method_name(sweep_settings[k].method), sweep_settings[k].label, ns[k],
+                   brt_score_dist_err_mean(c), c->dist_err_max, c->t_err_max, c->false_hits,
+                   c->false_misses, c->far, c->band);
+        }
+    }
+    if (!rc && opt->csv) {
+        char tmp[4200];
+        FILE *f = open_atomic(opt->csv, tmp, sizeof tmp);
+        if (!f)
+            rc = 1;
+        if (f) {
+            fprintf(f, "method,setting,build_option,ns_per_test,dist_err_mean,dist_err_max,"
+                       "t_err_max,s_err_max,hits,ref_hits,false_hits,false_misses,far,band\n");
+            for (int k = 0; k < SWEEP_COUNT; ++k) {
+                const brt_score *c = &score[k];
+                fprintf(f, "%s,%s,%s,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%zu,%zu,%zu,%zu,%zu\n",
+                        brt_method_name(sweep_settings[k].method), sweep_settings[k].label,
+                        sweep_settings[k].define, ns[k], brt_score_dist_err_mean(c),
+                        c->dist_err_max, c->t_err_max, c->s_err_max, c->hits, c->ref_hits,
+                        c->false_hits, c->false_misses, c->far, c->band);
+            }
+            if (close_atomic(f, tmp, opt->csv))
+                rc = 1;
+        }
+    }
+    if (!rc) {
+        brt_chart_point mean[SWEEP_COUNT], max[SWEEP_COUNT];
+        for (int k = 0; k < SWEEP_COUNT; ++k) {
+            mean[k] = (brt_chart_point){ns[k], brt_score_dist_err_mean(&score[k]),
+                                        (int)sweep_settings[k].method, sweep_settings[k].label};
+            max[k] = mean[k];
+            max[k].y = score[k].dist_err_max;
+        }
+        const char *series[BRT_METHOD_COUNT];
+        for (int m = 0; m < BRT_METHOD_COUNT; ++m)
+            series[m] = brt_method_name((brt_method)m);
+        char title[600];
+        snprintf(title, sizeof title,
+                 "Speed against accuracy on %zu ray/segment pairs\n%s; %s; budan K = 0..8, "
+                 "linear eps x1/4..x4, uniform N = 2..16",
+                 p.count, opt->in, device);
+        const brt_chart_panel panels[2] = {
+            {"Mean distance error", "kernel time per test (ns)", "mean |dist - dist*| / radius",
+             mean, SWEEP_COUNT},
+            {"Maximum distance error", "kernel time per test (ns)",
+             "max |dist - dist*| / radius", max, SWEEP_COUNT}};
+        if (brt_chart_write_svg(opt->chart, title, series, BRT_METHOD_COUNT, panels, 2, err,
+                                sizeof err) != 0) {
+            fprintf(stderr, "clbench: %s\n", err);
+            rc = 1;
+        }
+    }
+    free(ref);
+    free(hits);
+    brt_pairs_free(&p);
+    return rc;
+}
+
 static int cmd_pairs(int argc, char **argv)
 {
-    options opt = {NULL, NULL, NULL, NULL, 5, 0, 1u << 20, 0};
+    options opt = {NULL, NULL, NULL, NULL, NULL, NULL, 5, 0, 1u << 20, 0, 0};
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         int takes = strcmp(a, "--method") == 0 || strcmp(a, "--in") == 0 ||
                     strcmp(a, "--out") == 0 || strcmp(a, "--json") == 0 ||
                     strcmp(a, "--repeat") == 0 || strcmp(a, "--budan-k") == 0 ||
-                    strcmp(a, "--min-batch") == 0;
+                    strcmp(a, "--min-batch") == 0 || strcmp(a, "--chart") == 0 ||
+                    strcmp(a, "--csv") == 0;
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
             return 0;
+        }
+        if (strcmp(a, "--sweep") == 0) {
+            opt.sweep = 1;
+            continue;
         }
         if (!takes) {
             fprintf(stderr, "clbench pairs: unknown option '%s'\n", a);
@@ -246,6 +390,10 @@ static int cmd_pairs(int argc, char **argv)
             opt.out = v;
         else if (strcmp(a, "--json") == 0)
             opt.json = v;
+        else if (strcmp(a, "--chart") == 0)
+            opt.chart = v;
+        else if (strcmp(a, "--csv") == 0)
+            opt.csv = v;
         else if (strcmp(a, "--repeat") == 0) {
             if (parse_uint(a, v, 1, 1000, &opt.repeat))
                 return 2;
@@ -255,6 +403,18 @@ static int cmd_pairs(int argc, char **argv)
             opt.have_k = 1;
         } else if (parse_uint(a, v, 1, 1u << 26, &opt.min_batch))
             return 2;
+    }
+    if (opt.sweep) {
+        if (!opt.in || !opt.chart || opt.method || opt.out || opt.json || opt.have_k) {
+            fprintf(stderr, "clbench pairs --sweep: needs --in and --chart, takes --csv, "
+                            "--repeat, --min-batch, and no --method, --out, --json, --budan-k\n");
+            return 2;
+        }
+        return cmd_sweep(&opt);
+    }
+    if (opt.chart || opt.csv) {
+        fprintf(stderr, "clbench pairs: --chart and --csv go with --sweep\n");
+        return 2;
     }
     if (!opt.method || !opt.in) {
         fprintf(stderr, "clbench pairs: --method and --in are required\n");

@@ -8,7 +8,7 @@
 
 #define MAX_IDS 64
 
-static const char *const method_names[BRT_METHOD_COUNT] = {"budan"};
+static const char *const method_names[BRT_METHOD_COUNT] = {"budan", "linear", "uniform"};
 
 const char *brt_method_name(brt_method method)
 {

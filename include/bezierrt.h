@@ -48,9 +48,11 @@ typedef enum brt_status {
 
 /* Intersection methods. The values are pinned: append only. */
 typedef enum brt_method {
-    BRT_METHOD_BUDAN = 0 /* Budan-Fourier / Vincent root isolation + one Ridders step */
+    BRT_METHOD_BUDAN = 0,  /* Budan-Fourier / Vincent root isolation + one Ridders step */
+    BRT_METHOD_LINEAR = 1, /* adaptive linearization as pbrt does it (baseline) */
+    BRT_METHOD_UNIFORM = 2 /* fixed-N linearization, Embree flat-curve style (baseline) */
 } brt_method;
-#define BRT_METHOD_COUNT 1
+#define BRT_METHOD_COUNT 3
 
 typedef struct brt_context brt_context;
 
@@ -65,7 +67,9 @@ typedef struct brt_context_desc {
     /* Directory of the on-disk program cache. NULL: $BRT_CACHE_DIR if set, else
      * $XDG_CACHE_HOME/bezierrt, else $HOME/.cache/bezierrt. "" turns the disk cache off. */
     const char *cache_dir;
-    /* Extra OpenCL build options appended after the library's own (e.g. "-DBRT_BUDAN_K=4").
+    /* Extra OpenCL build options appended after the library's own: the methods' parameters
+     * -DBRT_BUDAN_K=n (default 8), -DBRT_LINEAR_EPS=f (flatness as a fraction of the largest
+     * radius, default 0.1f), -DBRT_UNIFORM_N=n (pieces, default 4).
      * $BRT_BUILD_OPTIONS is appended after these. NULL: none. */
     const char *build_options;
 } brt_context_desc;
@@ -113,7 +117,7 @@ BRT_API brt_status brt_intersect_pairs(brt_context *ctx,
                                        uint32_t count,
                                        double *kernel_ns);
 
-/* brt_method_name() : "budan", ...; NULL for an unknown value. */
+/* brt_method_name() : "budan", "linear", "uniform"; NULL for an unknown value. */
 BRT_API const char *brt_method_name(brt_method method);
 
 /* brt_method_from_name() : the inverse of brt_method_name(). @return BRT_ERR_INVALID_ARG for an

@@ -16,3 +16,15 @@ __kernel void brt_pairs_budan(__global const brt_ray *rays, __global const brt_c
 {
     BRT_PAIRS_BODY(brt_budan_intersect);
 }
+
+__kernel void brt_pairs_linear(__global const brt_ray *rays, __global const brt_curve *curves,
+                               __global brt_pair_hit *hits, const uint count)
+{
+    BRT_PAIRS_BODY(brt_linear_intersect);
+}
+
+__kernel void brt_pairs_uniform(__global const brt_ray *rays, __global const brt_curve *curves,
+                                __global brt_pair_hit *hits, const uint count)
+{
+    BRT_PAIRS_BODY(brt_uniform_intersect);
+}

@@ -53,7 +53,7 @@ typedef struct brt_budan_local {
  * (normalizing a tiny cross product amplifies its rounding, which would leak z into q), and
  * ey = dh x ex. The arbitrary basis is used only when the cross product is exactly zero (A3 = 0
  * or A3 parallel to d): every switch-over threshold tried produced wrong hits (section 5). */
-inline void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
+BRT_INLINE void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
 {
     const float m = brt_max_abs3(a3);
     float3 x = (m > 0.0f) ? cross(dh, a3 / m) : (float3)(0.0f);
@@ -67,59 +67,72 @@ inline void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
     *ey = cross(dh, x);
 }
 
-/* Translates (before projecting, so that curves far from the world origin keep their digits),
- * builds the frame and the coefficients. `dlen` is |d| > 0. */
-inline brt_budan_seg brt_budan_setup(float3 org, float3 dir, float dlen, float4 p0, float4 p1,
-                                     float4 p2, float4 p3)
+/* The part of the setup that the slab test needs: translate (before projecting, so that curves
+ * far from the world origin keep their digits), build the frame, project the quadratic q, and
+ * the culling width. `dlen` is |d| > 0. The power-basis vectors A0..A3 are returned for
+ * brt_budan_setup_rest(), which runs only when the slab leaves something to search. */
+BRT_INLINE void brt_budan_setup_q(float3 org, float3 dir, float dlen, float4 p0, float4 p1,
+                                  float4 p2, float4 p3, brt_budan_seg *g, float3 *dh,
+                                  float3 *ex, float3 *ey, float3 a[4])
 {
-    brt_budan_seg g;
-    const float3 dh = dir / dlen;
-    const float3 a0 = p0.xyz - org;
-    const float3 a1 = 3.0f * (p1.xyz - p0.xyz);
-    const float3 a2 = 3.0f * ((p2.xyz - p1.xyz) - (p1.xyz - p0.xyz));
-    const float3 a3 = (p3.xyz - p0.xyz) + 3.0f * (p1.xyz - p2.xyz);
-    const float3 e0 = p3.xyz - org;
-    const float3 e1 = 3.0f * (p3.xyz - p2.xyz);
-    const float3 e2 = 6.0f * ((p3.xyz - p2.xyz) - (p2.xyz - p1.xyz));
-    float3 ex, ey;
-    brt_budan_frame(dh, a3, &ex, &ey);
-
-    g.q[0] = dot(ex, a0);
-    g.q[1] = dot(ex, a1);
-    g.q[2] = dot(ex, a2);
-    g.c[0] = dot(ey, a0);
-    g.c[1] = dot(ey, a1);
-    g.c[2] = dot(ey, a2);
-    g.c[3] = dot(ey, a3);
-    g.z[0] = dot(dh, a0);
-    g.z[1] = dot(dh, a1);
-    g.z[2] = dot(dh, a2);
-    g.z[3] = dot(dh, a3);
-    g.q1[0] = dot(ex, e0);
-    g.q1[1] = dot(ex, e1);
-    g.q1[2] = dot(ex, e2);
-    g.c1[0] = dot(ey, e0);
-    g.c1[1] = dot(ey, e1);
-    g.c1[2] = dot(ey, e2);
-    g.z1[0] = dot(dh, e0);
-    g.z1[1] = dot(dh, e1);
-    g.r[0] = p0.w;
-    g.r[1] = p1.w;
-    g.r[2] = p2.w;
-    g.r[3] = p3.w;
-    g.inv_dlen = 1.0f / dlen;
-    g.wmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
+    *dh = dir / dlen;
+    a[0] = p0.xyz - org;
+    a[1] = 3.0f * (p1.xyz - p0.xyz);
+    a[2] = 3.0f * ((p2.xyz - p1.xyz) - (p1.xyz - p0.xyz));
+    a[3] = (p3.xyz - p0.xyz) + 3.0f * (p1.xyz - p2.xyz);
+    brt_budan_frame(*dh, a[3], ex, ey);
+    g->q[0] = dot(*ex, a[0]);
+    g->q[1] = dot(*ex, a[1]);
+    g->q[2] = dot(*ex, a[2]);
+    g->r[0] = p0.w;
+    g->r[1] = p1.w;
+    g->r[2] = p2.w;
+    g->r[3] = p3.w;
+    g->inv_dlen = 1.0f / dlen;
+    g->wmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
     /* Each coefficient is a 3-term dot product with a frame vector that is itself a few ulps off,
      * and Horner on [0,1] adds one rounding per term: the evaluated q, c, z are within about
      * 8u * sum|A_k| (u = 2^-24) of the exact projections. Culling uses w_max + pad so that it
      * never drops a true minimum; acceptance uses the unpadded radius. */
-    g.pad = 4.0f * FLT_EPSILON *
-            (brt_max_abs3(a0) + brt_max_abs3(a1) + brt_max_abs3(a2) + brt_max_abs3(a3)) * 1.7320508f;
+    g->pad = 4.0f * FLT_EPSILON *
+             (brt_max_abs3(a[0]) + brt_max_abs3(a[1]) + brt_max_abs3(a[2]) + brt_max_abs3(a[3])) *
+             1.7320508f;
+}
+
+/* The rest of the setup: c and z, and the data at t = 1 from the control points. */
+BRT_INLINE void brt_budan_setup_rest(float3 org, float4 p1, float4 p2, float4 p3, float3 dh,
+                                     float3 ex, float3 ey, const float3 a[4], brt_budan_seg *g)
+{
+    const float3 e0 = p3.xyz - org;
+    const float3 e1 = 3.0f * (p3.xyz - p2.xyz);
+    const float3 e2 = 6.0f * ((p3.xyz - p2.xyz) - (p2.xyz - p1.xyz));
+    for (int k = 0; k < 4; ++k) {
+        g->c[k] = dot(ey, a[k]);
+        g->z[k] = dot(dh, a[k]);
+    }
+    g->q1[0] = dot(ex, e0);
+    g->q1[1] = dot(ex, e1);
+    g->q1[2] = dot(ex, e2);
+    g->c1[0] = dot(ey, e0);
+    g->c1[1] = dot(ey, e1);
+    g->c1[2] = dot(ey, e2);
+    g->z1[0] = dot(dh, e0);
+    g->z1[1] = dot(dh, e1);
+}
+
+/* The whole setup (both parts), for callers that want every coefficient. */
+BRT_INLINE brt_budan_seg brt_budan_setup(float3 org, float3 dir, float dlen, float4 p0, float4 p1,
+                                         float4 p2, float4 p3)
+{
+    brt_budan_seg g;
+    float3 dh, ex, ey, a[4];
+    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, a);
+    brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, a, &g);
     return g;
 }
 
 /* q, c, z and their derivatives at t by Horner; at t = 1 from the control-point end data. */
-inline brt_budan_pt brt_budan_eval(const brt_budan_seg *g, float t)
+BRT_INLINE brt_budan_pt brt_budan_eval(const brt_budan_seg *g, float t)
 {
     brt_budan_pt p;
     if (t == 1.0f) {
@@ -146,7 +159,7 @@ inline brt_budan_pt brt_budan_eval(const brt_budan_seg *g, float t)
 
 /* (F, F', F'') with F = D'/2 = q q' + c c' (a quintic) and q''' = 0 (ALGORITHM.md 4.3).
  * c3 is the cubic coefficient of c, so c''' = 6 c3. */
-inline float3 brt_budan_fdata(brt_budan_pt p, float c3)
+BRT_INLINE float3 brt_budan_fdata(brt_budan_pt p, float c3)
 {
     const float f = fma(p.q, p.dq, p.c * p.dc);
     const float df = fma(p.dq, p.dq, fma(p.q, p.ddq, fma(p.dc, p.dc, p.c * p.ddc)));
@@ -156,7 +169,7 @@ inline float3 brt_budan_fdata(brt_budan_pt p, float c3)
 
 /* Roots of A t^2 + B t + C in the open interval (0,1), appended to pts[np..]; returns the new
  * count. Stable form q = -(B + sign(B) sqrt(disc))/2, roots q/A and C/q. */
-inline int brt_quad_roots01(float A, float B, float C, float *pts, int np)
+BRT_INLINE int brt_quad_roots01(float A, float B, float C, float *pts, int np)
 {
     if (A == 0.0f) {
         if (B != 0.0f) {
@@ -183,7 +196,7 @@ inline int brt_quad_roots01(float A, float B, float C, float *pts, int np)
  * roots of q = +W and q = -W sorted with 0 and 1, pieces kept by their midpoint, neighbours
  * merged. Exactly at most two intervals; three slots absorb rounding. Returns the count and
  * writes [iv[2i], iv[2i+1]]. No interval: the ray misses. */
-inline int brt_budan_slab(const float q[3], float W, float iv[6])
+BRT_INLINE int brt_budan_slab(const float q[3], float W, float iv[6])
 {
     float pts[6];
     int np = 0;
@@ -223,7 +236,7 @@ inline int brt_budan_slab(const float q[3], float W, float iv[6])
 /* Vincent/Alesina-Galuzzi vector of F on [a, a + h] from (F, F', F'') at both ends
  * (ALGORITHM.md 4.5): the coefficients of (1+x)^5 g(1/(1+x)) with g(u) = F(a + h u), which are
  * (b5, 5b4, 10b3, 10b2, 5b1, b0) in terms of g's Bernstein coefficients. */
-inline void brt_budan_vag(float3 ea, float3 eb, float h, float v[6])
+BRT_INLINE void brt_budan_vag(float3 ea, float3 eb, float h, float v[6])
 {
     const float a1 = ea.x, a2 = h * ea.y, a3 = h * h * ea.z;
     const float b1 = eb.x, b2 = h * eb.y, b3 = h * h * eb.z;
@@ -237,7 +250,7 @@ inline void brt_budan_vag(float3 ea, float3 eb, float h, float v[6])
 
 /* Sign variations of v[0..5], zeros skipped (Descartes' rule: an upper bound on the roots of F
  * in the open interval, of the same parity). */
-inline int brt_sign_changes6(const float v[6])
+BRT_INLINE int brt_sign_changes6(const float v[6])
 {
     int n = 0, last = 0;
     for (int i = 0; i < 6; ++i) {
@@ -251,7 +264,7 @@ inline int brt_sign_changes6(const float v[6])
 }
 
 /* F at local parameter u about the bracket midpoint; also returns q(u) and c(u). */
-inline float brt_budan_flocal(const brt_budan_local *l, float u, float *q, float *c)
+BRT_INLINE float brt_budan_flocal(const brt_budan_local *l, float u, float *q, float *c)
 {
     *q = fma(fma(l->q2, u, l->q1), u, l->q0);
     *c = fma(fma(fma(l->c3, u, l->c2), u, l->c1), u, l->c0);
@@ -262,7 +275,7 @@ inline float brt_budan_flocal(const brt_budan_local *l, float u, float *q, float
 
 /* One Ridders step on a bracket [lo, hi] with f(lo) < 0 < f(hi) and fm = f((lo + hi)/2):
  * x = m - (m - lo) fm / sqrt(fm^2 - f(lo) f(hi)), clamped into the bracket. */
-inline float brt_ridders_step(float lo, float hi, float flo, float fhi, float fm)
+BRT_INLINE float brt_ridders_step(float lo, float hi, float flo, float fhi, float fm)
 {
     const float m = 0.5f * (lo + hi);
     const float s = sqrt(fma(fm, fm, -flo * fhi));
@@ -275,7 +288,7 @@ inline float brt_ridders_step(float lo, float hi, float flo, float fhi, float fm
  * are re-expanded about the midpoint (3x better on thin radii, ALGORITHM.md 5), the bracket is
  * bisected BRT_BUDAN_K times, and one Ridders step is taken. An end where F is exactly zero
  * cannot anchor the Ridders step, so it is bisected away first. Returns t and q(t), c(t). */
-inline float brt_budan_refine(const brt_budan_seg *g, float a, float b, float fa, float fb,
+BRT_INLINE float brt_budan_refine(const brt_budan_seg *g, float a, float b, float fa, float fb,
                               float *q, float *c)
 {
     const float m0 = 0.5f * (a + b);
@@ -315,7 +328,7 @@ inline float brt_budan_refine(const brt_budan_seg *g, float a, float b, float fa
 
 /* Acceptance (ALGORITHM.md 4.9): D(t) <= w(t)^2 and s = z(t)/|d| in [tmin, tmax]; the smallest
  * s wins. */
-inline void brt_budan_accept(const brt_budan_seg *g, float t, float q, float c, float z,
+BRT_INLINE void brt_budan_accept(const brt_budan_seg *g, float t, float q, float c, float z,
                              float tmin, float tmax, brt_pair_hit *best)
 {
     const float w = brt_bernstein3(g->r[0], g->r[1], g->r[2], g->r[3], t);
@@ -331,7 +344,7 @@ inline void brt_budan_accept(const brt_budan_seg *g, float t, float q, float c, 
 
 /* Bounds of a cubic on [t0, t0 + h] from its values and derivatives at the ends: the min and
  * max of its Bernstein coefficients there. */
-inline float2 brt_cubic_bound(float v0, float d0, float v1, float d1, float h)
+BRT_INLINE float2 brt_cubic_bound(float v0, float d0, float v1, float d1, float h)
 {
     const float b1 = fma(h / 3.0f, d0, v0);
     const float b2 = fma(-h / 3.0f, d1, v1);
@@ -342,7 +355,7 @@ inline float2 brt_cubic_bound(float v0, float d0, float v1, float d1, float h)
  * segment P0..P3 (xyz = point, w = radius): the local minimum of the distance from C(t) to the
  * ray's line with the smallest s among those within the radius. `ends` (BRT_END_T0 | BRT_END_T1)
  * says which curve ends may count as end-point minima. A zero or non-finite d never hits. */
-inline brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, float tmax,
+BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, float tmax,
                                         float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
 {
     brt_pair_hit best;
@@ -356,11 +369,19 @@ inline brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, floa
         best.s = NAN;
         return best;
     }
-    const brt_budan_seg g = brt_budan_setup(org, dir, dlen, p0, p1, p2, p3);
+    brt_budan_seg g;
+    float3 dh, ex, ey, a[4];
+    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, a);
     const float W = g.wmax + g.pad;
 
+    /* The q slab first: most candidate segments of a ray end here. */
     float iv[6];
     const int n = brt_budan_slab(g.q, W, iv);
+    if (n == 0) {
+        best.s = NAN;
+        return best;
+    }
+    brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, a, &g);
 
     float st_a[BRT_BUDAN_STACK], st_b[BRT_BUDAN_STACK];
     float3 st_ea[BRT_BUDAN_STACK], st_eb[BRT_BUDAN_STACK];

@@ -1,15 +1,23 @@
 /* math.cl - small helpers shared by the intersectors. Prefixed brt_ so that they never collide
  * with OpenCL builtins (dot, cross, mix, clamp, ...). */
 
+/* Clang-based OpenCL compilers (PoCL, and most vendors') leave large helpers out of line, and a
+ * call inside a work-item loop costs PoCL its loop optimizations; elsewhere plain inline. */
+#if defined(__clang__)
+#define BRT_INLINE inline __attribute__((always_inline))
+#else
+#define BRT_INLINE inline
+#endif
+
 /* Largest absolute component of v. */
-inline float brt_max_abs3(float3 v)
+BRT_INLINE float brt_max_abs3(float3 v)
 {
     return fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z)));
 }
 
 /* v / |v| computed after scaling by the largest component, so that vectors whose squared length
  * under- or overflows float32 still normalize. v must not be zero. */
-inline float3 brt_normalize3(float3 v)
+BRT_INLINE float3 brt_normalize3(float3 v)
 {
     const float m = brt_max_abs3(v);
     v /= m;
@@ -18,7 +26,7 @@ inline float3 brt_normalize3(float3 v)
 
 /* Orthonormal (x, y) with x, y, n right-handed, for unit n (Duff et al., "Building an
  * Orthonormal Basis, Revisited", JCGT 2017): branch-free and continuous except at n.z = 0-. */
-inline void brt_basis_perp(float3 n, float3 *x, float3 *y)
+BRT_INLINE void brt_basis_perp(float3 n, float3 *x, float3 *y)
 {
     const float sign = copysign(1.0f, n.z);
     const float a = -1.0f / (sign + n.z);
@@ -28,21 +36,21 @@ inline void brt_basis_perp(float3 n, float3 *x, float3 *y)
 }
 
 /* Bernstein interpolation of four scalars (the radius along a segment), convex in the r_i. */
-inline float brt_bernstein3(float r0, float r1, float r2, float r3, float t)
+BRT_INLINE float brt_bernstein3(float r0, float r1, float r2, float r3, float t)
 {
     const float s = 1.0f - t;
     return s * s * (s * r0 + 3.0f * t * r1) + t * t * (3.0f * s * r2 + t * r3);
 }
 
 /* Sign of x as -1, 0 or +1. */
-inline int brt_sign(float x)
+BRT_INLINE int brt_sign(float x)
 {
     return (x > 0.0f) - (x < 0.0f);
 }
 
 /* The first non-zero sign of (x0, x1, x2): the sign of a function just beside a point, from its
  * value and derivatives there (pass the odd derivatives negated to look to the left). */
-inline int brt_first_sign3(float x0, float x1, float x2)
+BRT_INLINE int brt_first_sign3(float x0, float x1, float x2)
 {
     int s = brt_sign(x0);
     if (s == 0)
@@ -50,4 +58,52 @@ inline int brt_first_sign3(float x0, float x1, float x2)
     if (s == 0)
         s = brt_sign(x2);
     return s;
+}
+
+/* The ray frame of pbrt's curve intersector (Nakamaru-Ohno): z along the unit direction dh, y
+ * along dh x chord (chord = P3 - P0), so that the curve lies roughly along x; an arbitrary
+ * basis when the chord is parallel to the ray or zero. */
+BRT_INLINE void brt_chord_frame(float3 dh, float3 chord, float3 *ex, float3 *ey)
+{
+    const float m = brt_max_abs3(chord);
+    float3 y = (m > 0.0f) ? cross(dh, chord / m) : (float3)(0.0f);
+    if (y.x == 0.0f && y.y == 0.0f && y.z == 0.0f) {
+        brt_basis_perp(dh, ex, ey);
+        return;
+    }
+    y = brt_normalize3(y);
+    *ey = y;
+    *ex = cross(y, dh);
+}
+
+/* A control point in ray space: (x, y, z) relative to the origin, w = radius. */
+BRT_INLINE float4 brt_to_ray_space(float4 p, float3 org, float3 ex, float3 ey, float3 dh)
+{
+    const float3 v = p.xyz - org;
+    return (float4)(dot(ex, v), dot(ey, v), dot(dh, v), p.w);
+}
+
+/* The cubic with control points c0..c3 (4D: position and radius) at u, by Bernstein weights. */
+BRT_INLINE float4 brt_bezier4(float4 c0, float4 c1, float4 c2, float4 c3, float u)
+{
+    const float s = 1.0f - u;
+    return s * s * (s * c0 + 3.0f * u * c1) + u * u * (3.0f * s * c2 + u * c3);
+}
+
+/* |d| computed without overflow or underflow of its square; 0 for a zero vector. */
+BRT_INLINE float brt_length3(float3 v)
+{
+    const float m = brt_max_abs3(v);
+    return (m > 0.0f) ? m * length(v / m) : 0.0f;
+}
+
+/* The miss record of the pair kernels. */
+BRT_INLINE brt_pair_hit brt_pair_miss(void)
+{
+    brt_pair_hit h;
+    h.t = NAN;
+    h.s = NAN;
+    h.dist = NAN;
+    h.hit = 0u;
+    return h;
 }

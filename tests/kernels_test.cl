@@ -106,3 +106,24 @@ __kernel void t_pairs(__global const brt_ray *rays, __global const brt_curve *cu
     hits[i] = brt_budan_intersect(r0.xyz, r1.xyz, r0.w, r1.w, vload4(0, cp), vload4(1, cp),
                                   vload4(2, cp), vload4(3, cp), BRT_END_T0 | BRT_END_T1);
 }
+
+/* pbrt's subdivision depth for each pair, in the kernel's own frame. */
+__kernel void t_linear_depth(__global const brt_ray *rays, __global const brt_curve *curves,
+                             __global int *out, const uint n)
+{
+    const uint i = get_global_id(0);
+    if (i >= n)
+        return;
+    const float4 r0 = vload4(0, (__global const float *)&rays[i]);
+    const float4 r1 = vload4(1, (__global const float *)&rays[i]);
+    __global const float *cp = (__global const float *)&curves[i];
+    const float4 p0 = vload4(0, cp), p1 = vload4(1, cp), p2 = vload4(2, cp), p3 = vload4(3, cp);
+    const float3 dh = r1.xyz / brt_length3(r1.xyz);
+    float3 ex, ey;
+    brt_chord_frame(dh, p3.xyz - p0.xyz, &ex, &ey);
+    const float rmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
+    out[i] = brt_linear_depth(brt_to_ray_space(p0, r0.xyz, ex, ey, dh),
+                              brt_to_ray_space(p1, r0.xyz, ex, ey, dh),
+                              brt_to_ray_space(p2, r0.xyz, ex, ey, dh),
+                              brt_to_ray_space(p3, r0.xyz, ex, ey, dh), BRT_LINEAR_EPS * rmax);
+}

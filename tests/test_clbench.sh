@@ -74,5 +74,20 @@ refhits=$(awk '$1 == 1' "$TMP/ref.txt" | wc -l)
 exphits=$(awk '$1 == 1' "$DATA/pairs.expected" | wc -l)
 if [ $rc -eq 0 ] && [ "$refhits" -eq "$exphits" ]; then ok "reference: $refhits hits, as pairs.expected"; else bad "reference hits $refhits vs $exphits"; fi
 
+# --sweep: every setting in the CSV, an SVG with axes, legend and Pareto front.
+"$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF -- "--sweep: needs --in and --chart" "$TMP/stderr"; then ok "--sweep without --chart"; else bad "--sweep without --chart (exit $rc)"; fi
+"$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" --chart "$TMP/s.svg" --csv "$TMP/s.csv" --repeat 1 --min-batch 2048 > "$TMP/sweep.txt" 2> "$TMP/stderr"; rc=$?
+rows=$(tail -n +2 "$TMP/s.csv" 2>/dev/null | wc -l)
+if [ $rc -eq 0 ] && [ "$rows" -eq 16 ] && head -1 "$TMP/s.csv" | grep -q '^method,setting,build_option,ns_per_test,dist_err_mean,dist_err_max' \
+   && grep -q '^budan,K=8,' "$TMP/s.csv" && grep -q '^linear,eps x1,' "$TMP/s.csv" && grep -q '^uniform,N=16,' "$TMP/s.csv"; then
+    ok "--sweep --csv: 16 settings"
+else bad "--sweep --csv (exit $rc, $rows rows)"; cat "$TMP/stderr"; fi
+if python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$TMP/s.svg" 2>/dev/null \
+   && grep -q "Pareto front" "$TMP/s.svg" && grep -q "kernel time per test (ns)" "$TMP/s.svg" \
+   && grep -q ">budan<" "$TMP/s.svg" && grep -q ">uniform<" "$TMP/s.svg"; then
+    ok "--sweep --chart: well-formed SVG with axis labels, legend, Pareto front"
+else bad "--sweep --chart"; fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -535,6 +535,64 @@ static void test_ridders_step(void **state)
     assert_true(out[3] == 0.5f); /* fm = 0 at the midpoint */
 }
 
+/* pbrt's depth: floor(log2(sqrt(2) * 6 * L0 / (8 eps))) / 2 clamped to [0, 10], with L0 the
+ * largest second difference in ray space; the kernel agrees with the formula in double except
+ * where log2 lands within float32 rounding of an integer. */
+static void test_linear_depth_formula(void **state)
+{
+    cl_env *e = *state;
+    brt_pairs p;
+    assert_int_equal(test_load_pairs(&p), 0);
+    const cl_uint n = (cl_uint)p.count;
+    cl_int *out = calloc(n, sizeof *out);
+    run_pairs(e, "t_linear_depth", p.rays, p.curves, out, n * sizeof *out, n);
+    int agree = 0, hist[11] = {0};
+    for (cl_uint i = 0; i < n; ++i) {
+        const brt_ray *r = &p.rays[i];
+        const brt_curve *c = &p.curves[i];
+        double d[3] = {r->dir_x, r->dir_y, r->dir_z}, P[4][3], rmax = 0;
+        unit3(d);
+        for (int k = 0; k < 4; ++k) {
+            for (int j = 0; j < 3; ++j)
+                P[k][j] = c->cp[k][j];
+            rmax = fmax(rmax, c->cp[k][3]);
+        }
+        double ch[3] = {P[3][0] - P[0][0], P[3][1] - P[0][1], P[3][2] - P[0][2]};
+        double y[3] = {d[1] * ch[2] - d[2] * ch[1], d[2] * ch[0] - d[0] * ch[2],
+                       d[0] * ch[1] - d[1] * ch[0]};
+        unit3(y);
+        double x[3] = {y[1] * d[2] - y[2] * d[1], y[2] * d[0] - y[0] * d[2],
+                       y[0] * d[1] - y[1] * d[0]};
+        double L0 = 0;
+        for (int k = 0; k < 2; ++k) {
+            double s2[3];
+            for (int j = 0; j < 3; ++j)
+                s2[j] = P[k][j] - 2 * P[k + 1][j] + P[k + 2][j];
+            L0 = fmax(L0, fmax(fabs(s2[0] * x[0] + s2[1] * x[1] + s2[2] * x[2]),
+                               fmax(fabs(s2[0] * y[0] + s2[1] * y[1] + s2[2] * y[2]),
+                                    fabs(s2[0] * d[0] + s2[1] * d[1] + s2[2] * d[2]))));
+        }
+        double r0 = 1.41421356 * 6 * L0 / (8 * 0.1 * rmax);
+        double lg = log2(r0);
+        int want = L0 == 0 || r0 < 1 ? 0 : (int)floor(lg) / 2;
+        want = want > 10 ? 10 : want;
+        const int near_integer = fabs(lg - nearbyint(lg)) < 1e-4;
+        if (out[i] == want)
+            ++agree;
+        else if (!near_integer)
+            fail_msg("pair line %zu: kernel depth %d, formula %d (log2 r0 = %.6f)", p.line[i],
+                     out[i], want, lg);
+        assert_true(out[i] >= 0 && out[i] <= 10);
+        ++hist[out[i]];
+    }
+    print_message("linear depth: %d of %u agree exactly; depths 0..10:", agree, n);
+    for (int k = 0; k <= 10; ++k)
+        print_message(" %d", hist[k]);
+    print_message("\n");
+    free(out);
+    brt_pairs_free(&p);
+}
+
 /* Embedding: the intersector compiled into this program gives the same hits, bit for bit, as
  * the library's own kernel on the same device with the same build options. */
 static void test_embedded_intersector_matches_library(void **state)
@@ -578,6 +636,7 @@ int main(void)
         cmocka_unit_test(test_vag_vector_equals_bernstein),
         cmocka_unit_test(test_sign_changes_skip_zeros),
         cmocka_unit_test(test_ridders_step),
+        cmocka_unit_test(test_linear_depth_formula),
         cmocka_unit_test(test_embedded_intersector_matches_library),
     };
     return cmocka_run_group_tests_name("kernels", tests, group_setup, group_teardown);

@@ -1,0 +1,190 @@
+/* isect_linear.cl - baselines: adaptive linearization as pbrt-v3/v4's Curve does it (Nakamaru and
+ * Ohno 2002), and fixed-N linearization in the style of Embree's flat curves (Woop et al. 2014).
+ * ALGORITHM.md section 7. Both return the distance-semantics outputs (t, s, distance) so that
+ * they are scored exactly like budan. */
+
+/* linear: the flatness eps as a fraction of the largest radius. pbrt uses width/20 with width
+ * the diameter, i.e. radius/10. */
+#ifndef BRT_LINEAR_EPS
+#define BRT_LINEAR_EPS 0.1f
+#endif
+/* pbrt's cap: at most 2^10 = 1024 leaves. */
+#define BRT_LINEAR_MAX_DEPTH 10
+#define BRT_LINEAR_STACK (BRT_LINEAR_MAX_DEPTH + 1)
+
+/* uniform: the number of linear pieces (Embree's tessellation rate; default 4, 1..16). */
+#ifndef BRT_UNIFORM_N
+#define BRT_UNIFORM_N 4
+#endif
+
+/* pbrt's subdivision depth: L0 the largest second difference of the ray-space control points,
+ * depth = floor(log2(sqrt(2) * 6 * L0 / (8 eps))) / 2 clamped to [0, 10]; 0 when L0 = 0 (v4).
+ * After k halvings the chord is within r0 eps / 4^k of the curve (a Wang-type bound). */
+BRT_INLINE int brt_linear_depth(float4 c0, float4 c1, float4 c2, float4 c3, float eps)
+{
+    const float3 d0 = fabs(c0.xyz - 2.0f * c1.xyz + c2.xyz);
+    const float3 d1 = fabs(c1.xyz - 2.0f * c2.xyz + c3.xyz);
+    const float L0 = fmax(brt_max_abs3(d0), brt_max_abs3(d1));
+    if (!(L0 > 0.0f))
+        return 0;
+    if (!(eps > 0.0f))
+        return BRT_LINEAR_MAX_DEPTH;
+    const float r0 = 1.41421356f * 6.0f * L0 / (8.0f * eps);
+    if (!(r0 >= 1.0f))
+        return 0;
+    return clamp(ilogb(r0) / 2, 0, BRT_LINEAR_MAX_DEPTH);
+}
+
+/* The box of the four (ray-space) control points grown by their largest radius must contain
+ * the ray's segment: x and y contain 0, z overlaps [zlo, zhi]. */
+BRT_INLINE int brt_linear_box_hits(float4 c0, float4 c1, float4 c2, float4 c3, float zlo, float zhi)
+{
+    const float4 lo = fmin(fmin(c0, c1), fmin(c2, c3));
+    const float4 hi = fmax(fmax(c0, c1), fmax(c2, c3));
+    const float r = hi.w;
+    return !(lo.x - r > 0.0f || hi.x + r < 0.0f || lo.y - r > 0.0f || hi.y + r < 0.0f ||
+             lo.z - r > zhi || hi.z + r < zlo);
+}
+
+/* pbrt's leaf test on the sub-curve c0..c3 covering [u0, u1] of the segment. */
+BRT_INLINE void brt_linear_leaf(float4 c0, float4 c1, float4 c2, float4 c3, float u0, float u1,
+                            float inv_dlen, float tmin, float tmax, brt_pair_hit *best)
+{
+    /* The origin must lie ahead of the planes through c0 and c3 perpendicular to the end
+     * tangents (flat ends at every leaf). */
+    const float edge0 = (c1.y - c0.y) * -c0.y + c0.x * (c0.x - c1.x);
+    const float edge1 = (c2.y - c3.y) * -c3.y + c3.x * (c3.x - c2.x);
+    if (edge0 < 0.0f || edge1 < 0.0f)
+        return;
+    /* The closest point of the 2D chord to the ray, and the curve point at that parameter. */
+    const float2 seg = c3.xy - c0.xy;
+    const float denom = dot(seg, seg);
+    if (denom == 0.0f)
+        return;
+    const float w = dot(-c0.xy, seg) / denom;
+    const float wc = clamp(w, 0.0f, 1.0f);
+    const float4 pc = brt_bezier4(c0, c1, c2, c3, wc);
+    const float d2 = pc.x * pc.x + pc.y * pc.y;
+    if (d2 > pc.w * pc.w)
+        return;
+    const float s = pc.z * inv_dlen;
+    if (s < tmin || s > tmax || !(s < best->s))
+        return;
+    best->t = clamp(mix(u0, u1, w), u0, u1);
+    best->s = s;
+    best->dist = sqrt(d2);
+    best->hit = 1u;
+}
+
+/* brt_linear_intersect() : adaptive linearization (pbrt). Same arguments and outputs as
+ * brt_budan_intersect(); `ends` is not used: this method has pbrt's flat end planes. */
+BRT_INLINE brt_pair_hit brt_linear_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                         float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+{
+    (void)ends;
+    brt_pair_hit best = brt_pair_miss();
+    best.s = INFINITY;
+    const float dlen = brt_length3(dir);
+    if (!(dlen > 0.0f) || !isfinite(dlen)) {
+        best.s = NAN;
+        return best;
+    }
+    const float3 dh = dir / dlen;
+    float3 ex, ey;
+    brt_chord_frame(dh, p3.xyz - p0.xyz, &ex, &ey);
+    float4 cs[BRT_LINEAR_STACK][4];
+    float us[BRT_LINEAR_STACK][2];
+    int ds[BRT_LINEAR_STACK];
+    cs[0][0] = brt_to_ray_space(p0, org, ex, ey, dh);
+    cs[0][1] = brt_to_ray_space(p1, org, ex, ey, dh);
+    cs[0][2] = brt_to_ray_space(p2, org, ex, ey, dh);
+    cs[0][3] = brt_to_ray_space(p3, org, ex, ey, dh);
+    const float zlo = tmin * dlen, zhi = tmax * dlen, inv_dlen = 1.0f / dlen;
+    const float rmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
+    us[0][0] = 0.0f;
+    us[0][1] = 1.0f;
+    ds[0] = brt_linear_depth(cs[0][0], cs[0][1], cs[0][2], cs[0][3], BRT_LINEAR_EPS * rmax);
+    int sp = 1;
+    while (sp > 0) {
+        --sp;
+        const float4 c0 = cs[sp][0], c1 = cs[sp][1], c2 = cs[sp][2], c3 = cs[sp][3];
+        const float u0 = us[sp][0], u1 = us[sp][1];
+        const int depth = ds[sp];
+        if (!brt_linear_box_hits(c0, c1, c2, c3, zlo, zhi))
+            continue;
+        if (depth == 0) {
+            brt_linear_leaf(c0, c1, c2, c3, u0, u1, inv_dlen, tmin, tmax, &best);
+            continue;
+        }
+        /* de Casteljau halves at the parameter midpoint, position and radius alike. */
+        const float4 m01 = 0.5f * (c0 + c1), m12 = 0.5f * (c1 + c2), m23 = 0.5f * (c2 + c3);
+        const float4 m012 = 0.5f * (m01 + m12), m123 = 0.5f * (m12 + m23);
+        const float4 mid = 0.5f * (m012 + m123);
+        const float um = 0.5f * (u0 + u1);
+        cs[sp][0] = mid; /* the right half first, so the left one is taken next */
+        cs[sp][1] = m123;
+        cs[sp][2] = m23;
+        cs[sp][3] = c3;
+        us[sp][0] = um;
+        us[sp][1] = u1;
+        ds[sp] = depth - 1;
+        ++sp;
+        cs[sp][0] = c0;
+        cs[sp][1] = m01;
+        cs[sp][2] = m012;
+        cs[sp][3] = mid;
+        us[sp][0] = u0;
+        us[sp][1] = um;
+        ds[sp] = depth - 1;
+        ++sp;
+    }
+    if (!best.hit)
+        best.s = NAN;
+    return best;
+}
+
+/* brt_uniform_intersect() : BRT_UNIFORM_N linear pieces between uniformly spaced curve points,
+ * each tested at the closest point of its 2D projection with the radius interpolated along it
+ * (Embree's flat curves). Same arguments and outputs as brt_budan_intersect(); `ends` unused. */
+BRT_INLINE brt_pair_hit brt_uniform_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                          float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+{
+    (void)ends;
+    brt_pair_hit best = brt_pair_miss();
+    best.s = INFINITY;
+    const float dlen = brt_length3(dir);
+    if (!(dlen > 0.0f) || !isfinite(dlen)) {
+        best.s = NAN;
+        return best;
+    }
+    const float3 dh = dir / dlen;
+    float3 ex, ey;
+    brt_chord_frame(dh, p3.xyz - p0.xyz, &ex, &ey);
+    const float4 c0 = brt_to_ray_space(p0, org, ex, ey, dh);
+    const float4 c1 = brt_to_ray_space(p1, org, ex, ey, dh);
+    const float4 c2 = brt_to_ray_space(p2, org, ex, ey, dh);
+    const float4 c3 = brt_to_ray_space(p3, org, ex, ey, dh);
+    const float inv_dlen = 1.0f / dlen;
+    float4 a = c0;
+    for (int i = 1; i <= BRT_UNIFORM_N; ++i) {
+        const float4 b = (i == BRT_UNIFORM_N) ? c3
+                                               : brt_bezier4(c0, c1, c2, c3,
+                                                             (float)i / (float)BRT_UNIFORM_N);
+        const float4 v = b - a;
+        const float vv = dot(v.xy, v.xy);
+        const float u = (vv > 0.0f) ? clamp(dot(-a.xy, v.xy) / vv, 0.0f, 1.0f) : 0.0f;
+        const float4 p = a + u * v;
+        const float d2 = p.x * p.x + p.y * p.y;
+        const float s = p.z * inv_dlen;
+        if (d2 <= p.w * p.w && s >= tmin && s <= tmax && s < best.s) {
+            best.t = ((float)(i - 1) + u) / (float)BRT_UNIFORM_N;
+            best.s = s;
+            best.dist = sqrt(d2);
+            best.hit = 1u;
+        }
+        a = b;
+    }
+    if (!best.hit)
+        best.s = NAN;
+    return best;
+}

@@ -1,0 +1,569 @@
+/* test_stability.c - one named test per failure mode of ALGORITHM.md section 6 and of the
+ * ../shared/testdata categories. Each test generates seeded pairs for its case, runs every
+ * method, scores it against the exact reference and prints a row per method. Asserted:
+ * - budan: the bounds of tests/test_budan.c (no wrong hit/miss outside the float32 band,
+ *   distance error mean <= 1e-6 and max <= 1e-4 of the radius, |t - t*| <= 1e-4; thin radii:
+ *   max <= 0.5 of the radius, the floor of one float32 t);
+ * - linear (pbrt): what its depth formula is designed to give where it applies (depth below its
+ *   cap of 10). pbrt rounds log2 down before halving it, so 4^depth > r0 / 4 and the chord is
+ *   within r0 eps / 4^depth < 4 eps of the curve (eps = 0.1 r); the curve point at the chord's
+ *   parameter is then within 8 eps of the closest approach: distance error <= 8 eps everywhere,
+ *   and, for rays from outside the tube with an open interval and a non-degenerate projection,
+ *   a true hit missed only when dist* > w* - 8 eps or at a curve end (pbrt's flat end planes
+ *   against the reference's end-point minima);
+ * - uniform (Embree flat): exact hit/miss on exactly straight segments of constant radius, the
+ *   one case its pieces lie on the curve. Its t is not exact there (the speed along the segment
+ *   is not uniform, the talk's "Why t?"), and its point is the nearest piece point within the
+ *   radius (smallest s), not the closest approach, so its distance differs too.
+ * Where a baseline fails outside what it is designed for, the row shows it: findings, not test
+ * failures. BRT_TEST_SEED replays. */
+#include <math.h>
+
+#include "bezierrt.h"
+#include "ref_exact.h"
+#include "score.h"
+#include "test_common.h"
+
+#define N_PAIRS 400
+#define LINEAR_EPS 0.1  /* BRT_LINEAR_EPS's default */
+#define LINEAR_CAP 10   /* BRT_LINEAR_MAX_DEPTH */
+#define PI 3.14159265358979323846
+
+typedef struct vec3 {
+    double x, y, z;
+} vec3;
+
+static vec3 v3(double x, double y, double z)
+{
+    return (vec3){x, y, z};
+}
+static vec3 add(vec3 a, vec3 b)
+{
+    return v3(a.x + b.x, a.y + b.y, a.z + b.z);
+}
+static vec3 sub(vec3 a, vec3 b)
+{
+    return v3(a.x - b.x, a.y - b.y, a.z - b.z);
+}
+static vec3 mul(vec3 a, double s)
+{
+    return v3(a.x * s, a.y * s, a.z * s);
+}
+static double dot(vec3 a, vec3 b)
+{
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+static vec3 cross(vec3 a, vec3 b)
+{
+    return v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+static vec3 unit(vec3 a)
+{
+    return mul(a, 1.0 / sqrt(dot(a, a)));
+}
+
+static unsigned long long rng;
+static double rnd(void)
+{
+    return test_rand(&rng);
+}
+static double urange(double lo, double hi)
+{
+    return lo + (hi - lo) * rnd();
+}
+static vec3 rnd_unit(void)
+{
+    for (;;) {
+        vec3 v = v3(2 * rnd() - 1, 2 * rnd() - 1, 2 * rnd() - 1);
+        double n = dot(v, v);
+        if (n > 1e-4 && n <= 1)
+            return mul(v, 1 / sqrt(n));
+    }
+}
+static vec3 rnd_box(double h)
+{
+    return v3(urange(-h, h), urange(-h, h), urange(-h, h));
+}
+
+/* A unit vector perpendicular to a. */
+static vec3 perp(vec3 a)
+{
+    vec3 t = fabs(a.x) < 0.6 ? v3(1, 0, 0) : v3(0, 1, 0);
+    return unit(cross(a, t));
+}
+
+static vec3 bezier(const vec3 P[4], double t)
+{
+    double s = 1 - t;
+    vec3 r = mul(P[0], s * s * s);
+    r = add(r, mul(P[1], 3 * s * s * t));
+    r = add(r, mul(P[2], 3 * s * t * t));
+    return add(r, mul(P[3], t * t * t));
+}
+static vec3 bezier_d(const vec3 P[4], double t)
+{
+    double s = 1 - t;
+    vec3 r = mul(sub(P[1], P[0]), 3 * s * s);
+    r = add(r, mul(sub(P[2], P[1]), 6 * s * t));
+    return add(r, mul(sub(P[3], P[2]), 3 * t * t));
+}
+
+static void set_curve(brt_curve *c, const vec3 P[4], const double r[4])
+{
+    for (int i = 0; i < 4; ++i) {
+        c->cp[i][0] = (float)P[i].x;
+        c->cp[i][1] = (float)P[i].y;
+        c->cp[i][2] = (float)P[i].z;
+        c->cp[i][3] = (float)r[i];
+    }
+}
+static void set_ray(brt_ray *ray, vec3 o, vec3 d, double tmin, double tmax)
+{
+    *ray = (brt_ray){(float)o.x, (float)o.y, (float)o.z, (float)tmin,
+                     (float)d.x, (float)d.y, (float)d.z, (float)tmax};
+}
+static void constant(double r[4], double w)
+{
+    r[0] = r[1] = r[2] = r[3] = w;
+}
+static void random_curve(vec3 P[4])
+{
+    for (int i = 0; i < 4; ++i)
+        P[i] = rnd_box(1);
+}
+/* A ray through aim + offset, from `dist` away along -dir. */
+static void aimed_ray(brt_ray *ray, vec3 aim, vec3 dir, double dist)
+{
+    set_ray(ray, sub(aim, mul(dir, dist)), dir, 0, INFINITY);
+}
+/* The ray passes at `miss` from C(t) across the tangent, so t is a critical point of D. */
+static void ray_across(brt_ray *ray, const vec3 P[4], double t, double miss, double dist)
+{
+    vec3 T = unit(bezier_d(P, t));
+    vec3 a = perp(T), b = cross(T, a);
+    double phi = urange(0, 2 * PI);
+    vec3 d = add(mul(a, cos(phi)), mul(b, sin(phi)));
+    vec3 n = cross(d, T);
+    aimed_ray(ray, add(bezier(P, t), mul(n, miss)), d, dist);
+}
+
+/* ---- the cases: each fills rays[i], curves[i] for i < N_PAIRS ---- */
+
+typedef void (*case_fn)(int i, brt_ray *ray, brt_curve *c);
+
+static void gen_grazing(int i, brt_ray *ray, brt_curve *c)
+{
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    constant(r, urange(0.002, 0.05));
+    const double t = urange(0.05, 0.95), angle = pow(10, urange(-4, -1));
+    vec3 T = unit(bezier_d(P, t));
+    vec3 d = unit(add(T, mul(perp(T), tan(angle)))); /* nearly along the tangent */
+    vec3 aim = add(bezier(P, t), mul(perp(d), urange(0, 1.5) * r[0]));
+    aimed_ray(ray, aim, (i & 1) ? d : mul(d, -1), urange(2, 8));
+    set_curve(c, P, r);
+}
+
+/* A loop tilted out of its plane: the ray crosses both branches near the self-crossing, at
+ * different depths, so two minima lie within the radius and the nearer must win. */
+static void gen_loop_twice(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    const double tilt = urange(0.05, 0.3);
+    vec3 L[4] = {v3(-1, 0, 0), v3(1.6, 1.2, tilt), v3(-1.6, 1.2, 2 * tilt), v3(1, 0, 3 * tilt)};
+    /* The loop's self-crossing in the xy projection: x = 0 by symmetry; find its y by
+     * sampling the branch t < 1/2 where x crosses 0. */
+    double lo = 0.05, hi = 0.5;
+    for (int k = 0; k < 60; ++k) {
+        double m = 0.5 * (lo + hi);
+        if (bezier(L, m).x < 0)
+            lo = m;
+        else
+            hi = m;
+    }
+    vec3 X = bezier(L, lo);
+    vec3 R = rnd_unit(), S = perp(R), U = cross(R, S); /* a random rotation */
+    vec3 P[4];
+    for (int k = 0; k < 4; ++k)
+        P[k] = add(add(mul(R, L[k].x), mul(S, L[k].y)), mul(U, L[k].z));
+    double r[4];
+    constant(r, urange(0.01, 0.04));
+    vec3 aimw = add(add(mul(R, X.x), mul(S, X.y)), mul(U, X.z));
+    aimw = add(aimw, mul(add(mul(R, urange(-1, 1)), mul(S, urange(-1, 1))), 0.3 * r[0]));
+    vec3 d = (i & 1) ? U : mul(U, -1); /* along the loop plane's normal, either way */
+    aimed_ray(ray, aimw, d, urange(3, 8));
+    set_curve(c, P, r);
+}
+
+static void gen_coincident(int i, brt_ray *ray, brt_curve *c)
+{
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    if (i % 3 != 2)
+        P[1] = P[0];
+    if (i % 3 != 1)
+        P[2] = P[3];
+    constant(r, urange(0.002, 0.05));
+    double t = (i % 2) ? urange(0, 0.1) : urange(0.9, 1); /* near the zero-tangent ends */
+    aimed_ray(ray, add(bezier(P, t), mul(rnd_unit(), urange(0, 1.2) * r[0])), rnd_unit(),
+              urange(2, 8));
+    set_curve(c, P, r);
+}
+
+static void gen_exactly_linear(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    vec3 A = rnd_box(1), B = rnd_box(1);
+    double u1 = urange(0.05, 0.6), u2 = urange(u1, 0.95); /* non-uniform speed */
+    vec3 P[4] = {A, add(A, mul(sub(B, A), u1)), add(A, mul(sub(B, A), u2)), B};
+    double r[4];
+    constant(r, urange(0.002, 0.05));
+    double t = urange(0, 1);
+    aimed_ray(ray, add(bezier(P, t), mul(rnd_unit(), urange(0, 1.5) * r[0])), rnd_unit(),
+              urange(2, 8));
+    set_curve(c, P, r);
+}
+
+static void gen_exactly_quadratic(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    vec3 A = rnd_box(1), Q = rnd_box(1), B = rnd_box(1);
+    vec3 P[4] = {A, add(A, mul(sub(Q, A), 2.0 / 3)), add(B, mul(sub(Q, B), 2.0 / 3)), B};
+    double r[4];
+    constant(r, urange(0.002, 0.05));
+    double t = urange(0, 1);
+    aimed_ray(ray, add(bezier(P, t), mul(rnd_unit(), urange(0, 1.5) * r[0])), rnd_unit(),
+              urange(2, 8));
+    set_curve(c, P, r);
+}
+
+static void gen_parallel_to_a3(int i, brt_ray *ray, brt_curve *c)
+{
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    constant(r, urange(0.002, 0.05));
+    vec3 A3 = add(sub(P[3], P[0]), mul(sub(P[1], P[2]), 3));
+    vec3 d = unit(A3);
+    double t = urange(0, 1);
+    aimed_ray(ray, add(bezier(P, t), mul(perp(d), urange(0, 1.5) * r[0])),
+              (i & 1) ? d : mul(d, -1), urange(3, 6));
+    set_curve(c, P, r);
+}
+
+static void gen_thin(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    constant(r, pow(10, urange(-6, -4.5)));
+    ray_across(ray, P, urange(0.05, 0.95), urange(0, 1.5) * r[0], urange(2, 8));
+    set_curve(c, P, r);
+}
+
+static void gen_far_from_origin(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    vec3 P[4], shift = mul(rnd_unit(), 1e4);
+    double r[4];
+    random_curve(P);
+    constant(r, urange(0.002, 0.05));
+    ray_across(ray, P, urange(0.05, 0.95), urange(0, 1.5) * r[0], urange(2, 8));
+    for (int k = 0; k < 4; ++k)
+        P[k] = add(P[k], shift);
+    vec3 o = add(v3(ray->org_x, ray->org_y, ray->org_z), shift);
+    set_ray(ray, o, v3(ray->dir_x, ray->dir_y, ray->dir_z), 0, INFINITY);
+    set_curve(c, P, r);
+}
+
+/* Mildly curved segments, rays across the tangent at 1 -+ 1e-3 .. 1e-2 radii: decidable in
+ * float32 (the band is ~1e-4 of the radius here) but tight. */
+static void gen_edge_of_radius(int i, brt_ray *ray, brt_curve *c)
+{
+    vec3 A = rnd_box(1), B = rnd_box(1);
+    vec3 P[4] = {A, add(add(A, mul(sub(B, A), 1.0 / 3)), mul(rnd_unit(), 0.1)),
+                 add(add(A, mul(sub(B, A), 2.0 / 3)), mul(rnd_unit(), 0.1)), B};
+    double r[4];
+    constant(r, urange(0.005, 0.05));
+    double rel = pow(10, urange(-3, -2)) * ((i & 1) ? 1 : -1);
+    ray_across(ray, P, urange(0.2, 0.8), r[0] * (1 + rel), urange(2, 6));
+    set_curve(c, P, r);
+}
+
+static void gen_unnormalized(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    constant(r, urange(0.002, 0.05));
+    ray_across(ray, P, urange(0.05, 0.95), urange(0, 1.5) * r[0], urange(2, 8));
+    double k = pow(10, urange(-3, 3));
+    ray->dir_x *= (float)k;
+    ray->dir_y *= (float)k;
+    ray->dir_z *= (float)k;
+    set_curve(c, P, r);
+}
+
+/* tmax at s* (1 -+ 1e-3 .. 1e-1): the hit exists only when tmax lies beyond it. */
+static void gen_tmax_clipping(int i, brt_ray *ray, brt_curve *c)
+{
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    constant(r, urange(0.002, 0.05));
+    const double dist = urange(2, 8);
+    ray_across(ray, P, urange(0.05, 0.95), urange(0, 0.8) * r[0], dist);
+    ray->tmax = (float)(dist * (1 + pow(10, urange(-3, -1)) * ((i & 1) ? 1 : -1)));
+    set_curve(c, P, r);
+}
+
+/* The origin inside the tube: the foot point of the closest approach may lie behind it. */
+static void gen_ray_inside_tube(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    constant(r, urange(0.01, 0.05));
+    vec3 o = add(bezier(P, urange(0.1, 0.9)), mul(rnd_unit(), urange(0, 0.9) * r[0]));
+    set_ray(ray, o, rnd_unit(), 0, INFINITY);
+    set_curve(c, P, r);
+}
+
+/* The curve wholly behind the origin: never a hit with tmin = 0. */
+static void gen_curve_behind_ray(int i, brt_ray *ray, brt_curve *c)
+{
+    (void)i;
+    vec3 P[4];
+    double r[4];
+    random_curve(P);
+    constant(r, urange(0.002, 0.05));
+    const double dist = urange(3, 8);
+    ray_across(ray, P, urange(0.05, 0.95), urange(0, 0.8) * r[0], dist);
+    /* Move the origin past the aim point by more than the curve's extent (|P| <= sqrt 3). */
+    vec3 d = v3(ray->dir_x, ray->dir_y, ray->dir_z);
+    set_ray(ray, add(v3(ray->org_x, ray->org_y, ray->org_z), mul(d, dist + urange(4, 8))), d, 0,
+            INFINITY);
+    set_curve(c, P, r);
+}
+
+/* ---- running a case ---- */
+
+/* pbrt's depth for the pair, in double, in the kernel's frame (brt_chord_frame). */
+static int linear_depth(const brt_ray *ray, const brt_curve *c)
+{
+    vec3 d = unit(v3(ray->dir_x, ray->dir_y, ray->dir_z)), o = v3(ray->org_x, ray->org_y, ray->org_z);
+    vec3 P[4];
+    double rmax = 0;
+    for (int i = 0; i < 4; ++i) {
+        P[i] = v3(c->cp[i][0], c->cp[i][1], c->cp[i][2]);
+        rmax = fmax(rmax, c->cp[i][3]);
+    }
+    vec3 y = cross(d, sub(P[3], P[0]));
+    vec3 ey = dot(y, y) > 0 ? unit(y) : perp(d), ex = cross(ey, d);
+    double L0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        vec3 s = add(sub(P[i], mul(P[i + 1], 2)), P[i + 2]);
+        (void)o;
+        L0 = fmax(L0, fmax(fabs(dot(s, ex)), fmax(fabs(dot(s, ey)), fabs(dot(s, d)))));
+    }
+    if (L0 == 0)
+        return 0;
+    double r0 = 1.41421356 * 6 * L0 / (8 * LINEAR_EPS * rmax);
+    if (r0 < 1)
+        return 0;
+    int depth = ilogb(r0) / 2;
+    return depth > LINEAR_CAP ? LINEAR_CAP : depth;
+}
+
+typedef struct case_result {
+    brt_score score[BRT_METHOD_COUNT];
+    double reported_dist_err[BRT_METHOD_COUNT]; /* max |hit.dist - dist*| / w* */
+    size_t linear_violations; /* outside what pbrt's depth formula is designed to give */
+    size_t two_accepted;      /* pairs whose reference accepts two or more minima */
+} case_result;
+
+static void run_case(void **state, const char *name, case_fn gen, unsigned long seed_base,
+                     int linear_design_applies, case_result *res)
+{
+    brt_context *ctx = *state;
+    rng = (test_seed(seed_base) * 2654435761ULL) | 1;
+    brt_ray *rays = calloc(N_PAIRS, sizeof *rays);
+    brt_curve *curves = calloc(N_PAIRS, sizeof *curves);
+    brt_pair_hit *hits = calloc(N_PAIRS, sizeof *hits);
+    brt_ref_result *ref = calloc(N_PAIRS, sizeof *ref);
+    assert_true(rays && curves && hits && ref);
+    for (int i = 0; i < N_PAIRS; ++i)
+        gen(i, &rays[i], &curves[i]);
+    memset(res, 0, sizeof *res);
+    for (int i = 0; i < N_PAIRS; ++i) {
+        brt_ref_intersect(&rays[i], &curves[i], BRT_END_T0 | BRT_END_T1, &ref[i]);
+        int accepted = 0;
+        for (int k = 0; k < ref[i].nmin; ++k) {
+            const brt_ref_min *m = &ref[i].mins[k];
+            accepted += m->dist <= m->width && m->s >= rays[i].tmin && m->s <= rays[i].tmax;
+        }
+        res->two_accepted += accepted >= 2;
+    }
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, rays, curves, hits, N_PAIRS, NULL),
+                         BRT_OK);
+        brt_score *s = &res->score[m];
+        for (int i = 0; i < N_PAIRS; ++i) {
+            brt_score before = *s;
+            brt_score_add(s, &rays[i], &curves[i], &ref[i], &hits[i], (size_t)i);
+            const double w = ref[i].min.width;
+            if (s->scored > before.scored) {
+                double e = fabs(hits[i].dist - ref[i].min.dist) / w;
+                if (e > res->reported_dist_err[m])
+                    res->reported_dist_err[m] = e;
+            }
+            if (m != BRT_METHOD_LINEAR || linear_depth(&rays[i], &curves[i]) >= LINEAR_CAP)
+                continue;
+            /* linear, where its depth formula applies. */
+            const double eps = LINEAR_EPS * w;
+            const int end = ref[i].min.t == 0 || ref[i].min.t == 1;
+            if (linear_design_applies && s->false_misses > before.false_misses &&
+                ref[i].min.dist <= w - 8 * eps && !end) {
+                ++res->linear_violations;
+                print_error("  %s linear: false miss at dist*/w %.3f (pair %d)\n", name,
+                            ref[i].min.dist / w, i);
+            }
+            if (s->scored > before.scored) {
+                double err = fabs(brt_ref_distance(&rays[i], &curves[i], hits[i].t) - ref[i].min.dist);
+                if (err > 8 * eps) {
+                    ++res->linear_violations;
+                    print_error("  %s linear: distance error %.3g of the radius (pair %d)\n", name,
+                                err / w, i);
+                }
+            }
+        }
+    }
+    print_message("%-18s %-8s %5s %5s %5s %5s %5s %10s %10s %10s\n", name, "method", "hits",
+                  "f.hit", "f.mis", "far", "band", "dist mean", "dist max", "|t-t*|");
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        const brt_score *s = &res->score[m];
+        print_message("%-18s %-8s %5zu %5zu %5zu %5zu %5zu %10.3g %10.3g %10.3g\n", "",
+                      brt_method_name((brt_method)m), s->hits, s->false_hits, s->false_misses,
+                      s->far, s->band, brt_score_dist_err_mean(s), s->dist_err_max, s->t_err_max);
+    }
+    free(rays);
+    free(curves);
+    free(hits);
+    free(ref);
+}
+
+static void assert_budan(const case_result *r, int thin)
+{
+    const brt_score *s = &r->score[BRT_METHOD_BUDAN];
+    assert_int_equal(brt_score_wrong(s), 0);
+    if (thin) {
+        assert_true(s->dist_err_max <= 0.5);
+    } else {
+        assert_true(brt_score_dist_err_mean(s) <= 1e-6);
+        assert_true(s->dist_err_max <= 1e-4);
+        assert_true(s->t_err_max <= 1e-4);
+    }
+}
+
+/* One test per case: run, then assert budan's bounds and linear's design properties. A case
+ * that exercises nothing (no hit at all where hits are expected) fails too. */
+#define STABILITY_TEST(name, seed, thin, expect_hits, linear_design)                               \
+    static void test_##name(void **state)                                                          \
+    {                                                                                              \
+        case_result r;                                                                             \
+        run_case(state, #name, gen_##name, seed, linear_design, &r);                               \
+        assert_budan(&r, thin);                                                                    \
+        assert_int_equal(r.linear_violations, 0);                                                  \
+        if (expect_hits)                                                                           \
+            assert_true(r.score[BRT_METHOD_BUDAN].ref_hits > N_PAIRS / 4);                         \
+        else                                                                                       \
+            assert_int_equal(r.score[BRT_METHOD_BUDAN].ref_hits, 0);                               \
+    }
+
+/* The last argument: whether linear's no-false-miss property is checked. Not for rays nearly
+ * along the tangent (the 2D projection its end planes and chord use degenerates), tmax at the
+ * hit (its s is the chord point's, not the foot point's), or origins inside the tube (the chord
+ * point can lie behind the origin): there its misses are findings, printed in the rows. */
+STABILITY_TEST(grazing, 101, 0, 1, 0)
+STABILITY_TEST(coincident, 103, 0, 1, 1)
+STABILITY_TEST(exactly_quadratic, 105, 0, 1, 1)
+STABILITY_TEST(parallel_to_a3, 106, 0, 1, 1)
+STABILITY_TEST(thin, 107, 1, 1, 1)
+STABILITY_TEST(far_from_origin, 108, 0, 1, 1)
+STABILITY_TEST(edge_of_radius, 109, 0, 1, 1)
+STABILITY_TEST(unnormalized, 110, 0, 1, 1)
+STABILITY_TEST(tmax_clipping, 111, 0, 1, 0)
+STABILITY_TEST(ray_inside_tube, 112, 0, 1, 0)
+STABILITY_TEST(curve_behind_ray, 113, 0, 0, 1)
+
+/* The loop: most pairs have two accepted minima, and the nearer one must win (far == 0). */
+static void test_loop_passed_twice_nearer_wins(void **state)
+{
+    case_result r;
+    run_case(state, "loop_passed_twice", gen_loop_twice, 102, 1, &r);
+    print_message("  %zu of %d pairs have two accepted minima\n", r.two_accepted, N_PAIRS);
+    assert_true(r.two_accepted > N_PAIRS / 2);
+    assert_budan(&r, 0);
+    assert_int_equal(r.score[BRT_METHOD_BUDAN].far, 0);
+    assert_int_equal(r.linear_violations, 0);
+}
+
+/* Straight segments of constant radius: uniform's pieces lie on the curve, so its hit/miss is
+ * exact. Its t is not (the speed along the segment is not uniform): asserted to be off, as the
+ * finding it is. Its reported distance is printed: it is the distance at the nearest piece point
+ * within the radius, which is not the closest approach for rays at a slant to the segment. */
+static void test_exactly_linear(void **state)
+{
+    case_result r;
+    run_case(state, "exactly_linear", gen_exactly_linear, 104, 1, &r);
+    assert_budan(&r, 0);
+    assert_int_equal(r.linear_violations, 0);
+    const brt_score *u = &r.score[BRT_METHOD_UNIFORM];
+    print_message("  uniform: reported distance error max %.3g of the radius\n",
+                  r.reported_dist_err[BRT_METHOD_UNIFORM]);
+    assert_int_equal(brt_score_wrong(u), 0);
+    assert_true(u->scored > N_PAIRS / 4);
+    assert_true(u->t_err_max > 1e-2); /* the parameter from a chord is far off */
+}
+
+static int group_setup(void **state)
+{
+    brt_context *ctx = NULL;
+    if (brt_context_create(NULL, &ctx) != BRT_OK) {
+        print_error("no OpenCL device: %s\n", brt_last_error(NULL));
+        return -1;
+    }
+    *state = ctx;
+    return 0;
+}
+
+static int group_teardown(void **state)
+{
+    brt_context_release(*state);
+    return 0;
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_grazing),
+        cmocka_unit_test(test_loop_passed_twice_nearer_wins),
+        cmocka_unit_test(test_coincident),
+        cmocka_unit_test(test_exactly_linear),
+        cmocka_unit_test(test_exactly_quadratic),
+        cmocka_unit_test(test_parallel_to_a3),
+        cmocka_unit_test(test_thin),
+        cmocka_unit_test(test_far_from_origin),
+        cmocka_unit_test(test_edge_of_radius),
+        cmocka_unit_test(test_unnormalized),
+        cmocka_unit_test(test_tmax_clipping),
+        cmocka_unit_test(test_ray_inside_tube),
+        cmocka_unit_test(test_curve_behind_ray),
+    };
+    return cmocka_run_group_tests_name("stability", tests, group_setup, group_teardown);
+}
