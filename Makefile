@@ -22,17 +22,18 @@ SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-po
 # The kernel sources in build order. KERNEL_LIB_SRC is what another OpenCL program includes
 # (README.md, "Using the intersector in your own OpenCL program").
 KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.cl \
-                  kernels/isect_linear.cl
+                  kernels/isect_linear.cl kernels/bvh.cl kernels/camera.cl
 KERNEL_SRC := $(KERNEL_LIB_SRC) kernels/probe.cl kernels/entry.cl
 
-HOST_SRC := host/context.c host/error.c host/program.c host/intersect.c
+HOST_SRC := host/context.c host/error.c host/program.c host/intersect.c host/bvh_build.c \
+            host/scene.c
 HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
 LIB := $(BUILD)/libbezierrt.so
 SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/bench/score.o \
-               $(BUILD)/bench/chart.o
+               $(BUILD)/bench/chart.o $(BUILD)/bench/scene_io.o
 
-TESTS_DEVICE := test_api test_kernels test_budan test_stability
-TESTS_HOST := test_reference test_pairs_io
+TESTS_DEVICE := test_api test_kernels test_budan test_stability test_bvh
+TESTS_HOST := test_reference test_pairs_io test_scene_io
 TESTS := $(TESTS_HOST) $(TESTS_DEVICE)
 TEST_BIN := $(TESTS:%=$(BUILD)/tests/%)
 
@@ -40,8 +41,8 @@ DEPS_PKGS := pocl-opencl-icd ocl-icd-opencl-dev opencl-c-headers libcmocka-dev \
              libopenimageio-dev libembree-dev xxd pkg-config clinfo valgrind
 
 .PHONY: all test bench install uninstall clean deps run-tests check-exports test-install \
-        asan valgrind lib tests format
-all: $(LIB) $(BUILD)/clbench
+        asan valgrind lib tests format scenes
+all: $(LIB) $(BUILD)/clbench $(BUILD)/gen_scenes
 
 lib: $(LIB)
 
@@ -72,7 +73,7 @@ $(BUILD)/host/%.o: host/%.c host/internal.h include/bezierrt.h include/bezierrt_
 
 $(LIB): $(HOST_OBJ) $(BUILD)/kernel_source.o host/exports.map
 	$(CC) -shared $(LDFLAGS) -Wl,-soname,libbezierrt.so.$(SOMAJOR) \
-	      -Wl,--version-script=host/exports.map -o $@ $(HOST_OBJ) $(BUILD)/kernel_source.o $(CL_LIBS)
+	      -Wl,--version-script=host/exports.map -o $@ $(HOST_OBJ) $(BUILD)/kernel_source.o $(CL_LIBS) -lm
 	ln -sf libbezierrt.so $(BUILD)/libbezierrt.so.$(SOMAJOR)
 
 $(BUILD)/tests/%.o: tests/%.c include/bezierrt.h include/bezierrt_types.h tests/ref_exact.h \
@@ -82,13 +83,26 @@ $(BUILD)/tests/%.o: tests/%.c include/bezierrt.h include/bezierrt_types.h tests/
 	      -DBRT_KERNEL_LIB_SRC='"$(KERNEL_LIB_SRC)"' -o $@ $<
 
 $(BUILD)/bench/%.o: bench/%.c include/bezierrt.h include/bezierrt_types.h bench/pairs_io.h \
-                    bench/score.h bench/chart.h tests/ref_exact.h Makefile
+                    bench/score.h bench/chart.h bench/scene_io.h bench/trace_ref.h bench/image.h \
+                    tests/ref_exact.h Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -o $@ $<
 
-$(BUILD)/clbench: $(BUILD)/bench/clbench.o $(SUPPORT_OBJ) $(LIB)
-	$(CC) $(LDFLAGS) -o $@ $(BUILD)/bench/clbench.o $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
-	      -Wl,-rpath,'$$ORIGIN' -lm
+# The one C++ translation unit: OpenImageIO behind bench/image.h.
+CXXFLAGS ?= -O2 -g
+override CXXFLAGS += -std=c++17 -Wall -Wextra -Werror -Ibench
+$(BUILD)/bench/image_oiio.o: bench/image_oiio.cpp bench/image.h Makefile
+	@mkdir -p $(@D)
+	$(CXX) -c $(CXXFLAGS) -o $@ $<
+
+CLBENCH_OBJ := $(BUILD)/bench/clbench.o $(BUILD)/bench/clbench_scenes.o $(BUILD)/bench/trace_ref.o \
+               $(BUILD)/bench/image_oiio.o
+$(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_OBJ) $(LIB)
+	$(CXX) $(LDFLAGS) -o $@ $(CLBENCH_OBJ) $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
+	      -Wl,-rpath,'$$ORIGIN' -lOpenImageIO -lOpenImageIO_Util -lm -lpthread
+
+$(BUILD)/gen_scenes: scenes/gen_scenes.c $(BUILD)/bench/scene_io.o bench/scene_io.h
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ scenes/gen_scenes.c $(BUILD)/bench/scene_io.o -lm
 
 # Tests link the library through an rpath, except the host-only ones (no OpenCL at all).
 $(BUILD)/tests/test_kernels: $(BUILD)/tests/test_kernels.o $(SUPPORT_OBJ) $(LIB)
@@ -104,10 +118,10 @@ tests: $(TEST_BIN)
 # cached under $(BUILD)/cache, away from the user's cache.
 TEST_ENV := BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache BRT_BUILD_OPTIONS=-Werror \
             BRT_TESTDATA=$(CURDIR)/tests/data
-run-tests: $(TEST_BIN) check-exports
+run-tests: $(TEST_BIN) check-exports $(BUILD)/clbench $(BUILD)/gen_scenes
 	@set -e; for t in $(TESTS); do echo "== $$t"; $(TEST_ENV) $(BUILD)/tests/$$t; done
 	@echo "== clbench command-line checks"
-	@$(TEST_ENV) sh tests/test_clbench.sh $(BUILD)/clbench
+	@$(TEST_ENV) sh tests/test_clbench.sh $(BUILD)/clbench $(BUILD)/gen_scenes
 
 check-exports: $(LIB)
 	@bad=$$(nm -D --defined-only $(LIB) | awk '$$2 ~ /[TDBR]/ {print $$3}' | grep -v '^brt_' ; \
@@ -126,10 +140,10 @@ asan:
 # The host-only code under valgrind: the parser's tests, and the reference and scoring through
 # clbench's host path. (test_reference's accuracy asserts are not run here: valgrind computes x87
 # long double in 64-bit double, which is below what they check. They run natively and under ASan.)
-valgrind: $(BUILD)/tests/test_pairs_io $(BUILD)/clbench
-	@echo "== valgrind test_pairs_io"
-	@valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
-	  $(BUILD)/tests/test_pairs_io
+valgrind: $(BUILD)/tests/test_pairs_io $(BUILD)/tests/test_scene_io $(BUILD)/clbench
+	@for t in test_pairs_io test_scene_io; do echo "== valgrind $$t"; \
+	  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
+	  $(BUILD)/tests/$$t || exit 1; done
 	@echo "== valgrind clbench pairs --method reference"
 	@valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
 	  $(BUILD)/clbench pairs --method reference --in tests/data/pairs.txt --out $(BUILD)/ref.out
@@ -142,13 +156,28 @@ test: deps
 	$(MAKE) asan
 	$(MAKE) test-install
 
+# The six scenes, generated when missing or when the generator or the scale changed.
+SCENE_SCALE ?= 1
+SCENES_DIR := $(BUILD)/scenes
+$(SCENES_DIR)/.stamp-$(SCENE_SCALE): $(BUILD)/gen_scenes
+	@mkdir -p $(SCENES_DIR)
+	rm -f $(SCENES_DIR)/.stamp-*
+	$(BUILD)/gen_scenes --out $(SCENES_DIR) --scale $(SCENE_SCALE) | tee $(SCENES_DIR)/stats.txt
+	touch $@
+scenes: $(SCENES_DIR)/.stamp-$(SCENE_SCALE)
+
 bench: deps
 	$(MAKE) all
+	$(MAKE) scenes
 	$(BUILD)/clbench pairs --method all --in $(PAIRS) --json $(BUILD)/pairs.json
 	$(BUILD)/clbench pairs --method all --in $(PAIRS)
 	$(BUILD)/clbench pairs --sweep --in $(PAIRS) --chart $(BUILD)/pairs_sweep.svg \
 	    --csv $(BUILD)/pairs_sweep.csv
-	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_sweep.svg, $(BUILD)/pairs_sweep.csv"
+	@mkdir -p $(BUILD)/images
+	$(BUILD)/clbench scenes --scenes $(SCENES_DIR) --methods all --json $(BUILD)/scenes.json \
+	    --csv $(BUILD)/scenes.csv --chart $(BUILD)/scenes.svg --images $(BUILD)/images
+	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_sweep.{svg,csv}," \
+	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png"
 
 install: all
 	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR)

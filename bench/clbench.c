@@ -15,14 +15,14 @@
 
 #include "bezierrt.h"
 #include "chart.h"
+#include "clbench.h"
 #include "pairs_io.h"
 #include "ref_exact.h"
 #include "score.h"
 
-#define METHOD_REFERENCE (-1)
 #define MAX_METHODS 8
 
-static void usage(FILE *f)
+void brt_bench_usage(FILE *f)
 {
     fprintf(f,
             "usage: clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE]\n"
@@ -32,6 +32,11 @@ static void usage(FILE *f)
     for (unsigned m = 0; m < BRT_METHOD_COUNT; ++m)
         fprintf(f, ", %s", brt_method_name((brt_method)m));
     fprintf(f, "\n"
+               "       clbench scenes [--scenes DIR] [--methods LIST] [--json FILE] [--csv FILE]\n"
+               "                      [--chart FILE.svg] [--images DIR] [--width W] [--height H]\n"
+               "                      [--repeat N]\n"
+               "       clbench render SCENE --method M --out FILE.png|.exr [--width W]\n"
+               "                      [--height H] [--error-map FILE.png]\n"
                "  --out FILE    one line per pair: hit t s dist (one method only)\n"
                "  --json FILE   {method, pairs, hits, ns_per_test, device, ...}\n"
                "  --repeat N    timed runs (median reported) after one warm-up; default 5\n"
@@ -44,7 +49,7 @@ static void usage(FILE *f)
                "environment: BRT_PLATFORM, BRT_DEVICE pick the OpenCL device\n");
 }
 
-static int parse_uint(const char *opt, const char *s, unsigned long lo, unsigned long hi,
+int brt_bench_parse_uint(const char *opt, const char *s, unsigned long lo, unsigned long hi,
                       unsigned long *out)
 {
     char *end = NULL;
@@ -58,20 +63,15 @@ static int parse_uint(const char *opt, const char *s, unsigned long lo, unsigned
     return 0;
 }
 
-typedef struct options {
-    const char *method, *in, *out, *json, *chart, *csv;
-    unsigned long repeat, budan_k, min_batch;
-    int have_k, sweep;
-} options;
 
-static double now_ns(void)
+double brt_bench_now_ns(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
-static int cmp_double(const void *a, const void *b)
+int brt_bench_cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return (x > y) - (x < y);
@@ -79,11 +79,12 @@ static int cmp_double(const void *a, const void *b)
 
 /* Runs `method` over the pairs (hits out) and times it on a batch of at least opt->min_batch
  * pairs (the input repeated), median of opt->repeat runs after a warm-up. */
-static int run_method(brt_context *ctx, int method, const brt_ray *rays, const brt_curve *curves,
-                      size_t n, const options *opt, brt_pair_hit *hits, double *ns_per_test)
+int brt_bench_run_pairs(brt_context *ctx, int method, const brt_ray *rays,
+                        const brt_curve *curves, size_t n, const options *opt, brt_pair_hit *hits,
+                        double *ns_per_test)
 {
     if (method == METHOD_REFERENCE) {
-        double t0 = now_ns();
+        double t0 = brt_bench_now_ns();
         for (size_t i = 0; i < n; ++i) {
             brt_ref_result r;
             brt_ref_intersect(&rays[i], &curves[i], BRT_END_T0 | BRT_END_T1, &r);
@@ -92,7 +93,7 @@ static int run_method(brt_context *ctx, int method, const brt_ray *rays, const b
             hits[i].s = r.hit ? (float)r.min.s : NAN;
             hits[i].dist = r.hit ? (float)r.min.dist : NAN;
         }
-        *ns_per_test = (now_ns() - t0) / (double)n;
+        *ns_per_test = (brt_bench_now_ns() - t0) / (double)n;
         return 0;
     }
     brt_status st = brt_intersect_pairs(ctx, (brt_method)method, rays, curves, hits,
@@ -126,7 +127,7 @@ static int run_method(brt_context *ctx, int method, const brt_ray *rays, const b
         times[k] = ns; /* times[0] is the warm-up */
     }
     if (!rc) {
-        qsort(times + 1, opt->repeat, sizeof *times, cmp_double);
+        qsort(times + 1, opt->repeat, sizeof *times, brt_bench_cmp_double);
         *ns_per_test = times[1 + opt->repeat / 2] / (double)batch;
     }
     free(br);
@@ -137,7 +138,7 @@ static int run_method(brt_context *ctx, int method, const brt_ray *rays, const b
 }
 
 /* Writes to a temporary file beside `path`, then renames: never a partial file. */
-static FILE *open_atomic(const char *path, char *tmp, size_t cap)
+FILE *brt_bench_open_atomic(const char *path, char *tmp, size_t cap)
 {
     if (snprintf(tmp, cap, "%s.tmp.%ld", path, (long)getpid()) >= (int)cap) {
         fprintf(stderr, "clbench: %s: path too long\n", path);
@@ -149,7 +150,7 @@ static FILE *open_atomic(const char *path, char *tmp, size_t cap)
     return f;
 }
 
-static int close_atomic(FILE *f, const char *tmp, const char *path)
+int brt_bench_close_atomic(FILE *f, const char *tmp, const char *path)
 {
     int bad = ferror(f);
     bad |= fclose(f) != 0;
@@ -161,7 +162,7 @@ static int close_atomic(FILE *f, const char *tmp, const char *path)
     return 0;
 }
 
-static void json_string(FILE *f, const char *s)
+void brt_bench_json_string(FILE *f, const char *s)
 {
     fputc('"', f);
     for (; *s; ++s) {
@@ -281,7 +282,7 @@ static int cmd_sweep(const options *opt)
         }
         fprintf(stderr, "clbench: sweep %d/%d: %s %s\n", k + 1, SWEEP_COUNT,
                 brt_method_name(w->method), w->label);
-        if (run_method(ctx, (int)w->method, p.rays, p.curves, p.count, opt, hits, &ns[k]))
+        if (brt_bench_run_pairs(ctx, (int)w->method, p.rays, p.curves, p.count, opt, hits, &ns[k]))
             rc = 1;
         memset(&score[k], 0, sizeof score[k]);
         for (size_t i = 0; i < p.count && !rc; ++i)
@@ -302,7 +303,7 @@ static int cmd_sweep(const options *opt)
     }
     if (!rc && opt->csv) {
         char tmp[4200];
-        FILE *f = open_atomic(opt->csv, tmp, sizeof tmp);
+        FILE *f = brt_bench_open_atomic(opt->csv, tmp, sizeof tmp);
         if (!f)
             rc = 1;
         if (f) {
@@ -316,7 +317,7 @@ static int cmd_sweep(const options *opt)
                         c->dist_err_max, c->t_err_max, c->s_err_max, c->hits, c->ref_hits,
                         c->false_hits, c->false_misses, c->far, c->band);
             }
-            if (close_atomic(f, tmp, opt->csv))
+            if (brt_bench_close_atomic(f, tmp, opt->csv))
                 rc = 1;
         }
     }
@@ -365,7 +366,7 @@ static int cmd_pairs(int argc, char **argv)
                     strcmp(a, "--min-batch") == 0 || strcmp(a, "--chart") == 0 ||
                     strcmp(a, "--csv") == 0;
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
+            brt_bench_usage(stdout);
             return 0;
         }
         if (strcmp(a, "--sweep") == 0) {
@@ -374,7 +375,7 @@ static int cmd_pairs(int argc, char **argv)
         }
         if (!takes) {
             fprintf(stderr, "clbench pairs: unknown option '%s'\n", a);
-            usage(stderr);
+            brt_bench_usage(stderr);
             return 2;
         }
         if (!v) {
@@ -395,13 +396,13 @@ static int cmd_pairs(int argc, char **argv)
         else if (strcmp(a, "--csv") == 0)
             opt.csv = v;
         else if (strcmp(a, "--repeat") == 0) {
-            if (parse_uint(a, v, 1, 1000, &opt.repeat))
+            if (brt_bench_parse_uint(a, v, 1, 1000, &opt.repeat))
                 return 2;
         } else if (strcmp(a, "--budan-k") == 0) {
-            if (parse_uint(a, v, 0, 30, &opt.budan_k))
+            if (brt_bench_parse_uint(a, v, 0, 30, &opt.budan_k))
                 return 2;
             opt.have_k = 1;
-        } else if (parse_uint(a, v, 1, 1u << 26, &opt.min_batch))
+        } else if (brt_bench_parse_uint(a, v, 1, 1u << 26, &opt.min_batch))
             return 2;
     }
     if (opt.sweep) {
@@ -418,7 +419,7 @@ static int cmd_pairs(int argc, char **argv)
     }
     if (!opt.method || !opt.in) {
         fprintf(stderr, "clbench pairs: --method and --in are required\n");
-        usage(stderr);
+        brt_bench_usage(stderr);
         return 2;
     }
 
@@ -498,7 +499,7 @@ static int cmd_pairs(int argc, char **argv)
             rc = 1;
             break;
         }
-        if (run_method(ctx, m->method, p.rays, p.curves, p.count, &opt, m->hits, &m->ns)) {
+        if (brt_bench_run_pairs(ctx, m->method, p.rays, p.curves, p.count, &opt, m->hits, &m->ns)) {
             rc = 1;
             break;
         }
@@ -517,7 +518,7 @@ static int cmd_pairs(int argc, char **argv)
                     ++n;
                 brt_pair_hit *tmp = malloc((n ? n : 1) * sizeof *tmp);
                 if (!tmp || !n ||
-                    run_method(ctx, m->method, p.rays + first, p.curves + first, n, &opt, tmp,
+                    brt_bench_run_pairs(ctx, m->method, p.rays + first, p.curves + first, n, &opt, tmp,
                                &m->cat_ns[c]))
                     m->cat_ns[c] = NAN;
                 free(tmp);
@@ -533,7 +534,7 @@ static int cmd_pairs(int argc, char **argv)
 
     if (!rc && opt.out) {
         char tmp[4200];
-        FILE *f = open_atomic(opt.out, tmp, sizeof tmp);
+        FILE *f = brt_bench_open_atomic(opt.out, tmp, sizeof tmp);
         if (!f)
             rc = 1;
         for (size_t i = 0; f && i < p.count; ++i) {
@@ -543,39 +544,39 @@ static int cmd_pairs(int argc, char **argv)
             else
                 fprintf(f, "0 nan nan nan\n");
         }
-        if (f && close_atomic(f, tmp, opt.out))
+        if (f && brt_bench_close_atomic(f, tmp, opt.out))
             rc = 1;
     }
     if (!rc && opt.json) {
         char tmp[4200];
-        FILE *f = open_atomic(opt.json, tmp, sizeof tmp);
+        FILE *f = brt_bench_open_atomic(opt.json, tmp, sizeof tmp);
         if (!f)
             rc = 1;
         if (f) {
             if (nm > 1) {
                 fprintf(f, "{\"device\": ");
-                json_string(f, device);
+                brt_bench_json_string(f, device);
                 fprintf(f, ", \"input\": ");
-                json_string(f, opt.in);
+                brt_bench_json_string(f, opt.in);
                 fprintf(f, ", \"results\": [\n");
             }
             for (int k = 0; k < nm; ++k) {
                 const method_run *m = &runs[k];
                 fprintf(f, "%s{\"method\": ", nm > 1 ? "  " : "");
-                json_string(f, m->name);
+                brt_bench_json_string(f, m->name);
                 fprintf(f, ", \"device\": ");
-                json_string(f, m->method == METHOD_REFERENCE ? "host" : device);
+                brt_bench_json_string(f, m->method == METHOD_REFERENCE ? "host" : device);
                 fprintf(f, ", \"ns_per_test\": %.6g, ", m->ns);
                 if (m->method != METHOD_REFERENCE) {
                     fprintf(f, "\"build_options\": ");
-                    json_string(f, build_options);
+                    brt_bench_json_string(f, build_options);
                     fprintf(f, ", ");
                 }
                 json_score(f, &m->total);
                 fprintf(f, ",\n   \"categories\": [");
                 for (int c = 0; c < p.ncat; ++c) {
                     fprintf(f, "%s\n    {\"category\": ", c ? "," : "");
-                    json_string(f, p.names[c]);
+                    brt_bench_json_string(f, p.names[c]);
                     fprintf(f, ", ");
                     json_score(f, &m->cat[c]);
                     fprintf(f, "}");
@@ -584,7 +585,7 @@ static int cmd_pairs(int argc, char **argv)
             }
             if (nm > 1)
                 fprintf(f, "]}\n");
-            if (close_atomic(f, tmp, opt.json))
+            if (brt_bench_close_atomic(f, tmp, opt.json))
                 rc = 1;
         }
     }
@@ -601,7 +602,7 @@ static int cmd_pairs(int argc, char **argv)
 int main(int argc, char **argv)
 {
     if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
-        usage(argc < 2 ? stderr : stdout);
+        brt_bench_usage(argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
     }
     if (strcmp(argv[1], "--version") == 0) {
@@ -610,6 +611,10 @@ int main(int argc, char **argv)
     }
     if (strcmp(argv[1], "pairs") == 0)
         return cmd_pairs(argc - 1, argv + 1);
-    fprintf(stderr, "clbench: unknown command '%s' (commands: pairs)\n", argv[1]);
+    if (strcmp(argv[1], "scenes") == 0)
+        return brt_bench_cmd_scenes(argc - 1, argv + 1);
+    if (strcmp(argv[1], "render") == 0)
+        return brt_bench_cmd_render(argc - 1, argv + 1);
+    fprintf(stderr, "clbench: unknown command '%s' (commands: pairs, scenes, render)\n", argv[1]);
     return 2;
 }

@@ -215,9 +215,16 @@ void brt_context_release(brt_context *ctx)
     if (!ctx)
         return;
     release_buffers(ctx);
-    for (unsigned i = 0; i < BRT_METHOD_COUNT; ++i)
+    for (unsigned i = 0; i < BRT_METHOD_COUNT; ++i) {
         if (ctx->pairs[i])
             clReleaseKernel(ctx->pairs[i]);
+        if (ctx->trace[i])
+            clReleaseKernel(ctx->trace[i]);
+        if (ctx->render[i])
+            clReleaseKernel(ctx->render[i]);
+    }
+    if (ctx->camera_rays)
+        clReleaseKernel(ctx->camera_rays);
     if (ctx->program)
         clReleaseProgram(ctx->program);
     if (ctx->queue)
@@ -267,11 +274,17 @@ static brt_status create(brt_context *ctx, const brt_context_desc *desc)
     if (st != BRT_OK)
         return st;
     for (unsigned i = 0; i < BRT_METHOD_COUNT; ++i) {
-        char name[64];
-        snprintf(name, sizeof name, "brt_pairs_%s", method_names[i]);
-        ctx->pairs[i] = clCreateKernel(ctx->program, name, &err);
-        BRT_TRY_CL(NULL, err);
+        static const char *const prefix[3] = {"brt_pairs_", "brt_trace_", "brt_render_"};
+        cl_kernel *slot[3] = {&ctx->pairs[i], &ctx->trace[i], &ctx->render[i]};
+        for (int k = 0; k < 3; ++k) {
+            char name[64];
+            snprintf(name, sizeof name, "%s%s", prefix[k], method_names[i]);
+            *slot[k] = clCreateKernel(ctx->program, name, &err);
+            BRT_TRY_CL(NULL, err);
+        }
     }
+    ctx->camera_rays = clCreateKernel(ctx->program, "brt_camera_rays", &err);
+    BRT_TRY_CL(NULL, err);
     return BRT_OK;
 }
 

@@ -10,13 +10,26 @@
 /* Longest detail message kept (a whole build log fits in practice; longer is cut, and says so). */
 #define BRT__ERR_CAP 65536
 
+/* A BVH as built on the host. */
+typedef struct brt__bvh {
+    brt_bvh_node *nodes;
+    uint32_t *order; /* order[k]: the caller's index of the k-th segment in BVH order */
+    brt_bvh_info info;
+} brt__bvh;
+
+brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out);
+void brt__bvh_free(brt__bvh *b);
+
 struct brt_context {
     cl_platform_id platform;
     cl_device_id device;
     cl_context cl;
     cl_command_queue queue;
     cl_program program;
-    cl_kernel pairs[BRT_METHOD_COUNT]; /* brt_pairs_<method> */
+    cl_kernel pairs[BRT_METHOD_COUNT];  /* brt_pairs_<method> */
+    cl_kernel trace[BRT_METHOD_COUNT];  /* brt_trace_<method> */
+    cl_kernel render[BRT_METHOD_COUNT]; /* brt_render_<method> */
+    cl_kernel camera_rays;
     cl_mem rays, curves, hits;         /* pair buffers, grown on demand */
     size_t capacity;                   /* pairs the buffers hold */
     brt_pair_hit *staging;             /* read-back, copied out only on success */
@@ -41,6 +54,15 @@ double brt__now_ms(void);
 /* The kernel sources, concatenated in the Makefile's KERNEL_SRC order (build/kernel_source.c). */
 extern const unsigned char brt__kernel_source[];
 extern const unsigned long brt__kernel_source_len;
+
+struct brt_scene {
+    brt_context *ctx;
+    brt__bvh bvh;
+    uint32_t count;
+    cl_mem curves, ends, ids, nodes; /* BVH order */
+    cl_mem rays, hits;               /* per-query buffers, grown on demand */
+    size_t ray_capacity, hit_capacity;
+};
 
 /* Quotes the failing call, its error name and code; ctx may be NULL. */
 #define BRT_TRY_CL(ctx, call)                                                                      \

@@ -55,6 +55,20 @@ typedef enum brt_method {
 #define BRT_METHOD_COUNT 3
 
 typedef struct brt_context brt_context;
+typedef struct brt_scene brt_scene;
+
+/* Scene queries. */
+typedef enum brt_query {
+    BRT_QUERY_CLOSEST = 0, /* the hit of smallest s */
+    BRT_QUERY_ANY = 1      /* any hit in [tmin, tmax] (shadow rays): traversal stops at the first */
+} brt_query;
+
+/* The flat BVH a scene holds, and what building it cost. */
+typedef struct brt_bvh_info {
+    uint32_t nodes, leaves, depth, max_leaf_size;
+    uint64_t bytes;  /* nodes + segments + per-segment ends and ids on the device */
+    double build_ms; /* host build and flattening */
+} brt_bvh_info;
 
 /* How to create a context. A NULL descriptor, or a zero-initialised one, means the defaults. */
 typedef struct brt_context_desc {
@@ -116,6 +130,76 @@ BRT_API brt_status brt_intersect_pairs(brt_context *ctx,
                                        brt_pair_hit *hits,
                                        uint32_t count,
                                        double *kernel_ns);
+
+/* brt_scene_create() :
+ * Builds a flat BVH over `count` segments on the host (binned SAH over each segment's box: the
+ * control points' hull grown by its largest radius) and uploads the segments, the nodes and the
+ * per-segment `ends` once. ends[i] holds BRT_END_T0 / BRT_END_T1 for the curve ends of segment
+ * i that may count as end-point minima: the strand's own ends, so that a joint shared by two
+ * segments of a (C1) strand never gives a double hit or a gap. ends == NULL: every segment is a
+ * lone segment (both bits). Segments are reported by their index in `curves`.
+ * @return BRT_OK and *out; BRT_ERR_INVALID_ARG for NULL, count == 0, a non-finite coordinate or
+ *         a negative radius (the message names the segment), or a tree deeper than
+ *         BRT_BVH_STACK; BRT_ERR_OUT_OF_MEMORY / BRT_ERR_OPENCL from the device. */
+BRT_API brt_status brt_scene_create(brt_context *ctx,
+                                    const brt_curve *curves,
+                                    const uint8_t *ends,
+                                    uint32_t count,
+                                    brt_scene **out);
+
+/* brt_scene_release() : frees the scene's device buffers; before its context. NULL is a no-op. */
+BRT_API void brt_scene_release(brt_scene *scene);
+
+/* brt_scene_get_bvh() : the scene's BVH as built (host copies, valid while the scene lives):
+ * nodes (node 0 is the root) and order (order[k] = the caller's index of the k-th segment in
+ * BVH order, which leaves refer to). Any pointer may be NULL. */
+BRT_API brt_status brt_scene_get_bvh(const brt_scene *scene,
+                                     const brt_bvh_node **nodes,
+                                     const uint32_t **order,
+                                     brt_bvh_info *info);
+
+/* brt_scene_intersect() :
+ * Traces `count` rays through the scene with `method` and writes one brt_hit each. Blocks.
+ * kernel_ns as for brt_intersect_pairs (traversal and intersection together).
+ * @return BRT_OK; BRT_ERR_INVALID_ARG for NULL, count == 0, an unknown method or query. */
+BRT_API brt_status brt_scene_intersect(brt_scene *scene,
+                                       brt_method method,
+                                       brt_query query,
+                                       const brt_ray *rays,
+                                       brt_hit *hits,
+                                       uint32_t count,
+                                       double *kernel_ns);
+
+/* brt_camera_look_at() : a pinhole camera at `eye` looking at `look`, `up` giving the image's
+ * up direction, `fov_y_deg` the vertical field of view, for a width x height image.
+ * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size, eye == look, up parallel to the
+ *         view direction, or fov_y_deg outside (0, 180). */
+BRT_API brt_status brt_camera_look_at(brt_camera *cam,
+                                      const float eye[3],
+                                      const float look[3],
+                                      const float up[3],
+                                      float fov_y_deg,
+                                      uint32_t width,
+                                      uint32_t height);
+
+/* brt_camera_rays() : the rays the render kernels trace, made on the device (row-major, y down),
+ * written to rays[width * height]. */
+BRT_API brt_status brt_camera_rays(brt_context *ctx,
+                                   const brt_camera *cam,
+                                   uint32_t width,
+                                   uint32_t height,
+                                   brt_ray *rays);
+
+/* brt_scene_render() : closest hits of the camera's width x height primary rays, made on the
+ * device, written row-major to hits[width * height]. Blocks. kernel_ns: the whole frame's
+ * kernel time (ray generation, traversal and intersection). */
+BRT_API brt_status brt_scene_render(brt_scene *scene,
+                                    brt_method method,
+                                    const brt_camera *cam,
+                                    uint32_t width,
+                                    uint32_t height,
+                                    brt_hit *hits,
+                                    double *kernel_ns);
 
 /* brt_method_name() : "budan", "linear", "uniform"; NULL for an unknown value. */
 BRT_API const char *brt_method_name(brt_method method);

@@ -40,6 +40,35 @@ typedef struct BRT_ALIGN16 brt_pair_hit {
     brt_u32 hit;
 } brt_pair_hit;
 
+/* Flat BVH2 node, two rows. Inner: count == 0, children at first and first + 1.
+ * Leaf: segments [first, first + count) of the scene's (BVH-ordered) segment array. */
+typedef struct BRT_ALIGN16 brt_bvh_node {
+    float min_x, min_y, min_z;
+    brt_u32 first;
+    float max_x, max_y, max_z;
+    brt_u32 count;
+} brt_bvh_node;
+
+/* A scene query's result: the closest (or, for shadow queries, any) hit along the ray. s is the
+ * ray parameter, t the curve parameter on `segment` (the caller's index), dist the distance
+ * from C(t) to the ray's line. segment == BRT_NO_HIT on a miss (s, t, dist then NaN). */
+typedef struct BRT_ALIGN16 brt_hit {
+    float s, t, dist;
+    brt_u32 segment;
+} brt_hit;
+
+#define BRT_NO_HIT 0xFFFFFFFFu
+
+/* A pinhole camera as the kernels use it: the ray of pixel (x, y) leaves `org` along
+ * dir00 + (x + 1/2) du + (y + 1/2) dv (not normalized), for s in [0, tmax]; y grows downwards.
+ * brt_camera_look_at() fills it. */
+typedef struct BRT_ALIGN16 brt_camera {
+    float org_x, org_y, org_z, tmax;
+    float dir00_x, dir00_y, dir00_z, pad0;
+    float du_x, du_y, du_z, pad1;
+    float dv_x, dv_y, dv_z, pad2;
+} brt_camera;
+
 /* Argument order of the per-pair kernels (brt_pairs_<method> in kernels/entry.cl). */
 enum brt_pairs_arg {
     BRT_PAIRS_ARG_RAYS = 0,   /* __global const brt_ray *   */
@@ -54,8 +83,23 @@ enum brt_pairs_arg {
 #define BRT_END_T0 1u
 #define BRT_END_T1 2u
 
+/* Argument order of the scene kernels (brt_trace_<method>, brt_render_<method>). */
+enum brt_scene_arg {
+    BRT_SCENE_ARG_CURVES = 0, /* __global const brt_curve *: BVH order */
+    BRT_SCENE_ARG_ENDS = 1,   /* __global const uint *: BRT_END_* bits per segment */
+    BRT_SCENE_ARG_IDS = 2,    /* __global const uint *: the caller's index per segment */
+    BRT_SCENE_ARG_NODES = 3,  /* __global const brt_bvh_node * */
+    BRT_SCENE_ARG_INPUT = 4,  /* rays (__global const brt_ray *) or the camera (brt_camera) */
+    BRT_SCENE_ARG_HITS = 5,   /* __global brt_hit * */
+    BRT_SCENE_ARG_COUNT = 6,  /* uint: rays, or the image width */
+    BRT_SCENE_ARG_EXTRA = 7   /* uint: any-hit flag (trace), or the image height (render) */
+};
+
+/* Depth of the traversal stack: the host builder refuses deeper trees. */
+#define BRT_BVH_STACK 64
+
 /* Number of words brt_layout_probe writes. */
-#define BRT_LAYOUT_PROBE_WORDS 12
+#define BRT_LAYOUT_PROBE_WORDS 20
 
 BRT_STATIC_ASSERT(sizeof(brt_curve) == 64, "brt_curve is 4 rows");
 BRT_STATIC_ASSERT(sizeof(brt_ray) == 32, "brt_ray is 2 rows");
@@ -63,5 +107,11 @@ BRT_STATIC_ASSERT(offsetof(brt_ray, tmin) == 12, "tmin is the .w of row 0");
 BRT_STATIC_ASSERT(offsetof(brt_ray, tmax) == 28, "tmax is the .w of row 1");
 BRT_STATIC_ASSERT(sizeof(brt_pair_hit) == 16, "brt_pair_hit is 1 row");
 BRT_STATIC_ASSERT(offsetof(brt_pair_hit, hit) == 12, "hit is the .w of the row");
+BRT_STATIC_ASSERT(sizeof(brt_bvh_node) == 32, "brt_bvh_node is 2 rows");
+BRT_STATIC_ASSERT(offsetof(brt_bvh_node, first) == 12, "first is the .w of row 0");
+BRT_STATIC_ASSERT(offsetof(brt_bvh_node, count) == 28, "count is the .w of row 1");
+BRT_STATIC_ASSERT(sizeof(brt_hit) == 16, "brt_hit is 1 row");
+BRT_STATIC_ASSERT(offsetof(brt_hit, segment) == 12, "segment is the .w of the row");
+BRT_STATIC_ASSERT(sizeof(brt_camera) == 64, "brt_camera is 4 rows");
 
 #endif /* BEZIERRT_TYPES_H */

@@ -28,3 +28,50 @@ __kernel void brt_pairs_uniform(__global const brt_ray *rays, __global const brt
 {
     BRT_PAIRS_BODY(brt_uniform_intersect);
 }
+
+/* Scene traversal, one kernel per method: rays in, closest (or any) hits out. */
+#define BRT_TRACE_KERNEL(name, method)                                                             \
+    __kernel void brt_trace_##name(__global const brt_curve *curves, __global const uint *ends,    \
+                                   __global const uint *ids, __global const brt_bvh_node *nodes,   \
+                                   __global const brt_ray *rays, __global brt_hit *hits,           \
+                                   const uint count, const uint any_hit)                           \
+    {                                                                                              \
+        const uint i = get_global_id(0);                                                           \
+        if (i >= count)                                                                            \
+            return;                                                                                \
+        const float4 r0 = vload4(0, (__global const float *)&rays[i]);                             \
+        const float4 r1 = vload4(1, (__global const float *)&rays[i]);                             \
+        hits[i] = brt_bvh_trace(curves, ends, ids, nodes, r0.xyz, r1.xyz, r0.w, r1.w,             \
+                                any_hit != 0u, method);                                            \
+    }
+
+/* Whole frames: camera rays made here, traced, closest hits out (row-major). */
+#define BRT_RENDER_KERNEL(name, method)                                                            \
+    __kernel void brt_render_##name(__global const brt_curve *curves, __global const uint *ends,   \
+                                    __global const uint *ids, __global const brt_bvh_node *nodes,  \
+                                    const brt_camera cam, __global brt_hit *hits,                  \
+                                    const uint width, const uint height)                           \
+    {                                                                                              \
+        const uint i = get_global_id(0);                                                           \
+        if (i >= width * height)                                                                   \
+            return;                                                                                \
+        const brt_ray r = brt_camera_ray(cam, i % width, i / width);                               \
+        hits[i] = brt_bvh_trace(curves, ends, ids, nodes, (float3)(r.org_x, r.org_y, r.org_z),     \
+                                (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin, r.tmax, 0, method);   \
+    }
+
+BRT_TRACE_KERNEL(budan, 0)
+BRT_TRACE_KERNEL(linear, 1)
+BRT_TRACE_KERNEL(uniform, 2)
+BRT_RENDER_KERNEL(budan, 0)
+BRT_RENDER_KERNEL(linear, 1)
+BRT_RENDER_KERNEL(uniform, 2)
+
+__kernel void brt_camera_rays(const brt_camera cam, __global brt_ray *rays, const uint width,
+                              const uint height)
+{
+    const uint i = get_global_id(0);
+    if (i >= width * height)
+        return;
+    rays[i] = brt_camera_ray(cam, i % width, i / width);
+}

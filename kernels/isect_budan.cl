@@ -369,6 +369,33 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
         best.s = NAN;
         return best;
     }
+    /* Exact early cull, before any frame is built: the curve lies in its control points'
+     * hull, so if the hull projected on any plane perpendicular to the ray misses the square
+     * of half-side w_max around the ray, or its depth range misses [tmin, tmax], nothing can
+     * hit. Most candidate segments a BVH yields end here. */
+    {
+        float3 bx, by;
+        const float3 dn = dir / dlen;
+        brt_basis_perp(dn, &bx, &by);
+        const float3 v0 = p0.xyz - org, v1 = p1.xyz - org, v2 = p2.xyz - org, v3 = p3.xyz - org;
+        const float4 px = (float4)(dot(bx, v0), dot(bx, v1), dot(bx, v2), dot(bx, v3));
+        const float4 py = (float4)(dot(by, v0), dot(by, v1), dot(by, v2), dot(by, v3));
+        const float4 pz = (float4)(dot(dn, v0), dot(dn, v1), dot(dn, v2), dot(dn, v3));
+        const float m = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w)) +
+                        4.0f * FLT_EPSILON * (brt_max_abs3(v0) + brt_max_abs3(v1) +
+                                              brt_max_abs3(v2) + brt_max_abs3(v3));
+        const float xlo = fmin(fmin(px.x, px.y), fmin(px.z, px.w));
+        const float xhi = fmax(fmax(px.x, px.y), fmax(px.z, px.w));
+        const float ylo = fmin(fmin(py.x, py.y), fmin(py.z, py.w));
+        const float yhi = fmax(fmax(py.x, py.y), fmax(py.z, py.w));
+        const float zlo0 = fmin(fmin(pz.x, pz.y), fmin(pz.z, pz.w));
+        const float zhi0 = fmax(fmax(pz.x, pz.y), fmax(pz.z, pz.w));
+        if (xlo > m || xhi < -m || ylo > m || yhi < -m || zhi0 < tmin * dlen - m ||
+            zlo0 > tmax * dlen + m) {
+            best.s = NAN;
+            return best;
+        }
+    }
     brt_budan_seg g;
     float3 dh, ex, ey, a[4];
     brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, a);

@@ -7,6 +7,9 @@ __kernel void brt_layout_probe(__global uint *out)
     brt_curve c;
     brt_ray r;
     brt_pair_hit h;
+    brt_bvh_node n;
+    brt_hit sh;
+    brt_camera cam;
     if (get_global_id(0) != 0)
         return;
     out[0] = (uint)sizeof(brt_curve);
@@ -21,4 +24,12 @@ __kernel void brt_layout_probe(__global uint *out)
     out[9] = (uint)__alignof__(brt_pair_hit);
     out[10] = BRT_OFFSET(h, dist);
     out[11] = BRT_OFFSET(h, hit);
+    out[12] = (uint)sizeof(brt_bvh_node);
+    out[13] = BRT_OFFSET(n, first);
+    out[14] = BRT_OFFSET(n, count);
+    out[15] = (uint)sizeof(brt_hit);
+    out[16] = BRT_OFFSET(sh, segment);
+    out[17] = (uint)sizeof(brt_camera);
+    out[18] = BRT_OFFSET(cam, du_x);
+    out[19] = BRT_OFFSET(cam, dv_z);
 }

@@ -2,7 +2,8 @@
 # test_clbench.sh - clbench's command line: bad input gets a message naming the file, line and
 # field and a non-zero exit, never a crash, and never a partial --out file; good input gives
 # the documented outputs. Usage: tests/test_clbench.sh build/clbench
-CLBENCH=${1:?usage: $0 path/to/clbench}
+CLBENCH=${1:?usage: $0 path/to/clbench path/to/gen_scenes}
+GEN=${2:?usage: $0 path/to/clbench path/to/gen_scenes}
 DATA=${BRT_TESTDATA:-tests/data}
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
@@ -88,6 +89,41 @@ if python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$TMP/s.s
    && grep -q ">budan<" "$TMP/s.svg" && grep -q ">uniform<" "$TMP/s.svg"; then
     ok "--sweep --chart: well-formed SVG with axis labels, legend, Pareto front"
 else bad "--sweep --chart"; fi
+
+# Scenes: generate two small ones, render them, run the table.
+mkdir -p "$TMP/scenes"
+"$GEN" --out "$TMP/scenes" --only single_hair > /dev/null && "$GEN" --out "$TMP/scenes" --only curls > /dev/null; rc=$?
+if [ $rc -eq 0 ] && head -1 "$TMP/scenes/curls.brs" | grep -q '^bezierrt-scene 1$'; then ok "gen_scenes"; else bad "gen_scenes (exit $rc)"; fi
+"$GEN" --out "$TMP/scenes" --scale -1 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF -- "--scale '-1'" "$TMP/stderr"; then ok "gen_scenes bad --scale"; else bad "gen_scenes bad --scale (exit $rc)"; fi
+"$CLBENCH" render "$TMP/scenes/curls.brs" --method budan --out "$TMP/c.png" --error-map "$TMP/e.png" --width 64 --height 48 > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && [ "$(head -c 8 "$TMP/c.png" | od -An -tx1 | tr -d ' ')" = "89504e470d0a1a0a" ] && [ -s "$TMP/e.png" ] \
+   && grep -q "0 false hits, 0 false misses" "$TMP/stdout"; then ok "render: PNG and error map"; else bad "render (exit $rc)"; cat "$TMP/stderr" "$TMP/stdout"; fi
+"$CLBENCH" render "$TMP/scenes/curls.brs" --method linear --out "$TMP/c.exr" --width 32 --height 32 > /dev/null 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && [ "$(head -c 4 "$TMP/c.exr" | od -An -tx1 | tr -d ' ')" = "762f3101" ]; then ok "render: EXR"; else bad "render EXR (exit $rc)"; cat "$TMP/stderr"; fi
+"$CLBENCH" render "$TMP/scenes/none.brs" --method budan --out "$TMP/n.png" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 1 ] && grep -qF "none.brs: cannot open" "$TMP/stderr" && [ ! -e "$TMP/n.png" ]; then ok "render: missing scene"; else bad "render missing scene (exit $rc)"; fi
+printf 'bezierrt-scene 1\nstrand 1\n0 0 0 1\n1 0 0 1\n' > "$TMP/trunc.brs"
+"$CLBENCH" render "$TMP/trunc.brs" --method budan --out "$TMP/n.png" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 1 ] && grep -qF "trunc.brs:4: the strand of line 2 ends after 2 of 4 control points" "$TMP/stderr"; then ok "render: truncated scene"; else bad "render truncated scene (exit $rc)"; cat "$TMP/stderr"; fi
+"$CLBENCH" scenes --scenes "$TMP/scenes" --methods budan,linear --width 48 --height 48 --repeat 1 --json "$TMP/s.json" --csv "$TMP/s.csv" --chart "$TMP/s.svg" --images "$TMP" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && python3 - "$TMP/s.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+keys = {"scene", "method", "segments", "rays", "tests", "ns_per_test", "mrays_per_s", "dist_err_avg",
+        "dist_err_max", "t_err_max", "false_hits", "false_misses"}
+rows = d["rows"]
+assert "device" in d and len(rows) == 4, rows
+assert all(keys <= set(r) for r in rows)
+assert [r["scene"] for r in rows] == ["single hair", "single hair", "curls", "curls"], rows
+assert all(r["rays"] == 48 * 48 and r["tests"] > 0 for r in rows)
+budan = [r for r in rows if r["method"] == "budan"]
+assert all(r["false_hits"] == 0 and r["false_misses"] == 0 for r in budan), budan
+PY
+then ok "scenes: JSON rows with the documented keys, budan exact"; else bad "scenes (exit $rc)"; cat "$TMP/stderr"; fi
+if grep -q "progress\|clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 5 ]; then ok "scenes: progress on stderr, CSV, images"; else bad "scenes outputs"; fi
+"$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -209,7 +209,10 @@ static void test_layout_probe_matches_host(void **state)
         sizeof(brt_curve),          _Alignof(brt_curve),         offsetof(brt_curve, cp[3][3]),
         sizeof(brt_ray),            _Alignof(brt_ray),           offsetof(brt_ray, tmin),
         offsetof(brt_ray, dir_x),   offsetof(brt_ray, tmax),     sizeof(brt_pair_hit),
-        _Alignof(brt_pair_hit),     offsetof(brt_pair_hit, dist), offsetof(brt_pair_hit, hit)};
+        _Alignof(brt_pair_hit),     offsetof(brt_pair_hit, dist), offsetof(brt_pair_hit, hit),
+        sizeof(brt_bvh_node),       offsetof(brt_bvh_node, first), offsetof(brt_bvh_node, count),
+        sizeof(brt_hit),            offsetof(brt_hit, segment),  sizeof(brt_camera),
+        offsetof(brt_camera, du_x), offsetof(brt_camera, dv_z)};
     for (int i = 0; i < BRT_LAYOUT_PROBE_WORDS; ++i) {
         if (out[i] != host[i])
             print_error("layout word %d: device %u, host %u\n", i, out[i], host[i]);

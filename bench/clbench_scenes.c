@@ -1,0 +1,712 @@
+/* clbench_scenes.c - `clbench scenes` (the paper's table over scene files) and `clbench render`
+ * (an image, and a map of the distance error against the exact reference). */
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "chart.h"
+#include "clbench.h"
+#include "image.h"
+#include "ref_exact.h"
+#include "scene_io.h"
+#include "score.h"
+#include "trace_ref.h"
+
+#define MAX_SCENES 64
+#define MAX_METHODS 8
+
+static const char *const canonical[] = {"single_hair", "lock", "curls", "straight", "curly", "fur"};
+
+static int host_threads(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (int)n : 1;
+}
+
+/* ---- shading ---- */
+
+static void normalize3(double v[3])
+{
+    double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (n > 0)
+        for (int k = 0; k < 3; ++k)
+            v[k] /= n;
+}
+
+/* The unit tangent of segment c at t. */
+static void tangent(const brt_curve *c, double t, double T[3])
+{
+    const double s = 1 - t;
+    for (int k = 0; k < 3; ++k)
+        T[k] = 3 * s * s * (c->cp[1][k] - c->cp[0][k]) + 6 * s * t * (c->cp[2][k] - c->cp[1][k]) +
+               3 * t * t * (c->cp[3][k] - c->cp[2][k]);
+    if (T[0] == 0 && T[1] == 0 && T[2] == 0)
+        for (int k = 0; k < 3; ++k)
+            T[k] = c->cp[3][k] - c->cp[0][k];
+    normalize3(T);
+}
+
+/* Kajiya-Kay: diffuse sin(T, L), specular (cos(T,L) cos(T,V) + sin(T,L) sin(T,V))^p, with the
+ * light above-left of the camera; the background a dark gradient. */
+static void shade(const brt_scene_data *sd, const brt_camera *cam, const brt_ray *rays,
+                  const brt_hit *hits, int w, int h, float *rgb)
+{
+    double L[3] = {-cam->du_x - 2 * cam->dv_x + 0.0, -cam->du_y - 2 * cam->dv_y,
+                   -cam->du_z - 2 * cam->dv_z};
+    normalize3(L);
+    /* Tilt the light towards the camera so that the front is lit. */
+    double f[3] = {rays[(size_t)(h / 2) * w + w / 2].dir_x, rays[(size_t)(h / 2) * w + w / 2].dir_y,
+                   rays[(size_t)(h / 2) * w + w / 2].dir_z};
+    normalize3(f);
+    for (int k = 0; k < 3; ++k)
+        L[k] = L[k] - 0.8 * f[k];
+    normalize3(L);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = (size_t)y * w + x;
+            float *px = rgb + 3 * i;
+            if (hits[i].segment == BRT_NO_HIT) {
+                const float g = 0.08f + 0.06f * (float)y / (float)h;
+                px[0] = g, px[1] = g, px[2] = g * 1.2f;
+                continue;
+            }
+            double T[3], V[3] = {-rays[i].dir_x, -rays[i].dir_y, -rays[i].dir_z};
+            tangent(&sd->curves[hits[i].segment], hits[i].t, T);
+            normalize3(V);
+            const double tl = T[0] * L[0] + T[1] * L[1] + T[2] * L[2];
+            const double tv = T[0] * V[0] + T[1] * V[1] + T[2] * V[2];
+            const double sl = sqrt(fmax(0, 1 - tl * tl)), sv = sqrt(fmax(0, 1 - tv * tv));
+            const double spec = pow(fmax(0, tl * tv + sl * sv), 40);
+            const double d = 0.15 + 0.85 * sl;
+            const float base[3] = {0.55f, 0.33f, 0.17f};
+            for (int k = 0; k < 3; ++k)
+                px[k] = (float)fmin(1, base[k] * d + 0.35 * spec);
+        }
+}
+
+/* A colour for v in [0,1]: blue, cyan, green, yellow, red. */
+static void colour_map(double v, float *px)
+{
+    static const float stops[5][3] = {{0.1f, 0.1f, 0.9f}, {0.0f, 0.8f, 0.9f}, {0.1f, 0.8f, 0.1f},
+                                      {0.95f, 0.9f, 0.1f}, {0.9f, 0.1f, 0.1f}};
+    v = fmin(1, fmax(0, v)) * 4;
+    int i = (int)v;
+    if (i > 3)
+        i = 3;
+    const double f = v - i;
+    for (int k = 0; k < 3; ++k)
+        px[k] = (float)(stops[i][k] * (1 - f) + stops[i + 1][k] * f);
+}
+
+/* ---- scoring a frame against the reference ---- */
+
+typedef struct frame_score {
+    size_t rays, hits, ref_hits, band, false_hits, false_misses, wrong_segment, scored;
+    double dist_sum, dist_max, dist_rel_max, t_max;
+} frame_score;
+
+/* Per pixel: -1 not scored, else |dist(t) - dist*| / w*; *cls 0 agree, 1 false hit, 2 false
+ * miss, 3 wrong segment, 4 in the band. */
+static double score_pixel(const brt_scene_data *sd, const brt_ray *ray, const brt_hit *h,
+                          const brt_ref_scene_hit *r, frame_score *fs, int *cls)
+{
+    *cls = 0;
+    const int hit = h->segment != BRT_NO_HIT;
+    fs->rays++;
+    fs->hits += hit;
+    fs->ref_hits += r->hit;
+    if (r->ambiguous) {
+        fs->band++;
+        if (hit != r->hit || (hit && h->segment != r->segment)) {
+            *cls = 4;
+            return -1;
+        }
+    }
+    if (hit != r->hit) {
+        fs->false_hits += hit;
+        fs->false_misses += r->hit;
+        *cls = hit ? 1 : 2;
+        return -1;
+    }
+    if (!hit)
+        return -1;
+    brt_ref_min m = r->min;
+    if (h->segment != r->segment) {
+        /* Another segment: fine only if it holds an accepted minimum tying in s with the best. */
+        brt_ref_result rr;
+        const unsigned ends = sd->ends[h->segment];
+        brt_ref_intersect(ray, &sd->curves[h->segment], ends, &rr);
+        if (!rr.hit || fabs(rr.min.s - r->min.s) * rr.dlen > BRT_BAND_ABS * rr.L + 1e-6 * rr.min.width) {
+            fs->wrong_segment++;
+            *cls = 3;
+            return -1;
+        }
+        m = rr.min;
+    }
+    const double d = brt_ref_distance(ray, &sd->curves[h->segment], h->t);
+    const double e = fabs(d - m.dist), rel = m.width > 0 ? e / m.width : e;
+    fs->scored++;
+    fs->dist_sum += e;
+    fs->dist_max = fmax(fs->dist_max, e);
+    fs->dist_rel_max = fmax(fs->dist_rel_max, rel);
+    fs->t_max = fmax(fs->t_max, fabs(h->t - m.t));
+    return rel;
+}
+
+static void error_map(const brt_scene_data *sd, const brt_ray *rays, const brt_hit *hits,
+                      const brt_ref_scene_hit *ref, int w, int h, float *rgb, frame_score *fs)
+{
+    memset(fs, 0, sizeof *fs);
+    for (size_t i = 0; i < (size_t)w * h; ++i) {
+        int cls;
+        const double rel = score_pixel(sd, &rays[i], &hits[i], &ref[i], fs, &cls);
+        float *px = rgb + 3 * i;
+        static const float cls_colour[5][3] = {
+            {0, 0, 0}, {1, 0, 1}, {1, 1, 1}, {1, 0.5f, 0}, {0.4f, 0.4f, 0.4f}};
+        if (cls) {
+            memcpy(px, cls_colour[cls], sizeof cls_colour[0]);
+        } else if (rel < 0) {
+            px[0] = px[1] = px[2] = 0;
+        } else {
+            /* log10 of the error in radii, 1e-9 .. 1e-1 across the map. */
+            const double v = rel > 0 ? (log10(rel) + 9) / 8 : 0;
+            colour_map(v, px);
+        }
+    }
+    /* A colour bar along the bottom rows: the scale of the map, left 1e-9 to right 1e-1. */
+    for (int y = h - (h > 40 ? 6 : 0); y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            colour_map((double)x / (w - 1), rgb + 3 * ((size_t)y * w + x));
+}
+
+/* ---- one scene ---- */
+
+typedef struct scene_run {
+    brt_scene_data sd;
+    brt_scene *scene;
+    brt_camera cam;
+    brt_ray *rays;
+    brt_ref_scene_hit *ref;
+    brt_bvh_info bvh;
+    size_t nrays;
+} scene_run;
+
+static void scene_run_free(scene_run *r)
+{
+    brt_scene_release(r->scene);
+    brt_scene_data_free(&r->sd);
+    free(r->rays);
+    free(r->ref);
+    memset(r, 0, sizeof *r);
+}
+
+/* Reads, builds, makes the camera rays on the device; with want_ref, the exact closest hits. */
+static int scene_prepare(brt_context *ctx, const char *path, int w, int h, int want_ref,
+                         scene_run *r, int verbose)
+{
+    char err[512];
+    memset(r, 0, sizeof *r);
+    if (verbose)
+        fprintf(stderr, "clbench: %s: reading\n", path);
+    if (brt_scene_read(path, &r->sd, err, sizeof err) != 0) {
+        fprintf(stderr, "clbench: %s\n", err);
+        return -1;
+    }
+    if (r->sd.nseg > UINT32_MAX) {
+        fprintf(stderr, "clbench: %s: %zu segments, at most %u\n", path, r->sd.nseg, UINT32_MAX);
+        return -1;
+    }
+    if (verbose)
+        fprintf(stderr, "clbench: %s: %zu segments, building the BVH\n", r->sd.name, r->sd.nseg);
+    brt_status st = brt_scene_create(ctx, r->sd.curves, r->sd.ends, (uint32_t)r->sd.nseg, &r->scene);
+    if (st == BRT_OK)
+        st = brt_scene_get_bvh(r->scene, NULL, NULL, &r->bvh);
+    if (st == BRT_OK)
+        st = brt_camera_look_at(&r->cam, r->sd.eye, r->sd.look, r->sd.up, r->sd.fov_y,
+                                (uint32_t)w, (uint32_t)h);
+    if (st != BRT_OK) {
+        fprintf(stderr, "clbench: %s: %s: %s\n", path, brt_status_string(st),
+                brt_last_error(st == BRT_ERR_INVALID_ARG && !r->scene ? ctx : ctx));
+        return -1;
+    }
+    r->nrays = (size_t)w * h;
+    r->rays = malloc(r->nrays * sizeof *r->rays);
+    if (!r->rays || brt_camera_rays(ctx, &r->cam, (uint32_t)w, (uint32_t)h, r->rays) != BRT_OK) {
+        fprintf(stderr, "clbench: %s: camera rays: %s\n", path, brt_last_error(ctx));
+        return -1;
+    }
+    if (want_ref) {
+        if (verbose)
+            fprintf(stderr, "clbench: %s: exact reference for %zu rays\n", r->sd.name, r->nrays);
+        r->ref = malloc(r->nrays * sizeof *r->ref);
+        if (!r->ref)
+            return -1;
+        const brt_bvh_node *nodes;
+        const uint32_t *order;
+        brt_scene_get_bvh(r->scene, &nodes, &order, NULL);
+        brt_scene_view v = {nodes, order, r->sd.curves, r->sd.ends};
+        brt_ref_trace_many(&v, r->rays, r->nrays, r->ref, host_threads());
+    }
+    return 0;
+}
+
+static int write_image(const char *path, int w, int h, const float *rgb)
+{
+    char err[600];
+    if (brt_image_write_rgb(path, w, h, rgb, err, sizeof err) != 0) {
+        fprintf(stderr, "clbench: %s\n", err);
+        return -1;
+    }
+    return 0;
+}
+
+/* ---- clbench render ---- */
+
+int brt_bench_cmd_render(int argc, char **argv)
+{
+    const char *scene = NULL, *method_name = NULL, *out = NULL, *emap = NULL;
+    unsigned long w = 512, h = 512;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (a[0] != '-' && !scene) {
+            scene = a;
+            continue;
+        }
+        if (!v) {
+            fprintf(stderr, "clbench render: %s needs a value\n", a);
+            return 2;
+        }
+        ++i;
+        if (strcmp(a, "--method") == 0)
+            method_name = v;
+        else if (strcmp(a, "--out") == 0)
+            out = v;
+        else if (strcmp(a, "--error-map") == 0)
+            emap = v;
+        else if (strcmp(a, "--width") == 0) {
+            if (brt_bench_parse_uint(a, v, 1, 16384, &w))
+                return 2;
+        } else if (strcmp(a, "--height") == 0) {
+            if (brt_bench_parse_uint(a, v, 1, 16384, &h))
+                return 2;
+        } else {
+            fprintf(stderr, "clbench render: unknown option '%s'\n", a);
+            return 2;
+        }
+    }
+    if (!scene || !method_name || !out) {
+        fprintf(stderr, "clbench render: needs SCENE, --method and --out\n");
+        return 2;
+    }
+    brt_method method;
+    if (brt_method_from_name(method_name, &method) != BRT_OK) {
+        fprintf(stderr, "clbench render: unknown method '%s'\n", method_name);
+        return 2;
+    }
+    brt_context *ctx = NULL;
+    if (brt_context_create(NULL, &ctx) != BRT_OK) {
+        fprintf(stderr, "clbench: %s\n", brt_last_error(NULL));
+        return 1;
+    }
+    scene_run r;
+    int rc = scene_prepare(ctx, scene, (int)w, (int)h, emap != NULL, &r, 0);
+    brt_hit *hits = rc ? NULL : malloc(r.nrays * sizeof *hits);
+    float *rgb = rc ? NULL : malloc(r.nrays * 3 * sizeof *rgb);
+    double ns = 0;
+    if (!rc && (!hits || !rgb))
+        rc = -1;
+    if (!rc) {
+        brt_status st = brt_scene_render(r.scene, method, &r.cam, (uint32_t)w, (uint32_t)h, hits, &ns);
+        if (st != BRT_OK) {
+            fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
+            rc = -1;
+        }
+    }
+    if (!rc) {
+        shade(&r.sd, &r.cam, r.rays, hits, (int)w, (int)h, rgb);
+        rc = write_image(out, (int)w, (int)h, rgb);
+        if (!rc)
+            printf("%s: %s, %lux%lu, %.2f Mrays/s -> %s\n", r.sd.name, method_name, w, h,
+                   (double)r.nrays / ns * 1e3, out);
+    }
+    if (!rc && emap) {
+        frame_score fs;
+        error_map(&r.sd, r.rays, hits, r.ref, (int)w, (int)h, rgb, &fs);
+        rc = write_image(emap, (int)w, (int)h, rgb);
+        if (!rc)
+            printf("error map -> %s: colour = log10(|dist - dist*| / radius) from 1e-9 (blue) to "
+                   "1e-1 (red), bar at the bottom; magenta false hit, white false miss, orange "
+                   "another segment, grey inside the float32 band; %zu false hits, %zu false "
+                   "misses, max %.3g of the radius\n",
+                   emap, fs.false_hits, fs.false_misses, fs.dist_rel_max);
+    }
+    free(hits);
+    free(rgb);
+    scene_run_free(&r);
+    brt_context_release(ctx);
+    return rc ? 1 : 0;
+}
+
+/* ---- clbench scenes ---- */
+
+typedef struct row {
+    char scene[128];
+    const char *method;
+    size_t segments, rays, tests;
+    double ns_per_test, mrays_per_s;
+    frame_score fs;
+} row;
+
+/* dir + "/" + name (+ ext) into out[4096]; -1 when it does not fit. */
+static int join_path(char *out, const char *dir, const char *name, const char *ext)
+{
+    const size_t a = strlen(dir), b = strlen(name), c = strlen(ext);
+    if (a + b + c + 2 > 4096)
+        return -1;
+    memcpy(out, dir, a);
+    out[a] = '/';
+    memcpy(out + a + 1, name, b);
+    memcpy(out + a + 1 + b, ext, c + 1);
+    return 0;
+}
+
+static int list_scenes(const char *dir, char (*paths)[4096], int cap)
+{
+    int n = 0;
+    for (size_t i = 0; i < sizeof canonical / sizeof canonical[0] && n < cap; ++i)
+        if (join_path(paths[n], dir, canonical[i], ".brs") == 0 && access(paths[n], R_OK) == 0)
+            ++n;
+    DIR *d = opendir(dir);
+    if (!d)
+        return -1;
+    struct dirent *e;
+    char extra[MAX_SCENES][256];
+    int ne = 0;
+    while ((e = readdir(d)) && ne < MAX_SCENES) {
+        const char *dot = strrchr(e->d_name, '.');
+        if (!dot || (strcmp(dot, ".brs") != 0 && strcmp(dot, ".hair") != 0))
+            continue;
+        int known = 0;
+        for (size_t i = 0; i < sizeof canonical / sizeof canonical[0]; ++i)
+            known |= strncmp(e->d_name, canonical[i], strlen(canonical[i])) == 0 &&
+                     strcmp(dot, ".brs") == 0 && strlen(e->d_name) == strlen(canonical[i]) + 4;
+        if (!known)
+            snprintf(extra[ne++], sizeof extra[0], "%s", e->d_name);
+    }
+    closedir(d);
+    qsort(extra, (size_t)ne, sizeof extra[0], (int (*)(const void *, const void *))strcmp);
+    for (int i = 0; i < ne && n < cap; ++i)
+        if (join_path(paths[n], dir, extra[i], "") == 0)
+            ++n;
+    return n;
+}
+
+/* The candidate pairs of a strided subset of the rays, at least `want` pairs (or all there are),
+ * for timing the intersection kernel on what traversal yields. Returns the total candidate
+ * count of the whole frame in *tests. */
+static size_t gather_pairs(const scene_run *r, size_t want, brt_ray **prays, brt_curve **pcurves,
+                           size_t *tests)
+{
+    const brt_bvh_node *nodes;
+    const uint32_t *order;
+    brt_scene_get_bvh(r->scene, &nodes, &order, NULL);
+    brt_scene_view v = {nodes, order, r->sd.curves, r->sd.ends};
+    size_t cap = 1 << 16, n = 0, total = 0;
+    uint32_t *buf = malloc(cap * sizeof *buf);
+    brt_ray *rays = NULL;
+    brt_curve *curves = NULL;
+    size_t pcap = 0;
+    /* A stride through the image so that the subset covers it evenly. */
+    const size_t stride = 7919;
+    for (size_t k = 0; k < r->nrays && buf; ++k) {
+        const size_t i = (k * stride) % r->nrays;
+        size_t c = brt_ref_candidates(&v, &r->rays[i], buf, cap);
+        if (c > cap) {
+            uint32_t *g = realloc(buf, c * sizeof *buf);
+            if (!g)
+                break;
+            buf = g;
+            cap = c;
+            c = brt_ref_candidates(&v, &r->rays[i], buf, cap);
+        }
+        total += c;
+        if (n >= want)
+            continue;
+        if (n + c > pcap) {
+            size_t nc = (n + c) * 2;
+            brt_ray *gr = realloc(rays, nc * sizeof *gr);
+            brt_curve *gc = gr ? realloc(curves, nc * sizeof *gc) : NULL;
+            if (gr)
+                rays = gr;
+            if (!gr || !gc)
+                break;
+            curves = gc;
+            pcap = nc;
+        }
+        for (size_t j = 0; j < c; ++j) {
+            rays[n + j] = r->rays[i];
+            curves[n + j] = r->sd.curves[buf[j]];
+        }
+        n += c;
+    }
+    free(buf);
+    *prays = rays;
+    *pcurves = curves;
+    *tests = total;
+    return n;
+}
+
+static void write_json(FILE *f, const char *device, const row *rows, int n)
+{
+    fprintf(f, "{\"device\": ");
+    brt_bench_json_string(f, device);
+    fprintf(f, ",\n \"rows\": [");
+    for (int i = 0; i < n; ++i) {
+        const row *r = &rows[i];
+        fprintf(f, "%s\n  {\"scene\": ", i ? "," : "");
+        brt_bench_json_string(f, r->scene);
+        fprintf(f, ", \"method\": ");
+        brt_bench_json_string(f, r->method);
+        fprintf(f,
+                ", \"segments\": %zu, \"rays\": %zu, \"tests\": %zu, \"ns_per_test\": %.6g, "
+                "\"mrays_per_s\": %.6g, \"dist_err_avg\": %.6g, \"dist_err_max\": %.6g, "
+                "\"dist_err_max_radii\": %.6g, \"t_err_max\": %.6g, \"false_hits\": %zu, "
+                "\"false_misses\": %zu, \"wrong_segment\": %zu, \"band\": %zu, \"hits\": %zu, "
+                "\"ref_hits\": %zu}",
+                r->segments, r->rays, r->tests, r->ns_per_test, r->mrays_per_s,
+                r->fs.scored ? r->fs.dist_sum / (double)r->fs.scored : 0.0, r->fs.dist_max,
+                r->fs.dist_rel_max, r->fs.t_max, r->fs.false_hits, r->fs.false_misses,
+                r->fs.wrong_segment, r->fs.band, r->fs.hits, r->fs.ref_hits);
+    }
+    fprintf(f, "\n]}\n");
+}
+
+int brt_bench_cmd_scenes(int argc, char **argv)
+{
+    const char *dir = "build/scenes", *methods_arg = "budan,linear,uniform", *json = NULL,
+               *csv = NULL, *chart = NULL, *images = NULL;
+    unsigned long w = 320, h = 320, repeat = 3;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!v) {
+            fprintf(stderr, "clbench scenes: %s needs a value\n", a);
+            return 2;
+        }
+        ++i;
+        if (strcmp(a, "--scenes") == 0)
+            dir = v;
+        else if (strcmp(a, "--methods") == 0)
+            methods_arg = v;
+        else if (strcmp(a, "--json") == 0)
+            json = v;
+        else if (strcmp(a, "--csv") == 0)
+            csv = v;
+        else if (strcmp(a, "--chart") == 0)
+            chart = v;
+        else if (strcmp(a, "--images") == 0)
+            images = v;
+        else if (strcmp(a, "--width") == 0) {
+            if (brt_bench_parse_uint(a, v, 1, 16384, &w))
+                return 2;
+        } else if (strcmp(a, "--height") == 0) {
+            if (brt_bench_parse_uint(a, v, 1, 16384, &h))
+                return 2;
+        } else if (strcmp(a, "--repeat") == 0) {
+            if (brt_bench_parse_uint(a, v, 1, 1000, &repeat))
+                return 2;
+        } else {
+            fprintf(stderr, "clbench scenes: unknown option '%s'\n", a);
+            return 2;
+        }
+    }
+    brt_method methods[MAX_METHODS];
+    int nm = 0;
+    char list[256];
+    snprintf(list, sizeof list, "%s", strcmp(methods_arg, "all") == 0 ? "budan,linear,uniform"
+                                                                      : methods_arg);
+    char *save = NULL;
+    for (char *tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (nm == MAX_METHODS || brt_method_from_name(tok, &methods[nm]) != BRT_OK) {
+            fprintf(stderr, "clbench scenes: --methods: unknown method '%s'\n", tok);
+            return 2;
+        }
+        ++nm;
+    }
+    char (*paths)[4096] = malloc(MAX_SCENES * sizeof *paths);
+    int ns = paths ? list_scenes(dir, paths, MAX_SCENES) : -1;
+    if (ns <= 0) {
+        fprintf(stderr, "clbench scenes: %s: %s\n", dir,
+                ns < 0 ? "cannot read the directory" : "no .brs or .hair scene in it");
+        free(paths);
+        return 1;
+    }
+    brt_context *ctx = NULL;
+    if (brt_context_create(NULL, &ctx) != BRT_OK) {
+        fprintf(stderr, "clbench: %s\n", brt_last_error(NULL));
+        free(paths);
+        return 1;
+    }
+    brt_context_info info;
+    brt_context_get_info(ctx, &info);
+    char device[400];
+    snprintf(device, sizeof device, "%s (%s, %s)", info.device, info.platform, info.driver);
+    row *rows = calloc((size_t)(ns * nm), sizeof *rows);
+    int nrows = 0, rc = rows ? 0 : 1;
+    options opt = {NULL, NULL, NULL, NULL, NULL, NULL, repeat, 0, 1u << 20, 0, 0};
+    for (int si = 0; si < ns && !rc; ++si) {
+        scene_run r;
+        if (scene_prepare(ctx, paths[si], (int)w, (int)h, 1, &r, 1) != 0) {
+            scene_run_free(&r);
+            rc = 1;
+            break;
+        }
+        brt_ray *prays = NULL;
+        brt_curve *pcurves = NULL;
+        size_t tests = 0;
+        const size_t np = gather_pairs(&r, 1u << 20, &prays, &pcurves, &tests);
+        brt_hit *hits = malloc(r.nrays * sizeof *hits);
+        brt_pair_hit *phits = malloc((np ? np : 1) * sizeof *phits);
+        double *times = malloc((repeat + 1) * sizeof *times);
+        if (!hits || !phits || !times)
+            rc = 1;
+        for (int mi = 0; mi < nm && !rc; ++mi) {
+            row *rw = &rows[nrows];
+            snprintf(rw->scene, sizeof rw->scene, "%s", r.sd.name);
+            rw->method = brt_method_name(methods[mi]);
+            rw->segments = r.sd.nseg;
+            rw->rays = r.nrays;
+            rw->tests = tests;
+            fprintf(stderr, "clbench: %s: %s: %zu candidate pairs timed, whole frames x%lu\n",
+                    r.sd.name, rw->method, np, repeat + 1);
+            rw->ns_per_test = NAN;
+            if (np && brt_bench_run_pairs(ctx, (int)methods[mi], prays, pcurves, np, &opt, phits,
+                                          &rw->ns_per_test)) {
+                rc = 1;
+                break;
+            }
+            for (unsigned long k = 0; k <= repeat && !rc; ++k) {
+                brt_status st = brt_scene_render(r.scene, methods[mi], &r.cam, (uint32_t)w,
+                                                 (uint32_t)h, hits, &times[k]);
+                if (st != BRT_OK) {
+                    fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
+                    rc = 1;
+                }
+            }
+            if (rc)
+                break;
+            qsort(times + 1, repeat, sizeof *times, brt_bench_cmp_double);
+            rw->mrays_per_s = (double)r.nrays / times[1 + repeat / 2] * 1e3;
+            memset(&rw->fs, 0, sizeof rw->fs);
+            for (size_t i = 0; i < r.nrays; ++i) {
+                int cls;
+                score_pixel(&r.sd, &r.rays[i], &hits[i], &r.ref[i], &rw->fs, &cls);
+            }
+            ++nrows;
+            if (images && mi == 0) {
+                float *rgb = malloc(r.nrays * 3 * sizeof *rgb);
+                char path[4600];
+                const char *base = strrchr(paths[si], '/');
+                snprintf(path, sizeof path, "%s/%.*s.png", images,
+                         (int)(strrchr(base ? base + 1 : paths[si], '.') - (base ? base + 1 : paths[si])),
+                         base ? base + 1 : paths[si]);
+                if (!rgb) {
+                    rc = 1;
+                } else {
+                    shade(&r.sd, &r.cam, r.rays, hits, (int)w, (int)h, rgb);
+                    rc = write_image(path, (int)w, (int)h, rgb) ? 1 : 0;
+                    if (!rc)
+                        fprintf(stderr, "clbench: %s: image -> %s\n", r.sd.name, path);
+                }
+                free(rgb);
+            }
+        }
+        free(hits);
+        free(phits);
+        free(times);
+        free(prays);
+        free(pcurves);
+        scene_run_free(&r);
+    }
+    if (!rc) {
+        printf("\nscenes on %s, %lux%lu camera rays; distances in scene units\n", device, w, h);
+        printf("%-12s %-8s %8s %9s %8s %9s %9s %9s %9s %9s %6s %6s %6s\n", "scene", "method",
+               "segments", "tests", "ns/test", "Mrays/s", "dist avg", "dist max", "max/radius",
+               "|t-t*|", "f.hit", "f.mis", "other");
+        for (int i = 0; i < nrows; ++i) {
+            const row *x = &rows[i];
+            printf("%-12s %-8s %8zu %9zu %8.1f %9.3f %9.3g %9.3g %9.3g %9.3g %6zu %6zu %6zu\n",
+                   x->scene, x->method, x->segments, x->tests, x->ns_per_test, x->mrays_per_s,
+                   x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0.0, x->fs.dist_max,
+                   x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits, x->fs.false_misses,
+                   x->fs.wrong_segment);
+        }
+    }
+    if (!rc && json) {
+        char tmp[4200];
+        FILE *f = brt_bench_open_atomic(json, tmp, sizeof tmp);
+        if (!f)
+            rc = 1;
+        else {
+            write_json(f, device, rows, nrows);
+            rc = brt_bench_close_atomic(f, tmp, json) ? 1 : 0;
+        }
+    }
+    if (!rc && csv) {
+        char tmp[4200];
+        FILE *f = brt_bench_open_atomic(csv, tmp, sizeof tmp);
+        if (!f)
+            rc = 1;
+        else {
+            fprintf(f, "scene,method,segments,rays,tests,ns_per_test,mrays_per_s,dist_err_avg,"
+                       "dist_err_max,dist_err_max_radii,t_err_max,false_hits,false_misses,"
+                       "wrong_segment,band\n");
+            for (int i = 0; i < nrows; ++i) {
+                const row *x = &rows[i];
+                fprintf(f, "\"%s\",%s,%zu,%zu,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%zu,%zu,%zu\n",
+                        x->scene, x->method, x->segments, x->rays, x->tests, x->ns_per_test,
+                        x->mrays_per_s,
+                        x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0.0,
+                        x->fs.dist_max, x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits,
+                        x->fs.false_misses, x->fs.wrong_segment, x->fs.band);
+            }
+            rc = brt_bench_close_atomic(f, tmp, csv) ? 1 : 0;
+        }
+    }
+    if (!rc && chart) {
+        brt_chart_point *avg = calloc((size_t)nrows, sizeof *avg), *mx = calloc((size_t)nrows, sizeof *mx);
+        const char *series[MAX_METHODS];
+        for (int m = 0; m < nm; ++m)
+            series[m] = brt_method_name(methods[m]);
+        for (int i = 0; avg && mx && i < nrows; ++i) {
+            const row *x = &rows[i];
+            int s = 0;
+            for (int m = 0; m < nm; ++m)
+                if (strcmp(series[m], x->method) == 0)
+                    s = m;
+            avg[i] = (brt_chart_point){x->ns_per_test,
+                                       x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0,
+                                       s, x->scene};
+            mx[i] = avg[i];
+            mx[i].y = x->fs.dist_max;
+        }
+        char title[600], err[512];
+        snprintf(title, sizeof title, "Scenes: ns per ray-segment test against distance error\n%s, "
+                 "%lux%lu camera rays, %d scenes", device, w, h, ns);
+        brt_chart_panel panels[2] = {
+            {"Average distance error", "kernel time per test (ns)", "avg |dist - dist*| (scene units)", avg, nrows},
+            {"Maximum distance error", "kernel time per test (ns)", "max |dist - dist*| (scene units)", mx, nrows}};
+        if (!avg || !mx || brt_chart_write_svg(chart, title, series, nm, panels, 2, err, sizeof err)) {
+            fprintf(stderr, "clbench: %s\n", avg && mx ? err : "out of memory");
+            rc = 1;
+        }
+        free(avg);
+        free(mx);
+    }
+    free(rows);
+    free(paths);
+    brt_context_release(ctx);
+    return rc;
+}

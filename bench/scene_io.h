@@ -1,0 +1,44 @@
+/* scene_io.h - the bezierrt scene format (version 1) and Cem Yuksel's cyHair .hair files, read
+ * into segments; shared by clbench, the scene generators and the tests. */
+#ifndef BRT_SCENE_IO_H
+#define BRT_SCENE_IO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "bezierrt_types.h"
+
+typedef struct brt_scene_data {
+    char name[128];          /* from the `name` line; the file name for .hair */
+    size_t nseg, nstrands;
+    brt_curve *curves;       /* nseg segments, strand by strand */
+    uint8_t *ends;           /* BRT_END_T0 on a strand's first segment, BRT_END_T1 on its last */
+    size_t *strand_first;    /* nstrands + 1 offsets into curves */
+    int has_camera;
+    float eye[3], look[3], up[3], fov_y;
+    float bbox_lo[3], bbox_hi[3]; /* of the control points */
+    float rmin, rmax;
+} brt_scene_data;
+
+/* Reads a scene file: cyHair when it starts with "HAIR", else the text format. On error returns
+ * -1 with "PATH:LINE: field ..." (text) or "PATH: offset N: field ..." (cyHair) in err. */
+int brt_scene_read(const char *path, brt_scene_data *out, char *err, size_t errcap);
+
+/* Writes the text format (temporary file, then rename). */
+int brt_scene_write(const char *path, const brt_scene_data *s, char *err, size_t errcap);
+
+void brt_scene_data_free(brt_scene_data *s);
+
+/* Building scenes strand by strand: starts empty; add_strand converts a polyline of npts >= 2
+ * points (x, y, z, radius) taken as Catmull-Rom control points into npts - 1 cubic Bezier
+ * segments through every point (C1 at the joints; the tips extrapolated, so the strand starts
+ * and ends at its first and last points), the radius interpolated linearly. */
+void brt_scene_data_init(brt_scene_data *s, const char *name);
+int brt_scene_add_strand(brt_scene_data *s, const float (*pts)[4], size_t npts);
+/* Recomputes bbox and radii; call after the last strand. */
+void brt_scene_data_finish(brt_scene_data *s);
+
+/* A camera framing the bounding box from the +z side, for files without one. */
+void brt_scene_default_camera(brt_scene_data *s);
+
+#endif

@@ -1,0 +1,207 @@
+/* trace_ref.c - see trace_ref.h. */
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "score.h"
+#include "trace_ref.h"
+
+/* The ray's entry into the node's box within [tmin, tmax] in double, or INFINITY. */
+static double box_enter(const brt_bvh_node *n, const double o[3], const double inv[3],
+                        double tmin, double tmax)
+{
+    const double lo[3] = {n->min_x, n->min_y, n->min_z}, hi[3] = {n->max_x, n->max_y, n->max_z};
+    double a = tmin, b = tmax;
+    for (int k = 0; k < 3; ++k) {
+        double t0 = (lo[k] - o[k]) * inv[k], t1 = (hi[k] - o[k]) * inv[k];
+        if (isnan(t0) || isnan(t1)) /* 0 * inf: the origin on the slab's plane */
+            continue;
+        if (t0 > t1) {
+            double t = t0;
+            t0 = t1;
+            t1 = t;
+        }
+        a = t0 > a ? t0 : a;
+        b = t1 < b ? t1 : b;
+    }
+    return a <= b ? a : INFINITY;
+}
+
+typedef struct ray_frame {
+    double o[3], d[3], inv[3], e1[3], e2[3], n[3], dlen;
+} ray_frame;
+
+static void make_frame(const brt_ray *r, ray_frame *f)
+{
+    f->o[0] = r->org_x, f->o[1] = r->org_y, f->o[2] = r->org_z;
+    f->d[0] = r->dir_x, f->d[1] = r->dir_y, f->d[2] = r->dir_z;
+    f->dlen = sqrt(f->d[0] * f->d[0] + f->d[1] * f->d[1] + f->d[2] * f->d[2]);
+    for (int k = 0; k < 3; ++k) {
+        f->inv[k] = 1.0 / f->d[k];
+        f->n[k] = f->d[k] / f->dlen;
+    }
+    double a[3] = {fabs(f->n[0]) < 0.6 ? 1 : 0, fabs(f->n[0]) < 0.6 ? 0 : 1, 0};
+    f->e1[0] = f->n[1] * a[2] - f->n[2] * a[1];
+    f->e1[1] = f->n[2] * a[0] - f->n[0] * a[2];
+    f->e1[2] = f->n[0] * a[1] - f->n[1] * a[0];
+    double l = sqrt(f->e1[0] * f->e1[0] + f->e1[1] * f->e1[1] + f->e1[2] * f->e1[2]);
+    for (int k = 0; k < 3; ++k)
+        f->e1[k] /= l;
+    f->e2[0] = f->n[1] * f->e1[2] - f->n[2] * f->e1[1];
+    f->e2[1] = f->n[2] * f->e1[0] - f->n[0] * f->e1[2];
+    f->e2[2] = f->n[0] * f->e1[1] - f->n[1] * f->e1[0];
+}
+
+/* Exact cull: the curve lies in its control points' hull, so if the hull's projection is wholly
+ * beyond the largest radius on one side of the ray, or its foot points wholly outside
+ * [smin, smax], no point of the curve can be a hit. A margin of 1e-9 of the coordinates keeps
+ * the rounding of this double test on the safe side. */
+static int can_hit(const ray_frame *f, const brt_curve *c, double smin, double smax)
+{
+    double rmax = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double mag = 0;
+    for (int i = 0; i < 4; ++i) {
+        double v[3] = {c->cp[i][0] - f->o[0], c->cp[i][1] - f->o[1], c->cp[i][2] - f->o[2]};
+        double p[3] = {v[0] * f->e1[0] + v[1] * f->e1[1] + v[2] * f->e1[2],
+                       v[0] * f->e2[0] + v[1] * f->e2[1] + v[2] * f->e2[2],
+                       v[0] * f->n[0] + v[1] * f->n[1] + v[2] * f->n[2]};
+        for (int k = 0; k < 3; ++k) {
+            lo[k] = fmin(lo[k], p[k]);
+            hi[k] = fmax(hi[k], p[k]);
+            mag = fmax(mag, fabs(p[k]));
+        }
+        rmax = fmax(rmax, c->cp[i][3]);
+    }
+    const double m = rmax + 1e-9 * (mag + 1);
+    if (lo[0] > m || hi[0] < -m || lo[1] > m || hi[1] < -m)
+        return 0;
+    if (hi[2] < smin * f->dlen - m || lo[2] > smax * f->dlen + m)
+        return 0;
+    return 1;
+}
+
+void brt_ref_trace(const brt_scene_view *v, const brt_ray *ray, brt_ref_scene_hit *out)
+{
+    memset(out, 0, sizeof *out);
+    out->segment = BRT_NO_HIT;
+    out->min.s = out->min.t = out->min.dist = out->min.width = NAN;
+    ray_frame f;
+    make_frame(ray, &f);
+    /* The band in s within which a second accepted minimum ties with the best. */
+    double best_s = ray->tmax, tie_s = INFINITY;
+    uint32_t stack[2 * BRT_BVH_STACK];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const brt_bvh_node *n = &v->nodes[stack[--sp]];
+        /* Pruned against the best s plus a margin, so that near ties are still seen. */
+        const double limit = isfinite(best_s) ? best_s * (1 + 1e-5) + 1e-6 : best_s;
+        if (box_enter(n, f.o, f.inv, ray->tmin, limit) == INFINITY)
+            continue;
+        if (n->count == 0) {
+            stack[sp++] = n->first;
+            stack[sp++] = n->first + 1;
+            continue;
+        }
+        for (uint32_t k = n->first; k < n->first + n->count; ++k) {
+            const uint32_t seg = v->order[k];
+            const brt_curve *c = &v->curves[seg];
+            if (!can_hit(&f, c, ray->tmin, limit))
+                continue;
+            brt_ref_result r;
+            const unsigned ends = v->ends ? v->ends[seg] : (BRT_END_T0 | BRT_END_T1);
+            brt_ref_intersect(ray, c, ends, &r);
+            if (brt_score_in_band(ray, &r))
+                out->ambiguous = 1;
+            for (int i = 0; i < r.nmin; ++i) {
+                const brt_ref_min *m = &r.mins[i];
+                int end_ok =
+                    !((m->t == 0 && !(ends & BRT_END_T0)) || (m->t == 1 && !(ends & BRT_END_T1)));
+                if (!end_ok || !(m->dist <= m->width) || m->s < ray->tmin || m->s > ray->tmax)
+                    continue;
+                if (!out->hit || m->s < out->min.s) {
+                    if (out->hit)
+                        tie_s = out->min.s;
+                    out->hit = 1;
+                    out->segment = seg;
+                    out->min = *m;
+                    out->L = r.L;
+                    out->dlen = r.dlen;
+                    best_s = m->s;
+                } else if (m->s < tie_s) {
+                    tie_s = m->s;
+                }
+            }
+        }
+    }
+    if (out->hit && (tie_s - out->min.s) * out->dlen <= BRT_BAND_ABS * out->L + 1e-6 * out->min.width)
+        out->ambiguous = 1;
+}
+
+size_t brt_ref_candidates(const brt_scene_view *v, const brt_ray *ray, uint32_t *out, size_t cap)
+{
+    ray_frame f;
+    make_frame(ray, &f);
+    size_t n = 0;
+    uint32_t stack[2 * BRT_BVH_STACK];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const brt_bvh_node *nd = &v->nodes[stack[--sp]];
+        if (box_enter(nd, f.o, f.inv, ray->tmin, ray->tmax) == INFINITY)
+            continue;
+        if (nd->count == 0) {
+            stack[sp++] = nd->first;
+            stack[sp++] = nd->first + 1;
+            continue;
+        }
+        for (uint32_t k = nd->first; k < nd->first + nd->count; ++k) {
+            if (n < cap)
+                out[n] = v->order[k];
+            ++n;
+        }
+    }
+    return n;
+}
+
+typedef struct job {
+    const brt_scene_view *v;
+    const brt_ray *rays;
+    brt_ref_scene_hit *out;
+    size_t begin, end;
+} job;
+
+static void *worker(void *arg)
+{
+    job *j = arg;
+    for (size_t i = j->begin; i < j->end; ++i)
+        brt_ref_trace(j->v, &j->rays[i], &j->out[i]);
+    return NULL;
+}
+
+void brt_ref_trace_many(const brt_scene_view *v, const brt_ray *rays, size_t n,
+                        brt_ref_scene_hit *out, int threads)
+{
+    enum { MAX_THREADS = 64 };
+    if (threads < 1)
+        threads = 1;
+    if (threads > MAX_THREADS)
+        threads = MAX_THREADS;
+    pthread_t tid[MAX_THREADS];
+    int running[MAX_THREADS] = {0};
+    job jobs[MAX_THREADS];
+    for (int t = 0; t < threads; ++t) {
+        jobs[t] = (job){v, rays, out, n * (size_t)t / (size_t)threads,
+                        n * (size_t)(t + 1) / (size_t)threads};
+        if (t > 0)
+            running[t] = pthread_create(&tid[t], NULL, worker, &jobs[t]) == 0;
+    }
+    worker(&jobs[0]);
+    for (int t = 1; t < threads; ++t) {
+        if (running[t])
+            pthread_join(tid[t], NULL);
+        else
+            worker(&jobs[t]); /* the thread could not start: its share runs here */
+    }
+}

@@ -1,0 +1,339 @@
+/* scene.c - segments and their BVH on the device; scene queries, camera rays, whole frames. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+
+static brt_status validate(brt_context *ctx, const brt_curve *curves, const uint8_t *ends,
+                           uint32_t count)
+{
+    for (uint32_t i = 0; i < count; ++i) {
+        for (int p = 0; p < 4; ++p) {
+            for (int k = 0; k < 4; ++k) {
+                const float v = curves[i].cp[p][k];
+                if (!isfinite(v))
+                    return brt__fail(ctx, BRT_ERR_INVALID_ARG,
+                                     "brt_scene_create: segment %u, control point %d: %s is %s", i,
+                                     p, (const char *[]){"x", "y", "z", "radius"}[k],
+                                     isnan(v) ? "NaN" : "infinite");
+            }
+            if (curves[i].cp[p][3] < 0)
+                return brt__fail(ctx, BRT_ERR_INVALID_ARG,
+                                 "brt_scene_create: segment %u, control point %d: negative radius "
+                                 "%g",
+                                 i, p, (double)curves[i].cp[p][3]);
+        }
+        if (ends && (ends[i] & ~(BRT_END_T0 | BRT_END_T1)))
+            return brt__fail(ctx, BRT_ERR_INVALID_ARG,
+                             "brt_scene_create: segment %u: ends %u has bits other than "
+                             "BRT_END_T0 | BRT_END_T1",
+                             i, (unsigned)ends[i]);
+    }
+    return BRT_OK;
+}
+
+static cl_mem upload(brt_context *ctx, const void *data, size_t bytes, cl_int *err)
+{
+    return clCreateBuffer(ctx->cl, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes, (void *)data,
+                          err);
+}
+
+void brt_scene_release(brt_scene *scene)
+{
+    if (!scene)
+        return;
+    cl_mem bufs[] = {scene->curves, scene->ends, scene->ids, scene->nodes, scene->rays,
+                     scene->hits};
+    for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; ++i)
+        if (bufs[i])
+            clReleaseMemObject(bufs[i]);
+    brt__bvh_free(&scene->bvh);
+    free(scene);
+}
+
+static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uint8_t *ends)
+{
+    brt_context *ctx = sc->ctx;
+    const uint32_t n = sc->count;
+    brt_curve *oc = malloc((size_t)n * sizeof *oc);
+    cl_uint *oe = malloc((size_t)n * sizeof *oe);
+    if (!oc || !oe) {
+        free(oc);
+        free(oe);
+        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: %u segments", n);
+    }
+    for (uint32_t k = 0; k < n; ++k) {
+        const uint32_t i = sc->bvh.order[k];
+        oc[k] = curves[i];
+        oe[k] = ends ? ends[i] : (BRT_END_T0 | BRT_END_T1);
+    }
+    cl_int err = CL_SUCCESS, e2 = CL_SUCCESS, e3 = CL_SUCCESS, e4 = CL_SUCCESS;
+    sc->curves = upload(ctx, oc, (size_t)n * sizeof *oc, &err);
+    sc->ends = upload(ctx, oe, (size_t)n * sizeof *oe, &e2);
+    sc->ids = upload(ctx, sc->bvh.order, (size_t)n * sizeof(uint32_t), &e3);
+    sc->nodes = upload(ctx, sc->bvh.nodes, (size_t)sc->bvh.info.nodes * sizeof(brt_bvh_node), &e4);
+    free(oc);
+    free(oe);
+    if (err == CL_SUCCESS)
+        err = e2 != CL_SUCCESS ? e2 : e3 != CL_SUCCESS ? e3 : e4;
+    BRT_TRY_CL(ctx, err);
+    sc->bvh.info.bytes = (uint64_t)n * (sizeof(brt_curve) + 2 * sizeof(uint32_t)) +
+                         (uint64_t)sc->bvh.info.nodes * sizeof(brt_bvh_node);
+    return BRT_OK;
+}
+
+brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uint8_t *ends,
+                            uint32_t count, brt_scene **out)
+{
+    if (!ctx)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_scene_create: ctx is NULL");
+    brt__clear_error(ctx);
+    if (!out)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_create: out is NULL");
+    *out = NULL;
+    if (!curves || count == 0)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_create: %s",
+                         !curves ? "curves is NULL" : "count is 0 (a scene needs a segment)");
+    brt_status st = validate(ctx, curves, ends, count);
+    if (st != BRT_OK)
+        return st;
+    brt_scene *sc = calloc(1, sizeof *sc);
+    if (!sc)
+        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: out of host memory");
+    sc->ctx = ctx;
+    sc->count = count;
+    st = brt__bvh_build(curves, count, &sc->bvh);
+    if (st != BRT_OK) {
+        brt__fail(ctx, st, "%s", brt_last_error(NULL));
+        brt_scene_release(sc);
+        return st;
+    }
+    st = scene_upload(sc, curves, ends);
+    if (st != BRT_OK) {
+        brt_scene_release(sc);
+        return st;
+    }
+    *out = sc;
+    return BRT_OK;
+}
+
+brt_status brt_scene_get_bvh(const brt_scene *scene, const brt_bvh_node **nodes,
+                             const uint32_t **order, brt_bvh_info *info)
+{
+    if (!scene)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_scene_get_bvh: scene is NULL");
+    if (nodes)
+        *nodes = scene->bvh.nodes;
+    if (order)
+        *order = scene->bvh.order;
+    if (info)
+        *info = scene->bvh.info;
+    return BRT_OK;
+}
+
+/* Grows a scene buffer to `bytes`. */
+static brt_status ensure(brt_context *ctx, cl_mem *buf, size_t *cap, size_t bytes, cl_mem_flags f)
+{
+    if (*cap >= bytes)
+        return BRT_OK;
+    if (*buf)
+        clReleaseMemObject(*buf);
+    *buf = NULL;
+    *cap = 0;
+    cl_int err = CL_SUCCESS;
+    *buf = clCreateBuffer(ctx->cl, f, bytes, NULL, &err);
+    BRT_TRY_CL(ctx, err);
+    *cap = bytes;
+    return BRT_OK;
+}
+
+static brt_status set_scene_args(brt_scene *sc, cl_kernel k)
+{
+    brt_context *ctx = sc->ctx;
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_CURVES, sizeof(cl_mem), &sc->curves));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_ENDS, sizeof(cl_mem), &sc->ends));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_IDS, sizeof(cl_mem), &sc->ids));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_NODES, sizeof(cl_mem), &sc->nodes));
+    return BRT_OK;
+}
+
+/* Runs k over `global` items and reads `bytes` of hits into out (only on success). */
+static brt_status run_and_read(brt_context *ctx, cl_kernel k, size_t global, cl_mem hits,
+                               void *out, size_t bytes, double *kernel_ns)
+{
+    cl_event ev = NULL;
+    BRT_TRY_CL(ctx, clEnqueueNDRangeKernel(ctx->queue, k, 1, NULL, &global, NULL, 0, NULL, &ev));
+    void *staging = malloc(bytes);
+    cl_int err = staging ? clEnqueueReadBuffer(ctx->queue, hits, CL_TRUE, 0, bytes, staging, 0,
+                                               NULL, NULL)
+                         : CL_OUT_OF_HOST_MEMORY;
+    cl_ulong start = 0, end = 0;
+    if (err == CL_SUCCESS && kernel_ns)
+        err = clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof start, &start, NULL);
+    if (err == CL_SUCCESS && kernel_ns)
+        err = clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof end, &end, NULL);
+    clReleaseEvent(ev);
+    if (err != CL_SUCCESS) {
+        free(staging);
+        BRT_TRY_CL(ctx, err);
+    }
+    memcpy(out, staging, bytes);
+    free(staging);
+    if (kernel_ns)
+        *kernel_ns = (double)(end - start);
+    return BRT_OK;
+}
+
+brt_status brt_scene_intersect(brt_scene *scene, brt_method method, brt_query query,
+                               const brt_ray *rays, brt_hit *hits, uint32_t count,
+                               double *kernel_ns)
+{
+    if (!scene)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_scene_intersect: scene is NULL");
+    brt_context *ctx = scene->ctx;
+    brt__clear_error(ctx);
+    if (!rays || !hits || count == 0)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_intersect: %s",
+                         !rays ? "rays is NULL" : !hits ? "hits is NULL" : "count is 0");
+    if ((unsigned)method >= BRT_METHOD_COUNT)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_intersect: unknown method %d",
+                         (int)method);
+    if (query != BRT_QUERY_CLOSEST && query != BRT_QUERY_ANY)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_intersect: unknown query %d",
+                         (int)query);
+    brt_status st = ensure(ctx, &scene->rays, &scene->ray_capacity,
+                           (size_t)count * sizeof(brt_ray), CL_MEM_READ_ONLY);
+    if (st == BRT_OK)
+        st = ensure(ctx, &scene->hits, &scene->hit_capacity, (size_t)count * sizeof(brt_hit),
+                    CL_MEM_WRITE_ONLY);
+    if (st != BRT_OK)
+        return st;
+    cl_kernel k = ctx->trace[method];
+    if ((st = set_scene_args(scene, k)) != BRT_OK)
+        return st;
+    const cl_uint n = count, any = query == BRT_QUERY_ANY;
+    BRT_TRY_CL(ctx, clEnqueueWriteBuffer(ctx->queue, scene->rays, CL_FALSE, 0,
+                                         (size_t)count * sizeof(brt_ray), rays, 0, NULL, NULL));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_INPUT, sizeof(cl_mem), &scene->rays));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof n, &n));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof any, &any));
+    return run_and_read(ctx, k, count, scene->hits, hits, (size_t)count * sizeof(brt_hit),
+                        kernel_ns);
+}
+
+brt_status brt_camera_look_at(brt_camera *cam, const float eye[3], const float look[3],
+                              const float up[3], float fov_y_deg, uint32_t width, uint32_t height)
+{
+    if (!cam || !eye || !look || !up)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_look_at: NULL argument");
+    if (width == 0 || height == 0)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_look_at: image size %ux%u",
+                         width, height);
+    if (!(fov_y_deg > 0 && fov_y_deg < 180))
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG,
+                         "brt_camera_look_at: fov %g degrees, expected (0, 180)",
+                         (double)fov_y_deg);
+    double f[3], u[3], r[3], n = 0, m = 0;
+    for (int k = 0; k < 3; ++k) {
+        f[k] = (double)look[k] - eye[k];
+        n += f[k] * f[k];
+    }
+    if (!(n > 0))
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_look_at: eye == look");
+    for (int k = 0; k < 3; ++k)
+        f[k] /= sqrt(n);
+    /* right = f x up, true up = right x f */
+    r[0] = f[1] * up[2] - f[2] * up[1];
+    r[1] = f[2] * up[0] - f[0] * up[2];
+    r[2] = f[0] * up[1] - f[1] * up[0];
+    for (int k = 0; k < 3; ++k)
+        m += r[k] * r[k];
+    if (!(m > 1e-20))
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG,
+                         "brt_camera_look_at: up is parallel to the view direction");
+    for (int k = 0; k < 3; ++k)
+        r[k] /= sqrt(m);
+    u[0] = r[1] * f[2] - r[2] * f[1];
+    u[1] = r[2] * f[0] - r[0] * f[2];
+    u[2] = r[0] * f[1] - r[1] * f[0];
+    const double h = 2 * tan(fov_y_deg * 3.14159265358979323846 / 360), px = h / height;
+    const double w = px * width;
+    memset(cam, 0, sizeof *cam);
+    cam->org_x = eye[0];
+    cam->org_y = eye[1];
+    cam->org_z = eye[2];
+    cam->tmax = INFINITY;
+    /* The image plane at distance 1: top-left corner, then one pixel right and one down. */
+    cam->dir00_x = (float)(f[0] - r[0] * w / 2 + u[0] * h / 2);
+    cam->dir00_y = (float)(f[1] - r[1] * w / 2 + u[1] * h / 2);
+    cam->dir00_z = (float)(f[2] - r[2] * w / 2 + u[2] * h / 2);
+    cam->du_x = (float)(r[0] * px);
+    cam->du_y = (float)(r[1] * px);
+    cam->du_z = (float)(r[2] * px);
+    cam->dv_x = (float)(-u[0] * px);
+    cam->dv_y = (float)(-u[1] * px);
+    cam->dv_z = (float)(-u[2] * px);
+    return BRT_OK;
+}
+
+brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t width,
+                           uint32_t height, brt_ray *rays)
+{
+    if (!ctx)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_rays: ctx is NULL");
+    brt__clear_error(ctx);
+    if (!cam || !rays || width == 0 || height == 0 || (uint64_t)width * height > UINT32_MAX)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_camera_rays: %s",
+                         !cam || !rays ? "NULL argument" : "bad image size");
+    const size_t n = (size_t)width * height;
+    cl_int err = CL_SUCCESS;
+    cl_mem out = clCreateBuffer(ctx->cl, CL_MEM_WRITE_ONLY, n * sizeof(brt_ray), NULL, &err);
+    BRT_TRY_CL(ctx, err);
+    cl_kernel k = ctx->camera_rays;
+    const cl_uint w = width, h = height;
+    err = clSetKernelArg(k, 0, sizeof *cam, cam);
+    if (err == CL_SUCCESS)
+        err = clSetKernelArg(k, 1, sizeof out, &out);
+    if (err == CL_SUCCESS)
+        err = clSetKernelArg(k, 2, sizeof w, &w);
+    if (err == CL_SUCCESS)
+        err = clSetKernelArg(k, 3, sizeof h, &h);
+    if (err != CL_SUCCESS) {
+        clReleaseMemObject(out);
+        BRT_TRY_CL(ctx, err);
+    }
+    brt_status st = run_and_read(ctx, k, n, out, rays, n * sizeof(brt_ray), NULL);
+    clReleaseMemObject(out);
+    return st;
+}
+
+brt_status brt_scene_render(brt_scene *scene, brt_method method, const brt_camera *cam,
+                            uint32_t width, uint32_t height, brt_hit *hits, double *kernel_ns)
+{
+    if (!scene)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_scene_render: scene is NULL");
+    brt_context *ctx = scene->ctx;
+    brt__clear_error(ctx);
+    if (!cam || !hits || width == 0 || height == 0 || (uint64_t)width * height > UINT32_MAX)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_render: %s",
+                         !cam || !hits ? "NULL argument" : "bad image size");
+    if ((unsigned)method >= BRT_METHOD_COUNT)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_render: unknown method %d",
+                         (int)method);
+    const size_t n = (size_t)width * height;
+    brt_status st = ensure(ctx, &scene->hits, &scene->hit_capacity, n * sizeof(brt_hit),
+                           CL_MEM_WRITE_ONLY);
+    if (st != BRT_OK)
+        return st;
+    cl_kernel k = ctx->render[method];
+    if ((st = set_scene_args(scene, k)) != BRT_OK)
+        return st;
+    const cl_uint w = width, h = height;
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_INPUT, sizeof *cam, cam));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof w, &w));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof h, &h));
+    return run_and_read(ctx, k, n, scene->hits, hits, n * sizeof(brt_hit), kernel_ns);
+}

@@ -1,0 +1,91 @@
+/* bvh.cl - flat BVH2 traversal with a fixed stack, closest-hit and any-hit, over any of the
+ * intersectors. Nodes as in bezierrt_types.h: a row of min.xyz | first and a row of
+ * max.xyz | count, read as float4 with the .w lanes bit-cast. */
+
+/* Entry distance of the ray into the box within [tmin, tmax], or INFINITY when it misses.
+ * A zero direction component gives an infinite reciprocal; the NaN of 0 * inf that follows is
+ * ignored by fmin/fmax, which leaves that axis unconstrained (conservative). */
+BRT_INLINE float brt_box_enter(float3 org, float3 inv_dir, float tmin, float tmax, float4 lo,
+                               float4 hi)
+{
+    const float3 t0 = (lo.xyz - org) * inv_dir, t1 = (hi.xyz - org) * inv_dir;
+    const float3 tn = fmin(t0, t1), tf = fmax(t0, t1);
+    const float enter = fmax(fmax(tn.x, tn.y), fmax(tn.z, tmin));
+    const float leave = fmin(fmin(tf.x, tf.y), fmin(tf.z, tmax));
+    return enter <= leave ? enter : INFINITY;
+}
+
+/* The intersector of a method (BRT_METHOD_* values). Called with a constant, so each entry point
+ * compiles to one intersector with no branch left. */
+BRT_INLINE brt_pair_hit brt_intersect_method(int method, float3 org, float3 dir, float tmin,
+                                             float tmax, float4 p0, float4 p1, float4 p2,
+                                             float4 p3, uint ends)
+{
+    if (method == 1)
+        return brt_linear_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
+    if (method == 2)
+        return brt_uniform_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
+    return brt_budan_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
+}
+
+/* brt_bvh_trace() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of the
+ * ray o + s d, s in [tmin, tmax], among the scene's segments. A node's box is tested when it is
+ * taken from the stack, against the closest hit so far; an inner node pushes its farther child
+ * first. The host builder keeps the depth below BRT_BVH_STACK. */
+BRT_INLINE brt_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
+                                 __global const uint *ids, __global const brt_bvh_node *nodes,
+                                 float3 org, float3 dir, float tmin, float tmax, int any_hit,
+                                 int method)
+{
+    brt_hit best;
+    best.s = NAN;
+    best.t = NAN;
+    best.dist = NAN;
+    best.segment = BRT_NO_HIT;
+    float best_s = tmax;
+    const float3 inv = 1.0f / dir;
+    uint stack[BRT_BVH_STACK];
+    int sp = 0;
+    stack[sp++] = 0u;
+    while (sp > 0) {
+        const uint node = stack[--sp];
+        __global const float *nf = (__global const float *)&nodes[node];
+        const float4 lo = vload4(0, nf), hi = vload4(1, nf);
+        if (brt_box_enter(org, inv, tmin, best_s, lo, hi) == INFINITY)
+            continue;
+        const uint first = as_uint(lo.w), count = as_uint(hi.w);
+        if (count == 0u) {
+            __global const float *a = (__global const float *)&nodes[first];
+            __global const float *b = (__global const float *)&nodes[first + 1u];
+            const float ea = brt_box_enter(org, inv, tmin, best_s, vload4(0, a), vload4(1, a));
+            const float eb = brt_box_enter(org, inv, tmin, best_s, vload4(0, b), vload4(1, b));
+            if (ea <= eb) {
+                if (eb != INFINITY)
+                    stack[sp++] = first + 1u;
+                if (ea != INFINITY)
+                    stack[sp++] = first;
+            } else {
+                if (ea != INFINITY)
+                    stack[sp++] = first;
+                stack[sp++] = first + 1u;
+            }
+            continue;
+        }
+        for (uint k = first; k < first + count; ++k) {
+            __global const float *cp = (__global const float *)&curves[k];
+            const brt_pair_hit h =
+                brt_intersect_method(method, org, dir, tmin, best_s, vload4(0, cp), vload4(1, cp),
+                                     vload4(2, cp), vload4(3, cp), ends[k]);
+            if (h.hit && h.s <= best_s) {
+                best_s = h.s;
+                best.s = h.s;
+                best.t = h.t;
+                best.dist = h.dist;
+                best.segment = ids[k];
+                if (any_hit)
+                    return best;
+            }
+        }
+    }
+    return best;
+}

@@ -1,0 +1,370 @@
+/* test_bvh.c - the host BVH builder's invariants, device traversal against brute force for
+ * every method, the strand joint policy, scene API errors and camera rays. */
+#include <float.h>
+#include <math.h>
+
+#include "bezierrt.h"
+#include "ref_exact.h"
+#include "scene_io.h"
+#include "score.h"
+#include "test_common.h"
+#include "trace_ref.h"
+
+static int group_setup(void **state)
+{
+    brt_context *ctx = NULL;
+    if (brt_context_create(NULL, &ctx) != BRT_OK) {
+        print_error("no OpenCL device: %s\n", brt_last_error(NULL));
+        return -1;
+    }
+    *state = ctx;
+    return 0;
+}
+
+static int group_teardown(void **state)
+{
+    brt_context_release(*state);
+    return 0;
+}
+
+static unsigned long long rng;
+static float frand(float lo, float hi)
+{
+    return lo + (hi - lo) * (float)test_rand(&rng);
+}
+
+/* Short random segments scattered in a box: a soup the BVH has to sort. */
+static brt_curve *random_soup(size_t n, float extent, float seglen, float r)
+{
+    brt_curve *c = calloc(n, sizeof *c);
+    for (size_t i = 0; i < n; ++i) {
+        float base[3] = {frand(-extent, extent), frand(-extent, extent), frand(-extent, extent)};
+        for (int p = 0; p < 4; ++p) {
+            for (int k = 0; k < 3; ++k)
+                c[i].cp[p][k] = base[k] + frand(-seglen, seglen);
+            c[i].cp[p][3] = r * frand(0.5f, 1.0f);
+        }
+    }
+    return c;
+}
+
+static int box_inside(const brt_bvh_node *in, const brt_bvh_node *out)
+{
+    return in->min_x >= out->min_x && in->min_y >= out->min_y && in->min_z >= out->min_z &&
+           in->max_x <= out->max_x && in->max_y <= out->max_y && in->max_z <= out->max_z;
+}
+
+static void check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
+{
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, n, &sc), BRT_OK);
+    const brt_bvh_node *nodes;
+    const uint32_t *order;
+    brt_bvh_info info;
+    assert_int_equal(brt_scene_get_bvh(sc, &nodes, &order, &info), BRT_OK);
+    print_message("bvh: %u segments, %u nodes, %u leaves, depth %u, largest leaf %u, %.1f ms, "
+                  "%.1f bytes per segment on the device\n",
+                  n, info.nodes, info.leaves, info.depth, info.max_leaf_size, info.build_ms,
+                  (double)info.bytes / n);
+    assert_int_equal(info.nodes, 2 * info.leaves - 1);
+    assert_true(info.depth < BRT_BVH_STACK);
+    /* order is a permutation: every segment appears once. */
+    unsigned char *seen = calloc(n, 1);
+    for (uint32_t k = 0; k < n; ++k) {
+        assert_true(order[k] < n);
+        assert_int_equal(seen[order[k]], 0);
+        seen[order[k]] = 1;
+    }
+    /* Leaves cover [0, n) exactly once; children lie inside their parent; a leaf's box holds
+     * its segments' control points grown by their radius. */
+    memset(seen, 0, n);
+    uint32_t stack[2 * BRT_BVH_STACK], sp = 0, leaves = 0;
+    stack[sp++] = 0;
+    while (sp) {
+        const brt_bvh_node *nd = &nodes[stack[--sp]];
+        if (nd->count == 0) {
+            assert_true(nd->first + 1 < info.nodes);
+            assert_true(box_inside(&nodes[nd->first], nd));
+            assert_true(box_inside(&nodes[nd->first + 1], nd));
+            stack[sp++] = nd->first;
+            stack[sp++] = nd->first + 1;
+            assert_true(sp < 2 * BRT_BVH_STACK);
+            continue;
+        }
+        ++leaves;
+        assert_true(nd->first + nd->count <= n);
+        for (uint32_t k = nd->first; k < nd->first + nd->count; ++k) {
+            assert_int_equal(seen[k], 0);
+            seen[k] = 1;
+            const brt_curve *s = &c[order[k]];
+            for (int p = 0; p < 4; ++p) {
+                const float r = s->cp[p][3];
+                assert_true(s->cp[p][0] - r >= nd->min_x && s->cp[p][0] + r <= nd->max_x);
+                assert_true(s->cp[p][1] - r >= nd->min_y && s->cp[p][1] + r <= nd->max_y);
+                assert_true(s->cp[p][2] - r >= nd->min_z && s->cp[p][2] + r <= nd->max_z);
+            }
+        }
+    }
+    for (uint32_t k = 0; k < n; ++k)
+        assert_int_equal(seen[k], 1);
+    assert_int_equal(leaves, info.leaves);
+    free(seen);
+    brt_scene_release(sc);
+}
+
+static void test_bvh_invariants(void **state)
+{
+    rng = test_seed(31337) | 1;
+    brt_curve *c = random_soup(5000, 2, 0.1f, 0.01f);
+    check_bvh(*state, c, 5000);
+    /* Identical segments: every centroid equal; split by index, still a valid tree. */
+    for (int i = 1; i < 300; ++i)
+        c[i] = c[0];
+    check_bvh(*state, c, 300);
+    check_bvh(*state, c, 1);
+    free(c);
+}
+
+/* For rays aimed at the soup (and some not), the scene's closest hit equals the closest of the
+ * per-segment results over every segment, for every method; any-hit finds a hit exactly when
+ * there is one, and what it finds is a hit of that segment. */
+static void test_traversal_matches_brute_force(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(4711) | 1;
+    enum { NSEG = 600, NRAY = 300 };
+    brt_curve *c = random_soup(NSEG, 1, 0.15f, 0.02f);
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    for (int i = 0; i < NRAY; ++i) {
+        const brt_curve *aim = &c[(size_t)i * 7 % NSEG];
+        float o[3], d[3], n = 0;
+        for (int k = 0; k < 3; ++k) {
+            o[k] = frand(-4, 4);
+            float target = 0.5f * (aim->cp[1][k] + aim->cp[2][k]) + (i % 3 == 0 ? frand(-1, 1) : 0);
+            d[k] = target - o[k];
+            n += d[k] * d[k];
+        }
+        rays[i] = (brt_ray){o[0], o[1], o[2], 0, d[0], d[1], d[2], i % 5 == 0 ? 0.9f : INFINITY};
+    }
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    brt_ray *pr = calloc((size_t)NSEG, sizeof *pr);
+    brt_pair_hit *ph = calloc((size_t)NSEG, sizeof *ph);
+    brt_hit *closest = calloc(NRAY, sizeof *closest), *any = calloc(NRAY, sizeof *any);
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays, closest,
+                                             NRAY, NULL),
+                         BRT_OK);
+        assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_ANY, rays, any, NRAY,
+                                             NULL),
+                         BRT_OK);
+        int hits = 0;
+        for (int i = 0; i < NRAY; ++i) {
+            for (int j = 0; j < NSEG; ++j)
+                pr[j] = rays[i];
+            assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, pr, c, ph, NSEG, NULL), BRT_OK);
+            int best = -1;
+            for (int j = 0; j < NSEG; ++j)
+                if (ph[j].hit && (best < 0 || ph[j].s < ph[best].s))
+                    best = j;
+            if (best < 0) {
+                assert_int_equal(closest[i].segment, BRT_NO_HIT);
+                assert_int_equal(any[i].segment, BRT_NO_HIT);
+                continue;
+            }
+            ++hits;
+            if (closest[i].segment != (uint32_t)best)
+                fail_msg("%s ray %d: traversal hit segment %u at s %.9g, brute force %d at %.9g",
+                         brt_method_name((brt_method)m), i, closest[i].segment,
+                         (double)closest[i].s, best, (double)ph[best].s);
+            assert_true(closest[i].s == ph[best].s);
+            assert_true(closest[i].t == ph[best].t);
+            assert_true(any[i].segment < NSEG);
+            assert_true(ph[any[i].segment].hit);
+        }
+        print_message("traversal %s: %d of %d rays hit, all as brute force\n",
+                      brt_method_name((brt_method)m), hits, NRAY);
+        assert_true(hits > NRAY / 4);
+    }
+    free(pr);
+    free(ph);
+    free(closest);
+    free(any);
+    free(rays);
+    free(c);
+    brt_scene_release(sc);
+}
+
+/* Joints of C1 strands: with the strand-end policy (an end counts only on a strand's own first
+ * and last segment) dropping the interior end minima never loses a hit (no gap), never leaves
+ * two accepted minima at one point (no double hit), and removes the spurious ones that counting
+ * every end would add; budan's traversal with the policy agrees with the reference. */
+static void test_strand_joints_no_gap_no_double(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(2718) | 1;
+    brt_scene_data sd;
+    brt_scene_data_init(&sd, "joints");
+    enum { STRANDS = 40, PTS = 9 };
+    for (int s = 0; s < STRANDS; ++s) {
+        float p[PTS][4];
+        for (int i = 0; i < PTS; ++i) {
+            p[i][0] = 0.1f * (float)s + 0.05f * sinf((float)i + (float)s);
+            p[i][1] = 1.0f - 0.25f * (float)i;
+            p[i][2] = 0.1f * cosf(0.7f * (float)i + (float)s);
+            p[i][3] = 0.01f;
+        }
+        assert_int_equal(brt_scene_add_strand(&sd, (const float (*)[4])p, PTS), 0);
+    }
+    brt_scene_data_finish(&sd);
+    /* C1 joints: the end of one segment is the start of the next, tangents equal. */
+    for (size_t k = 0; k < sd.nstrands; ++k)
+        for (size_t i = sd.strand_first[k]; i + 1 < sd.strand_first[k + 1]; ++i)
+            for (int j = 0; j < 3; ++j) {
+                assert_true(sd.curves[i].cp[3][j] == sd.curves[i + 1].cp[0][j]);
+                assert_true(fabsf((sd.curves[i].cp[3][j] - sd.curves[i].cp[2][j]) -
+                                  (sd.curves[i + 1].cp[1][j] - sd.curves[i + 1].cp[0][j])) < 1e-6f);
+            }
+    enum { NRAY = 800 };
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    for (int i = 0; i < NRAY; ++i) {
+        /* Aim at a joint (or near one), from the side. */
+        const size_t seg = (size_t)i % sd.nseg;
+        const float *j = sd.curves[seg].cp[3];
+        float o[3] = {j[0] + frand(-0.5f, 0.5f), j[1] + frand(-0.5f, 0.5f), 3};
+        float d[3] = {j[0] + frand(-0.012f, 0.012f) - o[0], j[1] + frand(-0.012f, 0.012f) - o[1],
+                      j[2] - o[2]};
+        rays[i] = (brt_ray){o[0], o[1], o[2], 0, d[0], d[1], d[2], INFINITY};
+    }
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, sd.curves, sd.ends, (uint32_t)sd.nseg, &sc), BRT_OK);
+    brt_hit *hits = calloc(NRAY, sizeof *hits);
+    assert_int_equal(brt_scene_intersect(sc, BRT_METHOD_BUDAN, BRT_QUERY_CLOSEST, rays, hits, NRAY,
+                                         NULL),
+                     BRT_OK);
+    int spurious = 0, ref_hits = 0, disagree = 0;
+    for (int i = 0; i < NRAY; ++i) {
+        int hit_policy = 0, hit_all = 0, accepted_at_joint = 0;
+        double best = INFINITY;
+        for (size_t k = 0; k < sd.nseg; ++k) {
+            brt_ref_result a, b;
+            brt_ref_intersect(&rays[i], &sd.curves[k], sd.ends[k], &a);
+            brt_ref_intersect(&rays[i], &sd.curves[k], BRT_END_T0 | BRT_END_T1, &b);
+            hit_policy |= a.hit;
+            hit_all |= b.hit;
+            if (a.hit && a.min.s < best)
+                best = a.min.s;
+            for (int m = 0; m < b.nmin; ++m) {
+                const brt_ref_min *x = &b.mins[m];
+                const int interior_end = (x->t == 1 && !(sd.ends[k] & BRT_END_T1)) ||
+                                         (x->t == 0 && !(sd.ends[k] & BRT_END_T0));
+                if (interior_end && x->dist <= x->width)
+                    ++spurious;
+            }
+            for (int m = 0; m < a.nmin; ++m) {
+                const brt_ref_min *x = &a.mins[m];
+                const int allowed = !((x->t == 1 && !(sd.ends[k] & BRT_END_T1)) ||
+                                      (x->t == 0 && !(sd.ends[k] & BRT_END_T0)));
+                if (allowed && x->dist <= x->width && (x->t == 0 || x->t == 1))
+                    ++accepted_at_joint;
+            }
+        }
+        assert_int_equal(hit_policy, hit_all); /* no gap */
+        assert_true(accepted_at_joint <= 1);   /* never two at one joint */
+        ref_hits += hit_policy;
+        if ((hits[i].segment != BRT_NO_HIT) != hit_policy)
+            ++disagree;
+        else if (hit_policy)
+            assert_true(fabs(hits[i].s - best) <= 1e-5 * best);
+    }
+    print_message("joints: %d of %d rays hit; %d interior end minima that counting every end "
+                  "would accept, none with the policy; budan disagrees on %d\n",
+                  ref_hits, NRAY, spurious, disagree);
+    assert_true(ref_hits > NRAY / 4);
+    assert_true(spurious > 0); /* the case exercises the policy */
+    assert_int_equal(disagree, 0);
+    free(rays);
+    free(hits);
+    brt_scene_release(sc);
+    brt_scene_data_free(&sd);
+}
+
+static void test_scene_argument_errors(void **state)
+{
+    brt_context *ctx = *state;
+    brt_scene *sc = (brt_scene *)&sc;
+    brt_curve c[2] = {{{{0, 0, 0, 0.1f}, {1, 0, 0, 0.1f}, {2, 0, 0, 0.1f}, {3, 0, 0, 0.1f}}}};
+    c[1] = c[0];
+    brt_scene_release(NULL);
+    assert_int_equal(brt_scene_create(NULL, c, NULL, 1, &sc), BRT_ERR_INVALID_ARG);
+    assert_int_equal(brt_scene_create(ctx, c, NULL, 0, &sc), BRT_ERR_INVALID_ARG);
+    assert_null(sc);
+    assert_non_null(strstr(brt_last_error(ctx), "count is 0"));
+    c[1].cp[2][1] = NAN;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, 2, &sc), BRT_ERR_INVALID_ARG);
+    assert_non_null(strstr(brt_last_error(ctx), "segment 1, control point 2: y is NaN"));
+    c[1].cp[2][1] = INFINITY;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, 2, &sc), BRT_ERR_INVALID_ARG);
+    assert_non_null(strstr(brt_last_error(ctx), "segment 1, control point 2: y is infinite"));
+    c[1].cp[2][1] = 0;
+    c[1].cp[3][3] = -1;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, 2, &sc), BRT_ERR_INVALID_ARG);
+    assert_non_null(strstr(brt_last_error(ctx), "segment 1, control point 3: negative radius"));
+    c[1].cp[3][3] = 0.1f;
+    const uint8_t bad_ends[2] = {1, 7};
+    assert_int_equal(brt_scene_create(ctx, c, bad_ends, 2, &sc), BRT_ERR_INVALID_ARG);
+    assert_int_equal(brt_scene_create(ctx, c, NULL, 2, &sc), BRT_OK);
+    brt_ray r = {1.5f, 0, -5, 0, 0, 0, 1, INFINITY};
+    brt_hit h;
+    assert_int_equal(brt_scene_intersect(sc, (brt_method)9, BRT_QUERY_CLOSEST, &r, &h, 1, NULL),
+                     BRT_ERR_INVALID_ARG);
+    assert_int_equal(brt_scene_intersect(sc, BRT_METHOD_BUDAN, (brt_query)5, &r, &h, 1, NULL),
+                     BRT_ERR_INVALID_ARG);
+    assert_int_equal(brt_scene_intersect(sc, BRT_METHOD_BUDAN, BRT_QUERY_CLOSEST, &r, &h, 0, NULL),
+                     BRT_ERR_INVALID_ARG);
+    assert_int_equal(brt_scene_intersect(sc, BRT_METHOD_BUDAN, BRT_QUERY_CLOSEST, &r, &h, 1, NULL),
+                     BRT_OK);
+    assert_true(h.segment == 0 || h.segment == 1); /* two identical segments: either */
+    assert_true(fabsf(h.s - 5) < 1e-5f && fabsf(h.t - 0.5f) < 1e-5f);
+    brt_scene_release(sc);
+}
+
+/* The camera: the centre pixel looks at `look`, rays made on the device agree with the
+ * camera's formula, and bad cameras are refused. */
+static void test_camera(void **state)
+{
+    brt_context *ctx = *state;
+    brt_camera cam;
+    const float eye[3] = {0, 0, 5}, look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
+    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 40, 101, 51), BRT_OK);
+    brt_ray *rays = calloc(101 * 51, sizeof *rays);
+    assert_int_equal(brt_camera_rays(ctx, &cam, 101, 51, rays), BRT_OK);
+    const brt_ray *c = &rays[25 * 101 + 50];
+    assert_true(fabsf(c->dir_x) < 1e-6f && fabsf(c->dir_y) < 1e-6f && c->dir_z < 0);
+    assert_true(c->org_z == 5 && c->tmin == 0 && isinf(c->tmax));
+    /* Up in the image is +y: row 0 looks up, column 0 looks left (-x). */
+    assert_true(rays[50].dir_y > 0 && rays[25 * 101].dir_x < 0);
+    /* The vertical field of view: 40 degrees edge to edge, so pixel centres half a pixel in. */
+    const brt_ray *top = &rays[50], *bot = &rays[50 * 101 + 50];
+    double a = atan2(top->dir_y, -top->dir_z) - atan2(bot->dir_y, -bot->dir_z);
+    const double want = 2 * atan(tan(20 * 3.14159265358979 / 180) * 50.0 / 51);
+    assert_true(fabs(a - want) < 1e-5);
+    assert_int_equal(brt_camera_look_at(&cam, eye, eye, up, 40, 10, 10), BRT_ERR_INVALID_ARG);
+    const float up_bad[3] = {0, 0, 1};
+    assert_int_equal(brt_camera_look_at(&cam, eye, look, up_bad, 40, 10, 10), BRT_ERR_INVALID_ARG);
+    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 180, 10, 10), BRT_ERR_INVALID_ARG);
+    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 40, 0, 10), BRT_ERR_INVALID_ARG);
+    free(rays);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_bvh_invariants),
+        cmocka_unit_test(test_traversal_matches_brute_force),
+        cmocka_unit_test(test_strand_joints_no_gap_no_double),
+        cmocka_unit_test(test_scene_argument_errors),
+        cmocka_unit_test(test_camera),
+    };
+    return cmocka_run_group_tests_name("bvh", tests, group_setup, group_teardown);
+}
