@@ -84,6 +84,7 @@ $(BUILD)/tests/%.o: tests/%.c include/bezierrt.h include/bezierrt_types.h tests/
 
 $(BUILD)/bench/%.o: bench/%.c include/bezierrt.h include/bezierrt_types.h bench/pairs_io.h \
                     bench/score.h bench/chart.h bench/scene_io.h bench/trace_ref.h bench/image.h \
+                    bench/peer_embree.h \
                     tests/ref_exact.h Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -o $@ $<
@@ -96,10 +97,10 @@ $(BUILD)/bench/image_oiio.o: bench/image_oiio.cpp bench/image.h Makefile
 	$(CXX) -c $(CXXFLAGS) -o $@ $<
 
 CLBENCH_OBJ := $(BUILD)/bench/clbench.o $(BUILD)/bench/clbench_scenes.o $(BUILD)/bench/trace_ref.o \
-               $(BUILD)/bench/image_oiio.o
+               $(BUILD)/bench/image_oiio.o $(BUILD)/bench/peer_embree.o
 $(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_OBJ) $(LIB)
 	$(CXX) $(LDFLAGS) -o $@ $(CLBENCH_OBJ) $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
-	      -Wl,-rpath,'$$ORIGIN' -lOpenImageIO -lOpenImageIO_Util -lm -lpthread
+	      -Wl,-rpath,'$$ORIGIN' -lOpenImageIO -lOpenImageIO_Util -lembree3 -lm -lpthread
 
 $(BUILD)/gen_scenes: scenes/gen_scenes.c $(BUILD)/bench/scene_io.o bench/scene_io.h
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ scenes/gen_scenes.c $(BUILD)/bench/scene_io.o -lm

@@ -10,6 +10,7 @@
 #include "chart.h"
 #include "clbench.h"
 #include "image.h"
+#include "peer_embree.h"
 #include "ref_exact.h"
 #include "scene_io.h"
 #include "score.h"
@@ -17,6 +18,30 @@
 
 #define MAX_SCENES 64
 #define MAX_METHODS 8
+/* The Embree peer's methods, beside brt_method's values. */
+#define METHOD_EMBREE_ROUND 100
+#define METHOD_EMBREE_FLAT 101
+
+static const char *method_label(int m)
+{
+    return m == METHOD_EMBREE_ROUND  ? "embree-round"
+           : m == METHOD_EMBREE_FLAT ? "embree-flat"
+                                     : brt_method_name((brt_method)m);
+}
+
+static int method_parse(const char *name, int *out)
+{
+    brt_method m;
+    if (strcmp(name, "embree-round") == 0)
+        *out = METHOD_EMBREE_ROUND;
+    else if (strcmp(name, "embree-flat") == 0)
+        *out = METHOD_EMBREE_FLAT;
+    else if (brt_method_from_name(name, &m) == BRT_OK)
+        *out = (int)m;
+    else
+        return -1;
+    return 0;
+}
 
 static const char *const canonical[] = {"single_hair", "lock", "curls", "straight", "curly", "fur"};
 
@@ -355,10 +380,54 @@ int brt_bench_cmd_render(int argc, char **argv)
 typedef struct row {
     char scene[128];
     const char *method;
+    int surface; /* embree-round: the swept-surface definition, scored by agreement and |ds| */
     size_t segments, rays, tests;
-    double ns_per_test, mrays_per_s;
+    double ns_per_test, ns_per_ray, mrays_per_s, build_ms;
     frame_score fs;
+    size_t disagree;             /* surface: hit/miss disagreements with the reference */
+    size_t other_segment;        /* surface: both hit, on different segments */
+    double ds_sum, ds_max;       /* surface: |s - s*| |d| / w* over both-hit rays */
+    size_t ds_n;
 } row;
+
+/* The swept-surface definition against the distance reference: hit/miss agreement, and on rays
+ * where both hit the same segment, how far along the ray the surface hit lies from the closest
+ * approach, in radii (the entry point precedes the closest approach by up to a radius). */
+static void score_surface(const brt_ray *rays, const brt_hit *hits, const brt_ref_scene_hit *ref,
+                          size_t n, row *rw)
+{
+    for (size_t i = 0; i < n; ++i) {
+        const int hit = hits[i].segment != BRT_NO_HIT;
+        rw->fs.rays++;
+        rw->fs.hits += hit;
+        rw->fs.ref_hits += ref[i].hit;
+        if (hit != ref[i].hit) {
+            rw->disagree++;
+            continue;
+        }
+        if (!hit)
+            continue;
+        if (hits[i].segment != ref[i].segment) {
+            rw->other_segment++;
+            continue;
+        }
+        const double dlen = sqrt((double)rays[i].dir_x * rays[i].dir_x +
+                                 (double)rays[i].dir_y * rays[i].dir_y +
+                                 (double)rays[i].dir_z * rays[i].dir_z);
+        const double ds = fabs(hits[i].s - ref[i].min.s) * dlen / ref[i].min.width;
+        rw->ds_sum += ds;
+        rw->ds_max = fmax(rw->ds_max, ds);
+        rw->ds_n++;
+    }
+}
+
+static void json_number(FILE *f, const char *key, double v)
+{
+    if (isfinite(v))
+        fprintf(f, ", \"%s\": %.6g", key, v);
+    else
+        fprintf(f, ", \"%s\": null", key);
+}
 
 /* dir + "/" + name (+ ext) into out[4096]; -1 when it does not fit. */
 static int join_path(char *out, const char *dir, const char *name, const char *ext)
@@ -470,23 +539,38 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         brt_bench_json_string(f, r->scene);
         fprintf(f, ", \"method\": ");
         brt_bench_json_string(f, r->method);
-        fprintf(f,
-                ", \"segments\": %zu, \"rays\": %zu, \"tests\": %zu, \"ns_per_test\": %.6g, "
-                "\"mrays_per_s\": %.6g, \"dist_err_avg\": %.6g, \"dist_err_max\": %.6g, "
-                "\"dist_err_max_radii\": %.6g, \"t_err_max\": %.6g, \"false_hits\": %zu, "
-                "\"false_misses\": %zu, \"wrong_segment\": %zu, \"band\": %zu, \"hits\": %zu, "
-                "\"ref_hits\": %zu}",
-                r->segments, r->rays, r->tests, r->ns_per_test, r->mrays_per_s,
-                r->fs.scored ? r->fs.dist_sum / (double)r->fs.scored : 0.0, r->fs.dist_max,
-                r->fs.dist_rel_max, r->fs.t_max, r->fs.false_hits, r->fs.false_misses,
-                r->fs.wrong_segment, r->fs.band, r->fs.hits, r->fs.ref_hits);
+        fprintf(f, ", \"definition\": \"%s\", \"segments\": %zu, \"rays\": %zu, \"tests\": %zu",
+                r->surface ? "swept surface (Embree round)" : "distance", r->segments, r->rays,
+                r->tests);
+        json_number(f, "ns_per_test", r->ns_per_test);
+        json_number(f, "ns_per_ray", r->ns_per_ray);
+        json_number(f, "mrays_per_s", r->mrays_per_s);
+        json_number(f, "build_ms", r->build_ms);
+        if (r->surface) {
+            /* Another definition: no distance error; agreement and |ds| in radii instead. */
+            fprintf(f, ", \"dist_err_avg\": null, \"dist_err_max\": null, \"t_err_max\": null");
+            fprintf(f, ", \"false_hits\": null, \"false_misses\": null");
+            fprintf(f, ", \"hit_miss_disagreements\": %zu, \"other_segment\": %zu", r->disagree,
+                    r->other_segment);
+            json_number(f, "ds_radii_avg", r->ds_n ? r->ds_sum / (double)r->ds_n : 0.0);
+            json_number(f, "ds_radii_max", r->ds_max);
+        } else {
+            json_number(f, "dist_err_avg", r->fs.scored ? r->fs.dist_sum / (double)r->fs.scored : 0.0);
+            json_number(f, "dist_err_max", r->fs.dist_max);
+            json_number(f, "dist_err_max_radii", r->fs.dist_rel_max);
+            json_number(f, "t_err_max", r->fs.t_max);
+            fprintf(f, ", \"false_hits\": %zu, \"false_misses\": %zu, \"wrong_segment\": %zu, "
+                       "\"band\": %zu",
+                    r->fs.false_hits, r->fs.false_misses, r->fs.wrong_segment, r->fs.band);
+        }
+        fprintf(f, ", \"hits\": %zu, \"ref_hits\": %zu}", r->fs.hits, r->fs.ref_hits);
     }
     fprintf(f, "\n]}\n");
 }
 
 int brt_bench_cmd_scenes(int argc, char **argv)
 {
-    const char *dir = "build/scenes", *methods_arg = "budan,linear,uniform", *json = NULL,
+    const char *dir = "build/scenes", *methods_arg = "all", *json = NULL,
                *csv = NULL, *chart = NULL, *images = NULL;
     unsigned long w = 320, h = 320, repeat = 3;
     for (int i = 1; i < argc; ++i) {
@@ -522,14 +606,15 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             return 2;
         }
     }
-    brt_method methods[MAX_METHODS];
+    int methods[MAX_METHODS];
     int nm = 0;
     char list[256];
-    snprintf(list, sizeof list, "%s", strcmp(methods_arg, "all") == 0 ? "budan,linear,uniform"
-                                                                      : methods_arg);
+    snprintf(list, sizeof list, "%s",
+             strcmp(methods_arg, "all") == 0 ? "budan,linear,uniform,embree-round,embree-flat"
+                                             : methods_arg);
     char *save = NULL;
     for (char *tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-        if (nm == MAX_METHODS || brt_method_from_name(tok, &methods[nm]) != BRT_OK) {
+        if (nm == MAX_METHODS || method_parse(tok, &methods[nm]) != 0) {
             fprintf(stderr, "clbench scenes: --methods: unknown method '%s'\n", tok);
             return 2;
         }
@@ -574,35 +659,61 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             rc = 1;
         for (int mi = 0; mi < nm && !rc; ++mi) {
             row *rw = &rows[nrows];
+            memset(rw, 0, sizeof *rw);
             snprintf(rw->scene, sizeof rw->scene, "%s", r.sd.name);
-            rw->method = brt_method_name(methods[mi]);
+            rw->method = method_label(methods[mi]);
             rw->segments = r.sd.nseg;
             rw->rays = r.nrays;
             rw->tests = tests;
-            fprintf(stderr, "clbench: %s: %s: %zu candidate pairs timed, whole frames x%lu\n",
-                    r.sd.name, rw->method, np, repeat + 1);
             rw->ns_per_test = NAN;
-            if (np && brt_bench_run_pairs(ctx, (int)methods[mi], prays, pcurves, np, &opt, phits,
-                                          &rw->ns_per_test)) {
-                rc = 1;
-                break;
-            }
-            for (unsigned long k = 0; k <= repeat && !rc; ++k) {
-                brt_status st = brt_scene_render(r.scene, methods[mi], &r.cam, (uint32_t)w,
-                                                 (uint32_t)h, hits, &times[k]);
-                if (st != BRT_OK) {
-                    fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
+            const int embree = methods[mi] >= METHOD_EMBREE_ROUND;
+            fprintf(stderr, "clbench: %s: %s: %s, whole frames x%lu\n", r.sd.name, rw->method,
+                    embree ? "Embree build" : "candidate pairs timed", repeat + 1);
+            if (embree) {
+                /* Embree traces on the host, with as many threads as the device has compute
+                 * units; its BVH build is timed apart. It has no per-test time to report. */
+                brt_embree *e = NULL;
+                char err[512];
+                const int threads = info.compute_units > 0 ? (int)info.compute_units : 1;
+                if (brt_embree_create(r.sd.curves, r.sd.nseg, methods[mi] == METHOD_EMBREE_FLAT,
+                                      threads, &e, &rw->build_ms, err, sizeof err)) {
+                    fprintf(stderr, "clbench: %s: %s\n", r.sd.name, err);
                     rc = 1;
+                    break;
                 }
+                for (unsigned long k = 0; k <= repeat; ++k)
+                    brt_embree_trace(e, r.rays, r.nrays, threads, hits, &times[k]);
+                brt_embree_release(e);
+            } else {
+                rw->build_ms = r.bvh.build_ms;
+                if (np && brt_bench_run_pairs(ctx, methods[mi], prays, pcurves, np, &opt, phits,
+                                              &rw->ns_per_test)) {
+                    rc = 1;
+                    break;
+                }
+                for (unsigned long k = 0; k <= repeat && !rc; ++k) {
+                    brt_status st = brt_scene_render(r.scene, (brt_method)methods[mi], &r.cam,
+                                                     (uint32_t)w, (uint32_t)h, hits, &times[k]);
+                    if (st != BRT_OK) {
+                        fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st),
+                                brt_last_error(ctx));
+                        rc = 1;
+                    }
+                }
+                if (rc)
+                    break;
             }
-            if (rc)
-                break;
             qsort(times + 1, repeat, sizeof *times, brt_bench_cmp_double);
+            rw->ns_per_ray = times[1 + repeat / 2] / (double)r.nrays;
             rw->mrays_per_s = (double)r.nrays / times[1 + repeat / 2] * 1e3;
-            memset(&rw->fs, 0, sizeof rw->fs);
-            for (size_t i = 0; i < r.nrays; ++i) {
-                int cls;
-                score_pixel(&r.sd, &r.rays[i], &hits[i], &r.ref[i], &rw->fs, &cls);
+            if (methods[mi] == METHOD_EMBREE_ROUND) {
+                rw->surface = 1;
+                score_surface(r.rays, hits, r.ref, r.nrays, rw);
+            } else {
+                for (size_t i = 0; i < r.nrays; ++i) {
+                    int cls;
+                    score_pixel(&r.sd, &r.rays[i], &hits[i], &r.ref[i], &rw->fs, &cls);
+                }
             }
             ++nrows;
             if (images && mi == 0) {
@@ -632,17 +743,33 @@ int brt_bench_cmd_scenes(int argc, char **argv)
     }
     if (!rc) {
         printf("\nscenes on %s, %lux%lu camera rays; distances in scene units\n", device, w, h);
-        printf("%-12s %-8s %8s %9s %8s %9s %9s %9s %9s %9s %6s %6s %6s\n", "scene", "method",
-               "segments", "tests", "ns/test", "Mrays/s", "dist avg", "dist max", "max/radius",
-               "|t-t*|", "f.hit", "f.mis", "other");
+        printf("%-12s %-13s %8s %9s %8s %8s %9s %9s %9s %9s %9s %6s %6s %6s\n", "scene",
+               "method", "segments", "tests", "ns/test", "ns/ray", "Mrays/s", "dist avg",
+               "dist max", "max/radius", "|t-t*|", "f.hit", "f.mis", "other");
         for (int i = 0; i < nrows; ++i) {
             const row *x = &rows[i];
-            printf("%-12s %-8s %8zu %9zu %8.1f %9.3f %9.3g %9.3g %9.3g %9.3g %6zu %6zu %6zu\n",
-                   x->scene, x->method, x->segments, x->tests, x->ns_per_test, x->mrays_per_s,
+            if (x->surface) {
+                printf("%-12s %-13s %8zu %9zu %8s %8.1f %9.3f   another definition: hit/miss "
+                       "differs on %zu, another segment on %zu of %zu rays; same segment: "
+                       "|s - s*| avg %.3g max %.3g radii\n",
+                       x->scene, x->method, x->segments, x->tests, "-", x->ns_per_ray,
+                       x->mrays_per_s, x->disagree, x->other_segment, x->fs.rays,
+                       x->ds_n ? x->ds_sum / (double)x->ds_n : 0.0, x->ds_max);
+                continue;
+            }
+            char nst[16] = "-";
+            if (isfinite(x->ns_per_test))
+                snprintf(nst, sizeof nst, "%.1f", x->ns_per_test);
+            printf("%-12s %-13s %8zu %9zu %8s %8.1f %9.3f %9.3g %9.3g %9.3g %9.3g %6zu %6zu %6zu\n",
+                   x->scene, x->method, x->segments, x->tests, nst, x->ns_per_ray, x->mrays_per_s,
                    x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0.0, x->fs.dist_max,
                    x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits, x->fs.false_misses,
                    x->fs.wrong_segment);
         }
+        printf("ns/test: the intersection kernel alone on traversal's candidate pairs (Embree "
+               "exposes no such time); ns/ray and Mrays/s: whole frames; Embree %s on %u host "
+               "threads, BVH builds timed apart (JSON build_ms)\n",
+               brt_embree_version(), info.compute_units);
     }
     if (!rc && json) {
         char tmp[4200];
@@ -660,50 +787,62 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         if (!f)
             rc = 1;
         else {
-            fprintf(f, "scene,method,segments,rays,tests,ns_per_test,mrays_per_s,dist_err_avg,"
-                       "dist_err_max,dist_err_max_radii,t_err_max,false_hits,false_misses,"
-                       "wrong_segment,band\n");
+            fprintf(f, "scene,method,definition,segments,rays,tests,ns_per_test,ns_per_ray,"
+                       "mrays_per_s,build_ms,dist_err_avg,dist_err_max,dist_err_max_radii,"
+                       "t_err_max,false_hits,false_misses,wrong_segment,band,"
+                       "hit_miss_disagreements,ds_radii_avg,ds_radii_max\n");
             for (int i = 0; i < nrows; ++i) {
                 const row *x = &rows[i];
-                fprintf(f, "\"%s\",%s,%zu,%zu,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%zu,%zu,%zu\n",
-                        x->scene, x->method, x->segments, x->rays, x->tests, x->ns_per_test,
-                        x->mrays_per_s,
-                        x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0.0,
+                fprintf(f,
+                        "\"%s\",%s,%s,%zu,%zu,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%zu,"
+                        "%zu,%zu,%zu,%.6g,%.6g\n",
+                        x->scene, x->method, x->surface ? "surface" : "distance", x->segments,
+                        x->rays, x->tests, x->ns_per_test, x->ns_per_ray, x->mrays_per_s,
+                        x->build_ms, x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0.0,
                         x->fs.dist_max, x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits,
-                        x->fs.false_misses, x->fs.wrong_segment, x->fs.band);
+                        x->fs.false_misses, x->fs.wrong_segment, x->fs.band, x->disagree,
+                        x->ds_n ? x->ds_sum / (double)x->ds_n : 0.0, x->ds_max);
             }
             rc = brt_bench_close_atomic(f, tmp, csv) ? 1 : 0;
         }
     }
     if (!rc && chart) {
         brt_chart_point *avg = calloc((size_t)nrows, sizeof *avg), *mx = calloc((size_t)nrows, sizeof *mx);
+        brt_chart_point *fr = calloc((size_t)nrows, sizeof *fr);
         const char *series[MAX_METHODS];
         for (int m = 0; m < nm; ++m)
-            series[m] = brt_method_name(methods[m]);
-        for (int i = 0; avg && mx && i < nrows; ++i) {
+            series[m] = methods[m] == METHOD_EMBREE_ROUND ? "embree-round (|s - s*|, another definition)"
+                                                          : method_label(methods[m]);
+        for (int i = 0; avg && mx && fr && i < nrows; ++i) {
             const row *x = &rows[i];
             int s = 0;
             for (int m = 0; m < nm; ++m)
-                if (strcmp(series[m], x->method) == 0)
+                if (strcmp(method_label(methods[m]), x->method) == 0)
                     s = m;
-            avg[i] = (brt_chart_point){x->ns_per_test,
+            /* Rows without a per-test time (Embree) go only into the whole-frame panel. */
+            avg[i] = (brt_chart_point){isfinite(x->ns_per_test) ? x->ns_per_test : 0,
                                        x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0,
                                        s, x->scene};
             mx[i] = avg[i];
             mx[i].y = x->fs.dist_max;
+            fr[i] = (brt_chart_point){x->ns_per_ray, x->surface ? x->ds_max : x->fs.dist_rel_max, s,
+                                      x->scene};
         }
         char title[600], err[512];
         snprintf(title, sizeof title, "Scenes: ns per ray-segment test against distance error\n%s, "
                  "%lux%lu camera rays, %d scenes", device, w, h, ns);
-        brt_chart_panel panels[2] = {
+        brt_chart_panel panels[3] = {
             {"Average distance error", "kernel time per test (ns)", "avg |dist - dist*| (scene units)", avg, nrows},
-            {"Maximum distance error", "kernel time per test (ns)", "max |dist - dist*| (scene units)", mx, nrows}};
-        if (!avg || !mx || brt_chart_write_svg(chart, title, series, nm, panels, 2, err, sizeof err)) {
-            fprintf(stderr, "clbench: %s\n", avg && mx ? err : "out of memory");
+            {"Maximum distance error", "kernel time per test (ns)", "max |dist - dist*| (scene units)", mx, nrows},
+            {"Whole frames", "time per ray (ns), traversal included", "max error in radii", fr, nrows}};
+        if (!avg || !mx || !fr ||
+            brt_chart_write_svg(chart, title, series, nm, panels, 3, err, sizeof err)) {
+            fprintf(stderr, "clbench: %s\n", avg && mx && fr ? err : "out of memory");
             rc = 1;
         }
         free(avg);
         free(mx);
+        free(fr);
     }
     free(rows);
     free(paths);

@@ -106,22 +106,30 @@ if [ $rc -eq 1 ] && grep -qF "none.brs: cannot open" "$TMP/stderr" && [ ! -e "$T
 printf 'bezierrt-scene 1\nstrand 1\n0 0 0 1\n1 0 0 1\n' > "$TMP/trunc.brs"
 "$CLBENCH" render "$TMP/trunc.brs" --method budan --out "$TMP/n.png" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "trunc.brs:4: the strand of line 2 ends after 2 of 4 control points" "$TMP/stderr"; then ok "render: truncated scene"; else bad "render truncated scene (exit $rc)"; cat "$TMP/stderr"; fi
-"$CLBENCH" scenes --scenes "$TMP/scenes" --methods budan,linear --width 48 --height 48 --repeat 1 --json "$TMP/s.json" --csv "$TMP/s.csv" --chart "$TMP/s.svg" --images "$TMP" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+"$CLBENCH" scenes --scenes "$TMP/scenes" --methods budan,linear,embree-round,embree-flat --width 48 --height 48 --repeat 1 --json "$TMP/s.json" --csv "$TMP/s.csv" --chart "$TMP/s.svg" --images "$TMP" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 0 ] && python3 - "$TMP/s.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 keys = {"scene", "method", "segments", "rays", "tests", "ns_per_test", "mrays_per_s", "dist_err_avg",
         "dist_err_max", "t_err_max", "false_hits", "false_misses"}
 rows = d["rows"]
-assert "device" in d and len(rows) == 4, rows
+assert "device" in d and len(rows) == 8, rows
 assert all(keys <= set(r) for r in rows)
-assert [r["scene"] for r in rows] == ["single hair", "single hair", "curls", "curls"], rows
-assert all(r["rays"] == 48 * 48 and r["tests"] > 0 for r in rows)
+assert [r["scene"] for r in rows] == ["single hair"] * 4 + ["curls"] * 4, rows
+assert all(r["rays"] == 48 * 48 and r["tests"] > 0 and r["mrays_per_s"] > 0 for r in rows)
 budan = [r for r in rows if r["method"] == "budan"]
 assert all(r["false_hits"] == 0 and r["false_misses"] == 0 for r in budan), budan
+# Embree: no per-test time; round is another definition, scored by agreement and |ds|.
+rnd = [r for r in rows if r["method"] == "embree-round"]
+flat = [r for r in rows if r["method"] == "embree-flat"]
+assert len(rnd) == 2 and len(flat) == 2
+assert all(r["ns_per_test"] is None and r["build_ms"] >= 0 for r in rnd + flat)
+assert all(r["definition"].startswith("swept surface") and r["dist_err_avg"] is None
+           and r["ds_radii_max"] is not None and r["hits"] > 0 for r in rnd), rnd
+assert all(r["definition"] == "distance" and r["dist_err_max"] is not None for r in flat), flat
 PY
 then ok "scenes: JSON rows with the documented keys, budan exact"; else bad "scenes (exit $rc)"; cat "$TMP/stderr"; fi
-if grep -q "progress\|clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 5 ]; then ok "scenes: progress on stderr, CSV, images"; else bad "scenes outputs"; fi
+if grep -q "clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 9 ]; then ok "scenes: progress on stderr, CSV, images"; else bad "scenes outputs"; fi
 "$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 

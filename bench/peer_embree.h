@@ -1,0 +1,32 @@
+/* peer_embree.h - Embree 3 as the peer that clbench measures against: the same segments as
+ * RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE or RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE, traced on the
+ * host with as many threads as the OpenCL device has compute units. */
+#ifndef BRT_PEER_EMBREE_H
+#define BRT_PEER_EMBREE_H
+
+#include <stddef.h>
+
+#include "bezierrt_types.h"
+
+typedef struct brt_embree brt_embree;
+
+/* Builds an Embree scene over `curves` (shared, not copied: a brt_curve array is Embree's FLOAT4
+ * x, y, z, r vertex layout, 4 vertices a segment; the index of segment i is 4 i). `curves` must
+ * outlive the scene. flat: ribbons (Embree's flat curves) instead of round tubes. Embree's own
+ * worker threads are limited to `threads`. build_ms: rtcCommitScene's wall time.
+ * @return 0, or -1 with err set (Embree's error code and message). */
+int brt_embree_create(const brt_curve *curves, size_t n, int flat, int threads, brt_embree **out,
+                      double *build_ms, char *err, size_t errcap);
+
+/* Traces rays[0..n) with rtcIntersect1 on `threads` host threads; hits get s = tfar, t = u (the
+ * curve parameter), segment = primID (BRT_NO_HIT on a miss), dist = NaN. wall_ns: the wall time
+ * of the whole batch. */
+int brt_embree_trace(brt_embree *e, const brt_ray *rays, size_t n, int threads, brt_hit *hits,
+                     double *wall_ns);
+
+void brt_embree_release(brt_embree *e);
+
+/* "3.13.5" */
+const char *brt_embree_version(void);
+
+#endif
