@@ -38,10 +38,11 @@ TESTS := $(TESTS_HOST) $(TESTS_DEVICE)
 TEST_BIN := $(TESTS:%=$(BUILD)/tests/%)
 
 DEPS_PKGS := pocl-opencl-icd ocl-icd-opencl-dev opencl-c-headers libcmocka-dev \
-             libopenimageio-dev libembree-dev xxd pkg-config clinfo valgrind
+             libopenimageio-dev libembree-dev xxd pkg-config clinfo valgrind clang \
+             libclang-rt-14-dev
 
 .PHONY: all test bench install uninstall clean deps run-tests check-exports test-install \
-        asan valgrind lib tests format scenes
+        asan valgrind lib tests format scenes fuzz fuzz-regress
 all: $(LIB) $(BUILD)/clbench $(BUILD)/gen_scenes
 
 lib: $(LIB)
@@ -120,9 +121,15 @@ tests: $(TEST_BIN)
 TEST_ENV := BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache BRT_BUILD_OPTIONS=-Werror \
             BRT_TESTDATA=$(CURDIR)/tests/data
 run-tests: $(TEST_BIN) check-exports $(BUILD)/clbench $(BUILD)/gen_scenes
-	@set -e; for t in $(TESTS); do echo "== $$t"; $(TEST_ENV) $(BUILD)/tests/$$t; done
+	@rm -f $(BUILD)/test-output.log
+	@for t in $(TESTS); do echo "== $$t"; \
+	  $(TEST_ENV) $(BUILD)/tests/$$t > $(BUILD)/test-one.log 2>&1; rc=$$?; \
+	  cat $(BUILD)/test-one.log; cat $(BUILD)/test-one.log >> $(BUILD)/test-output.log; \
+	  test $$rc -eq 0 || exit 1; done
 	@echo "== clbench command-line checks"
-	@$(TEST_ENV) sh tests/test_clbench.sh $(BUILD)/clbench $(BUILD)/gen_scenes
+	@$(TEST_ENV) sh tests/test_clbench.sh $(BUILD)/clbench $(BUILD)/gen_scenes > $(BUILD)/test-one.log 2>&1; \
+	  rc=$$?; cat $(BUILD)/test-one.log; cat $(BUILD)/test-one.log >> $(BUILD)/test-output.log; \
+	  test $$rc -eq 0
 
 check-exports: $(LIB)
 	@bad=$$(nm -D --defined-only $(LIB) | awk '$$2 ~ /[TDBR]/ {print $$3}' | grep -v '^brt_' ; \
@@ -150,12 +157,55 @@ valgrind: $(BUILD)/tests/test_pairs_io $(BUILD)/tests/test_scene_io $(BUILD)/clb
 	  $(BUILD)/clbench pairs --method reference --in tests/data/pairs.txt --out $(BUILD)/ref.out
 	@echo "valgrind: clean"
 
+# Fuzzing with libFuzzer (clang): each harness for FUZZ_TIME seconds from its seed corpus in
+# tests/fuzz/corpus (copied to build/fuzz, where new inputs accumulate), under ASan + UBSan.
+# Crash inputs land in build/fuzz/crash-*; fixed ones are kept in tests/fuzz/regress/ and
+# replayed by fuzz-regress, which `make test` runs with a short fuzz pass.
+FUZZ_TIME ?= 60
+FUZZ_TIME_TEST ?= 10
+FUZZ_CC ?= clang
+FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+              -D_POSIX_C_SOURCE=200809L -Iinclude -Ibench
+FUZZERS := fuzz_pairs fuzz_scene fuzz_hair
+FUZZ_BIN := $(FUZZERS:%=$(BUILD)/fuzz/%)
+$(BUILD)/fuzz/fuzz_pairs: tests/fuzz/fuzz_pairs.c bench/pairs_io.c bench/pairs_io.h
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_pairs.c bench/pairs_io.c
+$(BUILD)/fuzz/fuzz_scene: tests/fuzz/fuzz_scene.c bench/scene_io.c bench/scene_io.h
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_TEXT -o $@ tests/fuzz/fuzz_scene.c bench/scene_io.c -lm
+$(BUILD)/fuzz/fuzz_hair: tests/fuzz/fuzz_scene.c bench/scene_io.c bench/scene_io.h
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_HAIR -o $@ tests/fuzz/fuzz_scene.c bench/scene_io.c -lm
+fuzz_corpus = $(patsubst fuzz_%,%,$(1))
+fuzz: $(FUZZ_BIN)
+	@set -e; for f in $(FUZZERS); do c=$$(echo $$f | sed 's/^fuzz_//'); \
+	  mkdir -p $(BUILD)/fuzz/corpus-$$c; cp -n tests/fuzz/corpus/$$c/* $(BUILD)/fuzz/corpus-$$c/ 2>/dev/null || true; \
+	  echo "== $$f for $(FUZZ_TIME) s"; \
+	  $(BUILD)/fuzz/$$f -max_total_time=$(FUZZ_TIME) -rss_limit_mb=2048 -max_len=65536 \
+	    -artifact_prefix=$(BUILD)/fuzz/ -print_final_stats=1 $(BUILD)/fuzz/corpus-$$c 2>&1 | \
+	    grep -E "^(#[0-9]+.*DONE|stat::number_of_executed_units|stat::peak_rss_mb|==.*ERROR|SUMMARY)" || true; \
+	  if ls $(BUILD)/fuzz/crash-* $(BUILD)/fuzz/leak-* $(BUILD)/fuzz/oom-* $(BUILD)/fuzz/timeout-* >/dev/null 2>&1; then \
+	    echo "fuzz: $$f found a failing input in $(BUILD)/fuzz/"; exit 1; fi; done
+# Every kept input (seeds and fixed crashes) through each harness once.
+fuzz-regress: $(FUZZ_BIN)
+	@for f in $(FUZZERS); do c=$$(echo $$f | sed 's/^fuzz_//'); \
+	  $(BUILD)/fuzz/$$f -runs=0 tests/fuzz/corpus/$$c tests/fuzz/regress > /dev/null 2>&1 || \
+	  { echo "fuzz-regress: $$f fails on a kept input"; exit 1; }; done; echo "fuzz-regress: ok"
+
 test: deps
 	$(MAKE) all tests
 	$(MAKE) run-tests
 	$(MAKE) valgrind
 	$(MAKE) asan
 	$(MAKE) test-install
+	$(MAKE) fuzz-regress
+	$(MAKE) fuzz FUZZ_TIME=$(FUZZ_TIME_TEST)
+	@# The closing line: cmocka tests and CLI checks of both builds (the runs above stop at the
+	@# first failure, so reaching here means none failed).
+	@n=$$(cat $(BUILD)/test-output.log $(BUILD)/asan/test-output.log | \
+	  sed -n -e 's/^\[  PASSED  \] \([0-9]*\) test(s)\./\1/p' -e 's/^\([0-9]*\) passed, 0 failed$$/\1/p' | \
+	  awk '{s += $$1} END {print s}'); echo "make test: $$n passed, 0 failed"
 
 # The six scenes, generated when missing or when the generator or the scale changed.
 SCENE_SCALE ?= 1
@@ -209,3 +259,6 @@ format:
 
 clean:
 	rm -rf $(BUILD)
+
+# Keep the objects of chained rules (tests/*.o): they are not temporaries.
+.SECONDARY:

@@ -1,6 +1,7 @@
 /* clbench_scenes.c - `clbench scenes` (the paper's table over scene files) and `clbench render`
  * (an image, and a map of the distance error against the exact reference). */
 #include <dirent.h>
+#include <sys/resource.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -210,6 +211,7 @@ static void error_map(const brt_scene_data *sd, const brt_ray *rays, const brt_h
 /* ---- one scene ---- */
 
 typedef struct scene_run {
+    double read_ms;
     brt_scene_data sd;
     brt_scene *scene;
     brt_camera cam;
@@ -236,7 +238,10 @@ static int scene_prepare(brt_context *ctx, const char *path, int w, int h, int w
     memset(r, 0, sizeof *r);
     if (verbose)
         fprintf(stderr, "clbench: %s: reading\n", path);
-    if (brt_scene_read(path, &r->sd, err, sizeof err) != 0) {
+    const double t0 = brt_bench_now_ns();
+    const int read_rc = brt_scene_read(path, &r->sd, err, sizeof err);
+    r->read_ms = (brt_bench_now_ns() - t0) * 1e-6;
+    if (read_rc != 0) {
         fprintf(stderr, "clbench: %s\n", err);
         return -1;
     }
@@ -377,8 +382,17 @@ int brt_bench_cmd_render(int argc, char **argv)
 
 /* ---- clbench scenes ---- */
 
+/* Peak resident memory of this process so far, in MiB (the CPU device's buffers included). */
+static double peak_rss_mb(void)
+{
+    struct rusage ru;
+    return getrusage(RUSAGE_SELF, &ru) == 0 ? (double)ru.ru_maxrss / 1024.0 : NAN;
+}
+
 typedef struct row {
     char scene[128];
+    double bvh_bytes_per_segment, bvh_build_ms, peak_rss_mb;
+    double read_ms;
     const char *method;
     int surface; /* embree-round: the swept-surface definition, scored by agreement and |ds| */
     size_t segments, rays, tests;
@@ -546,6 +560,10 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         json_number(f, "ns_per_ray", r->ns_per_ray);
         json_number(f, "mrays_per_s", r->mrays_per_s);
         json_number(f, "build_ms", r->build_ms);
+        json_number(f, "bvh_bytes_per_segment", r->bvh_bytes_per_segment);
+        json_number(f, "bvh_build_ms", r->bvh_build_ms);
+        json_number(f, "scene_read_ms", r->read_ms);
+        json_number(f, "peak_rss_mb", r->peak_rss_mb);
         if (r->surface) {
             /* Another definition: no distance error; agreement and |ds| in radii instead. */
             fprintf(f, ", \"dist_err_avg\": null, \"dist_err_max\": null, \"t_err_max\": null");
@@ -666,6 +684,9 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             rw->rays = r.nrays;
             rw->tests = tests;
             rw->ns_per_test = NAN;
+            rw->bvh_bytes_per_segment = (double)r.bvh.bytes / (double)r.sd.nseg;
+            rw->bvh_build_ms = r.bvh.build_ms;
+            rw->read_ms = r.read_ms;
             const int embree = methods[mi] >= METHOD_EMBREE_ROUND;
             fprintf(stderr, "clbench: %s: %s: %s, whole frames x%lu\n", r.sd.name, rw->method,
                     embree ? "Embree build" : "candidate pairs timed", repeat + 1);
@@ -706,6 +727,7 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             qsort(times + 1, repeat, sizeof *times, brt_bench_cmp_double);
             rw->ns_per_ray = times[1 + repeat / 2] / (double)r.nrays;
             rw->mrays_per_s = (double)r.nrays / times[1 + repeat / 2] * 1e3;
+            rw->peak_rss_mb = peak_rss_mb();
             if (methods[mi] == METHOD_EMBREE_ROUND) {
                 rw->surface = 1;
                 score_surface(r.rays, hits, r.ref, r.nrays, rw);
@@ -766,6 +788,12 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                    x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits, x->fs.false_misses,
                    x->fs.wrong_segment);
         }
+        printf("\n%-12s %10s %12s %12s %12s %14s\n", "scene", "segments", "read ms", "BVH build ms",
+               "BVH B/segment", "peak RSS MiB");
+        for (int i = 0; i < nrows; i += nm)
+            printf("%-12s %10zu %12.0f %12.0f %12.1f %14.0f\n", rows[i].scene, rows[i].segments,
+                   rows[i].read_ms, rows[i].bvh_build_ms, rows[i].bvh_bytes_per_segment,
+                   rows[i + nm - 1].peak_rss_mb);
         printf("ns/test: the intersection kernel alone on traversal's candidate pairs (Embree "
                "exposes no such time); ns/ray and Mrays/s: whole frames; Embree %s on %u host "
                "threads, BVH builds timed apart (JSON build_ms)\n",

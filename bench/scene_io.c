@@ -296,6 +296,28 @@ static int read_hair(FILE *f, const char *path, brt_scene_data *s, char *err, si
     if (!(bits & 1) && (dseg == 0 || (uint64_t)nhair * (dseg + 1) != npts))
         return ERR("%s: offset 16: d_segments %u: %u strands of %u points is not point_count %u",
                    path, dseg, nhair, dseg + 1, npts);
+    /* Every array must fit in the file before anything is allocated: a header that promises
+     * more than the file holds is refused here, naming the first array that does not fit. */
+    long size = -1;
+    if (fseek(f, 0, SEEK_END) == 0)
+        size = ftell(f);
+    if (size < 0 || fseek(f, 128, SEEK_SET) != 0)
+        return ERR("%s: cannot seek in the file", path);
+    {
+        const char *names[5] = {"segments", "points", "thickness", "transparency", "color"};
+        const uint64_t sizes[5] = {2ull * nhair, 12ull * npts, 4ull * npts, 4ull * npts, 12ull * npts};
+        uint64_t at = 128;
+        for (int a = 0; a < 5; ++a) {
+            if (!(bits & (1u << a)))
+                continue;
+            if (at + sizes[a] > (uint64_t)size)
+                return ERR("%s: offset %llu: %s array: truncated (%llu bytes expected, the file "
+                           "has %llu after this offset)",
+                           path, (unsigned long long)at, names[a], (unsigned long long)sizes[a],
+                           (unsigned long long)((uint64_t)size > at ? (uint64_t)size - at : 0));
+            at += sizes[a];
+        }
+    }
     uint16_t *segs = NULL;
     float *pts = NULL, *thick = NULL;
     long off = 128;
@@ -370,24 +392,21 @@ static int read_hair(FILE *f, const char *path, brt_scene_data *s, char *err, si
     return rc;
 }
 
-int brt_scene_read(const char *path, brt_scene_data *out, char *err, size_t errcap)
+int brt_scene_parse(FILE *f, const char *path, int kind, brt_scene_data *out, char *err,
+                    size_t errcap)
 {
     const char *base = strrchr(path, '/');
     brt_scene_data_init(out, base ? base + 1 : path);
     if (!out->strand_first)
         return ERR("%s: out of memory", path);
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        int rc = ERR("%s: cannot open: %s", path, strerror(errno));
-        brt_scene_data_free(out);
-        return rc;
+    if (kind == BRT_SCENE_AUTO) {
+        char sig[4] = {0};
+        size_t got = fread(sig, 1, 4, f);
+        rewind(f);
+        kind = (got == 4 && memcmp(sig, "HAIR", 4) == 0) ? BRT_SCENE_HAIR : BRT_SCENE_TEXT;
     }
-    char sig[4] = {0};
-    size_t got = fread(sig, 1, 4, f);
-    rewind(f);
-    int rc = (got == 4 && memcmp(sig, "HAIR", 4) == 0) ? read_hair(f, path, out, err, errcap)
-                                                       : read_text(f, path, out, err, errcap);
-    fclose(f);
+    int rc = kind == BRT_SCENE_HAIR ? read_hair(f, path, out, err, errcap)
+                                    : read_text(f, path, out, err, errcap);
     if (rc) {
         brt_scene_data_free(out);
         return rc;
@@ -396,6 +415,18 @@ int brt_scene_read(const char *path, brt_scene_data *out, char *err, size_t errc
     if (!out->has_camera)
         brt_scene_default_camera(out);
     return 0;
+}
+
+int brt_scene_read(const char *path, brt_scene_data *out, char *err, size_t errcap)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        memset(out, 0, sizeof *out);
+        return ERR("%s: cannot open: %s", path, strerror(errno));
+    }
+    int rc = brt_scene_parse(f, path, BRT_SCENE_AUTO, out, err, errcap);
+    fclose(f);
+    return rc;
 }
 
 int brt_scene_write(const char *path, const brt_scene_data *s, char *err, size_t errcap)

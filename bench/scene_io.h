@@ -5,6 +5,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "bezierrt_types.h"
 
@@ -23,6 +24,12 @@ typedef struct brt_scene_data {
 /* Reads a scene file: cyHair when it starts with "HAIR", else the text format. On error returns
  * -1 with "PATH:LINE: field ..." (text) or "PATH: offset N: field ..." (cyHair) in err. */
 int brt_scene_read(const char *path, brt_scene_data *out, char *err, size_t errcap);
+
+/* The same from an open, seekable stream; `name` is used in messages. kind: BRT_SCENE_AUTO
+ * (cyHair when the stream starts with "HAIR"), BRT_SCENE_TEXT or BRT_SCENE_HAIR. */
+enum { BRT_SCENE_AUTO = 0, BRT_SCENE_TEXT = 1, BRT_SCENE_HAIR = 2 };
+int brt_scene_parse(FILE *f, const char *name, int kind, brt_scene_data *out, char *err,
+                    size_t errcap);
 
 /* Writes the text format (temporary file, then rename). */
 int brt_scene_write(const char *path, const brt_scene_data *s, char *err, size_t errcap);

@@ -261,6 +261,24 @@ static brt_status create(brt_context *ctx, const brt_context_desc *desc)
     st = check_device(ctx->device, info);
     if (st != BRT_OK)
         return st;
+    BRT_TRY_CL(NULL, clGetDeviceInfo(ctx->device, CL_DEVICE_MAX_MEM_ALLOC_SIZE,
+                                     sizeof ctx->max_alloc, &ctx->max_alloc, NULL));
+    BRT_TRY_CL(NULL, clGetDeviceInfo(ctx->device, CL_DEVICE_GLOBAL_MEM_SIZE,
+                                     sizeof ctx->global_mem, &ctx->global_mem, NULL));
+    /* A cap on device memory use: for sharing a device, and for testing the refusal path. */
+    const char *limit = getenv("BRT_DEVICE_MEMORY_LIMIT");
+    if (limit && *limit) {
+        char *end = NULL;
+        unsigned long long v = strtoull(limit, &end, 10);
+        if (*end || v == 0)
+            return brt__fail(NULL, BRT_ERR_INVALID_ARG,
+                             "BRT_DEVICE_MEMORY_LIMIT '%s': expected a number of bytes", limit);
+        ctx->limited = v < ctx->max_alloc || v < ctx->global_mem;
+        if (v < ctx->max_alloc)
+            ctx->max_alloc = v;
+        if (v < ctx->global_mem)
+            ctx->global_mem = v;
+    }
 
     cl_int err = CL_SUCCESS;
     cl_context_properties props[] = {CL_CONTEXT_PLATFORM, (cl_context_properties)ctx->platform, 0};
@@ -303,6 +321,22 @@ brt_status brt_context_create(const brt_context_desc *desc, brt_context **out)
         return st;
     }
     *out = ctx;
+    return BRT_OK;
+}
+
+brt_status brt__check_alloc(brt_context *ctx, const char *what, size_t bytes, size_t total)
+{
+    if (bytes > ctx->max_alloc)
+        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY,
+                         "%s: %zu bytes in one buffer; the device '%s' allows %llu "
+                         "(CL_DEVICE_MAX_MEM_ALLOC_SIZE%s)",
+                         what, bytes, ctx->info.device, (unsigned long long)ctx->max_alloc,
+                         ctx->limited ? ", lowered by BRT_DEVICE_MEMORY_LIMIT" : "");
+    if (total > ctx->global_mem)
+        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY,
+                         "%s: %zu bytes in all; the device '%s' has %llu (CL_DEVICE_GLOBAL_MEM_SIZE%s)",
+                         what, total, ctx->info.device, (unsigned long long)ctx->global_mem,
+                         ctx->limited ? ", lowered by BRT_DEVICE_MEMORY_LIMIT" : "");
     return BRT_OK;
 }
 

@@ -34,8 +34,16 @@ struct brt_context {
     size_t capacity;                   /* pairs the buffers hold */
     brt_pair_hit *staging;             /* read-back, copied out only on success */
     brt_context_info info;
+    cl_ulong max_alloc;  /* CL_DEVICE_MAX_MEM_ALLOC_SIZE, or $BRT_DEVICE_MEMORY_LIMIT if smaller */
+    cl_ulong global_mem; /* CL_DEVICE_GLOBAL_MEM_SIZE, likewise */
+    int limited;         /* $BRT_DEVICE_MEMORY_LIMIT lowered one of them */
     char err[BRT__ERR_CAP];
 };
+
+/* Refuses, with a message naming `what` and the limit, a buffer of `bytes` that the device
+ * cannot hold, before OpenCL is asked (drivers differ in how they fail). `total` is everything
+ * the operation needs at once. */
+brt_status brt__check_alloc(brt_context *ctx, const char *what, size_t bytes, size_t total);
 
 /* Records a failure on ctx (or, for NULL, on this thread) and returns `status`. */
 brt_status brt__fail(brt_context *ctx, brt_status status, const char *fmt, ...)

@@ -9,6 +9,11 @@ static brt_status ensure_capacity(brt_context *ctx, size_t count)
 {
     if (ctx->capacity >= count)
         return BRT_OK;
+    const size_t per = sizeof(brt_ray) + sizeof(brt_curve) + sizeof(brt_pair_hit);
+    brt_status st = brt__check_alloc(ctx, "brt_intersect_pairs: the pair curves",
+                                     count * sizeof(brt_curve), count * per);
+    if (st != BRT_OK)
+        return st;
     if (ctx->rays)
         clReleaseMemObject(ctx->rays);
     if (ctx->curves)

@@ -56,6 +56,14 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
 {
     brt_context *ctx = sc->ctx;
     const uint32_t n = sc->count;
+    const size_t cbytes = (size_t)n * sizeof(brt_curve);
+    const size_t nbytes = (size_t)sc->bvh.info.nodes * sizeof(brt_bvh_node);
+    const size_t total = cbytes + nbytes + 2 * (size_t)n * sizeof(uint32_t);
+    brt_status st = brt__check_alloc(ctx, "brt_scene_create: the segments", cbytes, total);
+    if (st == BRT_OK)
+        st = brt__check_alloc(ctx, "brt_scene_create: the BVH nodes", nbytes, total);
+    if (st != BRT_OK)
+        return st;
     brt_curve *oc = malloc((size_t)n * sizeof *oc);
     cl_uint *oe = malloc((size_t)n * sizeof *oe);
     if (!oc || !oe) {
@@ -137,6 +145,9 @@ static brt_status ensure(brt_context *ctx, cl_mem *buf, size_t *cap, size_t byte
 {
     if (*cap >= bytes)
         return BRT_OK;
+    brt_status st = brt__check_alloc(ctx, "a query buffer", bytes, bytes);
+    if (st != BRT_OK)
+        return st;
     if (*buf)
         clReleaseMemObject(*buf);
     *buf = NULL;

@@ -463,7 +463,11 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
          * marks a zero tangent, P0 == P1 or P2 == P3, ALGORITHM.md 5). */
         const int sa = brt_first_sign3(ea.x, ea.y, ea.z);
         const int sb = brt_first_sign3(eb.x, -eb.y, eb.z);
-        if (a == 0.0f && (ends & BRT_END_T0) && sa > 0)
+        /* F and two derivatives vanishing at both ends of an interval without sign variations:
+         * the distance is constant (a zero-length segment, all control points equal). Its
+         * minimum is taken at t = 0, the reference's convention. */
+        const int flat = sa == 0 && sb == 0 && nv == 0;
+        if (a == 0.0f && (ends & BRT_END_T0) && (sa > 0 || flat))
             brt_budan_accept(&g, 0.0f, g.q[0], g.c[0], g.z[0], tmin, tmax, &best);
         if (b == 1.0f && (ends & BRT_END_T1) && sb < 0)
             brt_budan_accept(&g, 1.0f, g.q1[0], g.c1[0], g.z1[0], tmin, tmax, &best);

@@ -254,6 +254,48 @@ static void test_disk_cache_off_and_unwritable(void **state)
     brt_context_release(ctx);
 }
 
+/* More than the device holds: a clear error naming the buffer and the limit, no crash, and the
+ * context still works. The limit is lowered with BRT_DEVICE_MEMORY_LIMIT to test the path. */
+static void test_larger_than_device_memory(void **state)
+{
+    (void)state;
+    setenv("BRT_DEVICE_MEMORY_LIMIT", "not-a-number", 1);
+    brt_context *ctx = NULL;
+    brt_context_desc d = {NULL, NULL, "", NULL};
+    assert_int_equal(brt_context_create(&d, &ctx), BRT_ERR_INVALID_ARG);
+    assert_non_null(strstr(brt_last_error(NULL), "BRT_DEVICE_MEMORY_LIMIT 'not-a-number'"));
+    setenv("BRT_DEVICE_MEMORY_LIMIT", "100000", 1);
+    assert_int_equal(brt_context_create(&d, &ctx), BRT_OK);
+    unsetenv("BRT_DEVICE_MEMORY_LIMIT");
+    enum { N = 4000 };
+    brt_curve *c = calloc(N, sizeof *c);
+    brt_ray *r = calloc(N, sizeof *r);
+    brt_pair_hit *h = calloc(N, sizeof *h);
+    for (int i = 0; i < N; ++i) {
+        c[i] = (brt_curve){{{0, 0, 0, 0.1f}, {1, 0, 0, 0.1f}, {2, 0, 0, 0.1f}, {3, 0, 0, 0.1f}}};
+        r[i] = (brt_ray){1, 0, -5, 0, 0, 0, 1, 100};
+    }
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, N, &sc), BRT_ERR_OUT_OF_MEMORY);
+    assert_null(sc);
+    print_message("  %s\n", brt_last_error(ctx));
+    assert_non_null(strstr(brt_last_error(ctx), "brt_scene_create: the segments: 256000 bytes"));
+    assert_non_null(strstr(brt_last_error(ctx), "allows 100000"));
+    assert_non_null(strstr(brt_last_error(ctx), "lowered by BRT_DEVICE_MEMORY_LIMIT"));
+    assert_int_equal(brt_intersect_pairs(ctx, BRT_METHOD_BUDAN, r, c, h, N, NULL),
+                     BRT_ERR_OUT_OF_MEMORY);
+    assert_non_null(strstr(brt_last_error(ctx), "brt_intersect_pairs"));
+    /* What fits still works. */
+    assert_int_equal(brt_intersect_pairs(ctx, BRT_METHOD_BUDAN, r, c, h, 100, NULL), BRT_OK);
+    assert_int_equal(h[0].hit, 1);
+    assert_int_equal(brt_scene_create(ctx, c, NULL, 100, &sc), BRT_OK);
+    brt_scene_release(sc);
+    free(c);
+    free(r);
+    free(h);
+    brt_context_release(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -267,6 +309,7 @@ int main(void)
         cmocka_unit_test(test_buffer_reuse),
         cmocka_unit_test(test_disk_cache_miss_store_hit_and_corruption),
         cmocka_unit_test(test_disk_cache_off_and_unwritable),
+        cmocka_unit_test(test_larger_than_device_memory),
     };
     return cmocka_run_group_tests_name("api", tests, NULL, NULL);
 }

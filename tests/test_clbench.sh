@@ -90,6 +90,13 @@ if python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$TMP/s.s
     ok "--sweep --chart: well-formed SVG with axis labels, legend, Pareto front"
 else bad "--sweep --chart"; fi
 
+# No OpenCL platform at all (the ICD loader pointed at an empty vendors directory): the message
+# says which package to install.
+mkdir -p "$TMP/no-vendors"
+OCL_ICD_VENDORS="$TMP/no-vendors" "$CLBENCH" pairs --method budan --in "$DATA/pairs.txt" --json "$TMP/nv.json" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 1 ] && grep -qF "no OpenCL platform found" "$TMP/stderr" && grep -qF "apt-get install pocl-opencl-icd" "$TMP/stderr" && [ ! -e "$TMP/nv.json" ]; then
+    ok "no OpenCL platform: names the package"; else bad "no OpenCL platform (exit $rc)"; cat "$TMP/stderr"; fi
+
 # Scenes: generate two small ones, render them, run the table.
 mkdir -p "$TMP/scenes"
 "$GEN" --out "$TMP/scenes" --only single_hair > /dev/null && "$GEN" --out "$TMP/scenes" --only curls > /dev/null; rc=$?

@@ -222,7 +222,12 @@ static void test_cyhair_refusals(void **state)
     memcpy(bad, buf, n);
     uint32_t npts = 9;
     memcpy(bad + 8, &npts, 4);
-    expect_hair_error(bad, n, "the strands have 7 points, the header's point_count (offset 8) is 9");
+    /* The header promises 9 points: the arrays no longer fit the file. */
+    expect_hair_error(bad, n, "thickness array: truncated (36 bytes expected");
+    /* With room for 9, the segments array (2 + 3 segments = 7 points) contradicts it. */
+    memset(bad + n, 0, 2 * 16);
+    expect_hair_error(bad, n + 2 * 16,
+                      "the strands have 7 points, the header's point_count (offset 8) is 9");
     memcpy(bad, buf, n);
     float nanv = NAN;
     memcpy(bad + 132 + 12 * 4 + 4, &nanv, 4);

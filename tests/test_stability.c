@@ -531,6 +531,62 @@ static void test_exactly_linear(void **state)
     assert_true(u->t_err_max > 1e-2); /* the parameter from a chord is far off */
 }
 
+/* Degenerate geometry: zero-length segments (all control points equal: a point with a radius),
+ * zero radii, and both, hit by rays through them and beside them. No method may return NaN in a
+ * hit, or a t outside [0,1], or an s outside [tmin, tmax]; budan and the reference agree. */
+static void test_degenerate_geometry_no_nan(void **state)
+{
+    brt_context *ctx = *state;
+    rng = (test_seed(114) * 2654435761ULL) | 1;
+    enum { N = 600 };
+    brt_ray *rays = calloc(N, sizeof *rays);
+    brt_curve *curves = calloc(N, sizeof *curves);
+    brt_pair_hit *hits = calloc(N, sizeof *hits);
+    for (int i = 0; i < N; ++i) {
+        vec3 P[4];
+        double r[4];
+        random_curve(P);
+        const int kind = i % 3; /* 0: zero length; 1: zero radius; 2: both */
+        if (kind != 1)
+            P[1] = P[2] = P[3] = P[0];
+        constant(r, kind == 0 ? urange(0.01, 0.05) : 0.0);
+        vec3 aim = add(P[0], mul(rnd_unit(), (i % 2) ? urange(0, 2) * 0.03 : 0.0));
+        if (kind == 1)
+            aim = bezier(P, urange(0, 1));
+        aimed_ray(&rays[i], aim, rnd_unit(), urange(2, 6));
+        set_curve(&curves[i], P, r);
+    }
+    size_t ref_hits = 0, budan_agree = 0;
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, rays, curves, hits, N, NULL),
+                         BRT_OK);
+        for (int i = 0; i < N; ++i) {
+            if (!hits[i].hit) {
+                assert_int_equal(hits[i].hit, 0);
+                continue;
+            }
+            assert_true(isfinite(hits[i].t) && hits[i].t >= 0 && hits[i].t <= 1);
+            assert_true(isfinite(hits[i].s) && hits[i].s >= rays[i].tmin && hits[i].s <= rays[i].tmax);
+            assert_true(isfinite(hits[i].dist) && hits[i].dist >= 0);
+        }
+        if (m != BRT_METHOD_BUDAN)
+            continue;
+        for (int i = 0; i < N; ++i) {
+            brt_ref_result r;
+            brt_ref_intersect(&rays[i], &curves[i], BRT_END_T0 | BRT_END_T1, &r);
+            ref_hits += r.hit;
+            budan_agree += (int)r.hit == (int)hits[i].hit || brt_score_in_band(&rays[i], &r);
+        }
+    }
+    print_message("degenerate: %zu of %d pairs hit in the reference; budan agrees on %zu\n",
+                  ref_hits, N, budan_agree);
+    assert_true(ref_hits > N / 10);
+    assert_int_equal(budan_agree, N);
+    free(rays);
+    free(curves);
+    free(hits);
+}
+
 static int group_setup(void **state)
 {
     brt_context *ctx = NULL;
@@ -564,6 +620,7 @@ int main(void)
         cmocka_unit_test(test_tmax_clipping),
         cmocka_unit_test(test_ray_inside_tube),
         cmocka_unit_test(test_curve_behind_ray),
+        cmocka_unit_test(test_degenerate_geometry_no_nan),
     };
     return cmocka_run_group_tests_name("stability", tests, group_setup, group_teardown);
 }
