@@ -30,7 +30,8 @@ HOST_SRC := host/context.c host/error.c host/program.c host/intersect.c host/bvh
 HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
 LIB := $(BUILD)/libbezierrt.so
 SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/bench/score.o \
-               $(BUILD)/bench/chart.o $(BUILD)/bench/scene_io.o
+               $(BUILD)/bench/chart.o $(BUILD)/bench/scene_io.o $(BUILD)/bench/trace_ref.o \
+               $(BUILD)/bench/parallel.o
 
 TESTS_DEVICE := test_api test_kernels test_budan test_stability test_bvh
 TESTS_HOST := test_reference test_pairs_io test_scene_io
@@ -85,7 +86,7 @@ $(BUILD)/tests/%.o: tests/%.c include/bezierrt.h include/bezierrt_types.h tests/
 
 $(BUILD)/bench/%.o: bench/%.c include/bezierrt.h include/bezierrt_types.h bench/pairs_io.h \
                     bench/score.h bench/chart.h bench/scene_io.h bench/trace_ref.h bench/image.h \
-                    bench/peer_embree.h \
+                    bench/peer_embree.h bench/parallel.h \
                     tests/ref_exact.h Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -o $@ $<
@@ -97,7 +98,7 @@ $(BUILD)/bench/image_oiio.o: bench/image_oiio.cpp bench/image.h Makefile
 	@mkdir -p $(@D)
 	$(CXX) -c $(CXXFLAGS) -o $@ $<
 
-CLBENCH_OBJ := $(BUILD)/bench/clbench.o $(BUILD)/bench/clbench_scenes.o $(BUILD)/bench/trace_ref.o \
+CLBENCH_OBJ := $(BUILD)/bench/clbench.o $(BUILD)/bench/clbench_scenes.o \
                $(BUILD)/bench/image_oiio.o $(BUILD)/bench/peer_embree.o
 $(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_OBJ) $(LIB)
 	$(CXX) $(LDFLAGS) -o $@ $(CLBENCH_OBJ) $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
@@ -109,10 +110,10 @@ $(BUILD)/gen_scenes: scenes/gen_scenes.c $(BUILD)/bench/scene_io.o bench/scene_i
 # Tests link the library through an rpath, except the host-only ones (no OpenCL at all).
 $(BUILD)/tests/test_kernels: $(BUILD)/tests/test_kernels.o $(SUPPORT_OBJ) $(LIB)
 	$(CC) $(LDFLAGS) -o $@ $< $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt -Wl,-rpath,'$$ORIGIN/..' \
-	      $(CL_LIBS) -lcmocka -lm
+	      $(CL_LIBS) -lcmocka -lm -lpthread
 $(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(SUPPORT_OBJ) $(LIB)
 	$(CC) $(LDFLAGS) -o $@ $< $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt -Wl,-rpath,'$$ORIGIN/..' \
-	      -lcmocka -lm
+	      -lcmocka -lm -lpthread
 
 tests: $(TEST_BIN)
 

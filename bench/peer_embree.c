@@ -1,12 +1,12 @@
 /* peer_embree.c - see peer_embree.h. */
 #include <embree3/rtcore.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
+#include "parallel.h"
 #include "peer_embree.h"
 
 struct brt_embree {
@@ -94,19 +94,18 @@ int brt_embree_create(const brt_curve *curves, size_t n, int flat, int threads, 
     return 0;
 }
 
-typedef struct job {
+typedef struct trace_job {
     RTCScene scene;
     const brt_ray *rays;
     brt_hit *hits;
-    size_t begin, end;
-} job;
+} trace_job;
 
-static void *worker(void *arg)
+static void trace_share(void *arg, size_t begin, size_t end)
 {
-    const job *j = arg;
+    const trace_job *j = arg;
     struct RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    for (size_t i = j->begin; i < j->end; ++i) {
+    for (size_t i = begin; i < end; ++i) {
         const brt_ray *r = &j->rays[i];
         struct RTCRayHit rh;
         memset(&rh, 0, sizeof rh);
@@ -133,34 +132,14 @@ static void *worker(void *arg)
             h->segment = rh.hit.primID;
         }
     }
-    return NULL;
 }
 
 int brt_embree_trace(brt_embree *e, const brt_ray *rays, size_t n, int threads, brt_hit *hits,
                      double *wall_ns)
 {
-    enum { MAX_THREADS = 64 };
-    if (threads < 1)
-        threads = 1;
-    if (threads > MAX_THREADS)
-        threads = MAX_THREADS;
-    pthread_t tid[MAX_THREADS];
-    int running[MAX_THREADS] = {0};
-    job jobs[MAX_THREADS];
+    trace_job j = {e->scene, rays, hits};
     const double t0 = now_ms();
-    for (int t = 0; t < threads; ++t) {
-        jobs[t] = (job){e->scene, rays, hits, n * (size_t)t / (size_t)threads,
-                        n * (size_t)(t + 1) / (size_t)threads};
-        if (t > 0)
-            running[t] = pthread_create(&tid[t], NULL, worker, &jobs[t]) == 0;
-    }
-    worker(&jobs[0]);
-    for (int t = 1; t < threads; ++t) {
-        if (running[t])
-            pthread_join(tid[t], NULL);
-        else
-            worker(&jobs[t]);
-    }
+    brt_bench_parallel(n, threads, trace_share, &j);
     *wall_ns = (now_ms() - t0) * 1e6;
     return 0;
 }

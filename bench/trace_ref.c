@@ -1,9 +1,9 @@
 /* trace_ref.c - see trace_ref.h. */
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "parallel.h"
 #include "score.h"
 #include "trace_ref.h"
 
@@ -165,43 +165,22 @@ size_t brt_ref_candidates(const brt_scene_view *v, const brt_ray *ray, uint32_t 
     return n;
 }
 
-typedef struct job {
+typedef struct trace_job {
     const brt_scene_view *v;
     const brt_ray *rays;
     brt_ref_scene_hit *out;
-    size_t begin, end;
-} job;
+} trace_job;
 
-static void *worker(void *arg)
+static void trace_share(void *arg, size_t begin, size_t end)
 {
-    job *j = arg;
-    for (size_t i = j->begin; i < j->end; ++i)
+    const trace_job *j = arg;
+    for (size_t i = begin; i < end; ++i)
         brt_ref_trace(j->v, &j->rays[i], &j->out[i]);
-    return NULL;
 }
 
 void brt_ref_trace_many(const brt_scene_view *v, const brt_ray *rays, size_t n,
                         brt_ref_scene_hit *out, int threads)
 {
-    enum { MAX_THREADS = 64 };
-    if (threads < 1)
-        threads = 1;
-    if (threads > MAX_THREADS)
-        threads = MAX_THREADS;
-    pthread_t tid[MAX_THREADS];
-    int running[MAX_THREADS] = {0};
-    job jobs[MAX_THREADS];
-    for (int t = 0; t < threads; ++t) {
-        jobs[t] = (job){v, rays, out, n * (size_t)t / (size_t)threads,
-                        n * (size_t)(t + 1) / (size_t)threads};
-        if (t > 0)
-            running[t] = pthread_create(&tid[t], NULL, worker, &jobs[t]) == 0;
-    }
-    worker(&jobs[0]);
-    for (int t = 1; t < threads; ++t) {
-        if (running[t])
-            pthread_join(tid[t], NULL);
-        else
-            worker(&jobs[t]); /* the thread could not start: its share runs here */
-    }
+    trace_job j = {v, rays, out};
+    brt_bench_parallel(n, threads, trace_share, &j);
 }

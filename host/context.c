@@ -84,6 +84,42 @@ static brt_status device_string(cl_device_id dev, cl_device_info param, const ch
     return BRT_OK;
 }
 
+/* Index of the entry `want` names among names[0..n): a decimal index, or the first name that
+ * contains it (case-insensitive); with want == NULL, the first name containing `prefer` (if any),
+ * else 0. On no match, records "no OpenCL <what> matches ..." with the list and returns -1. */
+static int pick_by_name(char (*names)[128], cl_uint n, const char *want, const char *const *prefer,
+                        const char *what)
+{
+    int pick = -1;
+    if (!want) {
+        pick = 0;
+        int found = 0;
+        for (cl_uint i = 0; prefer && i < n && !found; ++i)
+            for (const char *const *p = prefer; *p && !found; ++p)
+                if (contains_nocase(names[i], *p)) {
+                    pick = (int)i;
+                    found = 1;
+                }
+    } else if (is_index(want)) {
+        unsigned long k = strtoul(want, NULL, 10);
+        if (k < n)
+            pick = (int)k;
+    } else {
+        for (cl_uint i = 0; i < n && pick < 0; ++i)
+            if (contains_nocase(names[i], want))
+                pick = (int)i;
+    }
+    if (pick < 0) {
+        brt__fail(NULL, BRT_ERR_NO_DEVICE, "no OpenCL %s matches '%s'; there are:", what, want);
+        for (cl_uint i = 0; i < n; ++i) {
+            char line[192];
+            snprintf(line, sizeof line, " [%u] %s;", i, names[i]);
+            brt__append_error(NULL, line);
+        }
+    }
+    return pick;
+}
+
 static brt_status pick_platform(const char *want, cl_platform_id *out, char *name, size_t cap)
 {
     cl_platform_id ids[MAX_IDS];
@@ -98,39 +134,16 @@ static brt_status pick_platform(const char *want, cl_platform_id *out, char *nam
     BRT_TRY_CL(NULL, err);
     if (n > MAX_IDS)
         n = MAX_IDS;
-    int pick = -1;
     char names[MAX_IDS][128];
     for (cl_uint i = 0; i < n; ++i) {
         names[i][0] = '\0';
         clGetPlatformInfo(ids[i], CL_PLATFORM_NAME, sizeof names[i], names[i], NULL);
         names[i][sizeof names[i] - 1] = '\0';
     }
-    if (!want) {
-        pick = 0;
-        for (cl_uint i = 0; i < n; ++i)
-            if (contains_nocase(names[i], "Portable Computing Language") ||
-                contains_nocase(names[i], "pocl")) {
-                pick = (int)i;
-                break;
-            }
-    } else if (is_index(want)) {
-        unsigned long k = strtoul(want, NULL, 10);
-        if (k < n)
-            pick = (int)k;
-    } else {
-        for (cl_uint i = 0; i < n && pick < 0; ++i)
-            if (contains_nocase(names[i], want))
-                pick = (int)i;
-    }
-    if (pick < 0) {
-        brt__fail(NULL, BRT_ERR_NO_DEVICE, "no OpenCL platform matches '%s'; there are:", want);
-        for (cl_uint i = 0; i < n; ++i) {
-            char line[192];
-            snprintf(line, sizeof line, " [%u] %s;", i, names[i]);
-            brt__append_error(NULL, line);
-        }
+    static const char *const pocl[] = {"Portable Computing Language", "pocl", NULL};
+    const int pick = pick_by_name(names, n, want, pocl, "platform");
+    if (pick < 0)
         return BRT_ERR_NO_DEVICE;
-    }
     *out = ids[pick];
     copy_str(name, cap, names[pick]);
     return BRT_OK;
@@ -146,33 +159,15 @@ static brt_status pick_device(cl_platform_id platform, const char *want, cl_devi
     BRT_TRY_CL(NULL, err);
     if (n > MAX_IDS)
         n = MAX_IDS;
-    int pick = -1;
     char names[MAX_IDS][128];
     for (cl_uint i = 0; i < n; ++i) {
         names[i][0] = '\0';
         clGetDeviceInfo(ids[i], CL_DEVICE_NAME, sizeof names[i], names[i], NULL);
         names[i][sizeof names[i] - 1] = '\0';
     }
-    if (!want) {
-        pick = 0;
-    } else if (is_index(want)) {
-        unsigned long k = strtoul(want, NULL, 10);
-        if (k < n)
-            pick = (int)k;
-    } else {
-        for (cl_uint i = 0; i < n && pick < 0; ++i)
-            if (contains_nocase(names[i], want))
-                pick = (int)i;
-    }
-    if (pick < 0) {
-        brt__fail(NULL, BRT_ERR_NO_DEVICE, "no OpenCL device matches '%s'; there are:", want);
-        for (cl_uint i = 0; i < n; ++i) {
-            char line[192];
-            snprintf(line, sizeof line, " [%u] %s;", i, names[i]);
-            brt__append_error(NULL, line);
-        }
+    const int pick = pick_by_name(names, n, want, NULL, "device");
+    if (pick < 0)
         return BRT_ERR_NO_DEVICE;
-    }
     *out = ids[pick];
     return BRT_OK;
 }
@@ -196,7 +191,7 @@ static brt_status check_device(cl_device_id dev, brt_context_info *info)
     return BRT_OK;
 }
 
-static void release_buffers(brt_context *ctx)
+void brt__release_pair_buffers(brt_context *ctx)
 {
     if (ctx->rays)
         clReleaseMemObject(ctx->rays);
@@ -214,7 +209,7 @@ void brt_context_release(brt_context *ctx)
 {
     if (!ctx)
         return;
-    release_buffers(ctx);
+    brt__release_pair_buffers(ctx);
     for (unsigned i = 0; i < BRT_METHOD_COUNT; ++i) {
         if (ctx->pairs[i])
             clReleaseKernel(ctx->pairs[i]);

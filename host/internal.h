@@ -53,6 +53,9 @@ void brt__clear_error(brt_context *ctx);
 void brt__append_error(brt_context *ctx, const char *text);
 const char *brt__cl_error_name(cl_int err);
 
+/* Frees the context's pair buffers (brt_intersect_pairs), leaving it with none. */
+void brt__release_pair_buffers(brt_context *ctx);
+
 /* Builds ctx->program for ctx->device, through the disk cache in `cache_dir` ("" for none). */
 brt_status brt__program_build(brt_context *ctx, const char *cache_dir, const char *extra_options);
 

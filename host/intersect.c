@@ -14,15 +14,7 @@ static brt_status ensure_capacity(brt_context *ctx, size_t count)
                                      count * sizeof(brt_curve), count * per);
     if (st != BRT_OK)
         return st;
-    if (ctx->rays)
-        clReleaseMemObject(ctx->rays);
-    if (ctx->curves)
-        clReleaseMemObject(ctx->curves);
-    if (ctx->hits)
-        clReleaseMemObject(ctx->hits);
-    ctx->rays = ctx->curves = ctx->hits = NULL;
-    free(ctx->staging);
-    ctx->capacity = 0;
+    brt__release_pair_buffers(ctx);
     ctx->staging = malloc(count * sizeof(brt_pair_hit));
     if (!ctx->staging)
         return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_intersect_pairs: %zu bytes of host memory",

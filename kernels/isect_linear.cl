@@ -76,6 +76,24 @@ BRT_INLINE void brt_linear_leaf(float4 c0, float4 c1, float4 c2, float4 c3, floa
     best->hit = 1u;
 }
 
+/* The four control points in pbrt's ray frame (brt_chord_frame), and |d|. Returns 0 for a zero
+ * or non-finite direction, which never hits. */
+BRT_INLINE int brt_chord_space(float3 org, float3 dir, float4 p0, float4 p1, float4 p2, float4 p3,
+                               float4 c[4], float *dlen)
+{
+    *dlen = brt_length3(dir);
+    if (!(*dlen > 0.0f) || !isfinite(*dlen))
+        return 0;
+    const float3 dh = dir / *dlen;
+    float3 ex, ey;
+    brt_chord_frame(dh, p3.xyz - p0.xyz, &ex, &ey);
+    c[0] = brt_to_ray_space(p0, org, ex, ey, dh);
+    c[1] = brt_to_ray_space(p1, org, ex, ey, dh);
+    c[2] = brt_to_ray_space(p2, org, ex, ey, dh);
+    c[3] = brt_to_ray_space(p3, org, ex, ey, dh);
+    return 1;
+}
+
 /* brt_linear_intersect() : adaptive linearization (pbrt). Same arguments and outputs as
  * brt_budan_intersect(); `ends` is not used: this method has pbrt's flat end planes. */
 BRT_INLINE brt_pair_hit brt_linear_intersect(float3 org, float3 dir, float tmin, float tmax,
@@ -83,22 +101,13 @@ BRT_INLINE brt_pair_hit brt_linear_intersect(float3 org, float3 dir, float tmin,
 {
     (void)ends;
     brt_pair_hit best = brt_pair_miss();
-    best.s = INFINITY;
-    const float dlen = brt_length3(dir);
-    if (!(dlen > 0.0f) || !isfinite(dlen)) {
-        best.s = NAN;
-        return best;
-    }
-    const float3 dh = dir / dlen;
-    float3 ex, ey;
-    brt_chord_frame(dh, p3.xyz - p0.xyz, &ex, &ey);
     float4 cs[BRT_LINEAR_STACK][4];
     float us[BRT_LINEAR_STACK][2];
     int ds[BRT_LINEAR_STACK];
-    cs[0][0] = brt_to_ray_space(p0, org, ex, ey, dh);
-    cs[0][1] = brt_to_ray_space(p1, org, ex, ey, dh);
-    cs[0][2] = brt_to_ray_space(p2, org, ex, ey, dh);
-    cs[0][3] = brt_to_ray_space(p3, org, ex, ey, dh);
+    float dlen;
+    if (!brt_chord_space(org, dir, p0, p1, p2, p3, cs[0], &dlen))
+        return best;
+    best.s = INFINITY;
     const float zlo = tmin * dlen, zhi = tmax * dlen, inv_dlen = 1.0f / dlen;
     const float rmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
     us[0][0] = 0.0f;
@@ -151,19 +160,12 @@ BRT_INLINE brt_pair_hit brt_uniform_intersect(float3 org, float3 dir, float tmin
 {
     (void)ends;
     brt_pair_hit best = brt_pair_miss();
-    best.s = INFINITY;
-    const float dlen = brt_length3(dir);
-    if (!(dlen > 0.0f) || !isfinite(dlen)) {
-        best.s = NAN;
+    float4 c[4];
+    float dlen;
+    if (!brt_chord_space(org, dir, p0, p1, p2, p3, c, &dlen))
         return best;
-    }
-    const float3 dh = dir / dlen;
-    float3 ex, ey;
-    brt_chord_frame(dh, p3.xyz - p0.xyz, &ex, &ey);
-    const float4 c0 = brt_to_ray_space(p0, org, ex, ey, dh);
-    const float4 c1 = brt_to_ray_space(p1, org, ex, ey, dh);
-    const float4 c2 = brt_to_ray_space(p2, org, ex, ey, dh);
-    const float4 c3 = brt_to_ray_space(p3, org, ex, ey, dh);
+    best.s = INFINITY;
+    const float4 c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
     const float inv_dlen = 1.0f / dlen;
     float4 a = c0;
     for (int i = 1; i <= BRT_UNIFORM_N; ++i) {

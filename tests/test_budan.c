@@ -24,23 +24,6 @@
 #define GOAL_T 1e-4
 #define THIN_MAX 0.5
 
-static int group_setup(void **state)
-{
-    brt_context *ctx = NULL;
-    if (brt_context_create(NULL, &ctx) != BRT_OK) {
-        print_error("no OpenCL device: %s\n", brt_last_error(NULL));
-        return -1;
-    }
-    *state = ctx;
-    return 0;
-}
-
-static int group_teardown(void **state)
-{
-    brt_context_release(*state);
-    return 0;
-}
-
 static void score_all(brt_context *ctx, const brt_ray *rays, const brt_curve *curves, size_t n,
                       const int *category, int ncat, brt_score *total, brt_score *cat)
 {
@@ -178,5 +161,5 @@ int main(void)
         cmocka_unit_test(test_budan_matches_reference_on_random_pairs),
         cmocka_unit_test(test_budan_miss_fields),
     };
-    return cmocka_run_group_tests_name("budan", tests, group_setup, group_teardown);
+    return cmocka_run_group_tests_name("budan", tests, test_context_setup, test_context_teardown);
 }

@@ -10,23 +10,6 @@
 #include "test_common.h"
 #include "trace_ref.h"
 
-static int group_setup(void **state)
-{
-    brt_context *ctx = NULL;
-    if (brt_context_create(NULL, &ctx) != BRT_OK) {
-        print_error("no OpenCL device: %s\n", brt_last_error(NULL));
-        return -1;
-    }
-    *state = ctx;
-    return 0;
-}
-
-static int group_teardown(void **state)
-{
-    brt_context_release(*state);
-    return 0;
-}
-
 static unsigned long long rng;
 static float frand(float lo, float hi)
 {
@@ -366,5 +349,5 @@ int main(void)
         cmocka_unit_test(test_scene_argument_errors),
         cmocka_unit_test(test_camera),
     };
-    return cmocka_run_group_tests_name("bvh", tests, group_setup, group_teardown);
+    return cmocka_run_group_tests_name("bvh", tests, test_context_setup, test_context_teardown);
 }

@@ -12,7 +12,27 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bezierrt.h"
 #include "pairs_io.h"
+
+/* cmocka group setup and teardown: one default context per test file. A missing device fails
+ * every test of the file (make deps installs PoCL, so that is a broken set-up, not a skip). */
+static inline int test_context_setup(void **state)
+{
+    brt_context *ctx = NULL;
+    if (brt_context_create(NULL, &ctx) != BRT_OK) {
+        print_error("no OpenCL device: %s\n", brt_last_error(NULL));
+        return -1;
+    }
+    *state = ctx;
+    return 0;
+}
+
+static inline int test_context_teardown(void **state)
+{
+    brt_context_release(*state);
+    return 0;
+}
 
 /* The copy of ../shared/testdata kept in tests/data ($BRT_TESTDATA overrides). */
 static inline const char *test_data_path(const char *file, char *buf, size_t cap)

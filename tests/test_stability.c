@@ -587,23 +587,6 @@ static void test_degenerate_geometry_no_nan(void **state)
     free(hits);
 }
 
-static int group_setup(void **state)
-{
-    brt_context *ctx = NULL;
-    if (brt_context_create(NULL, &ctx) != BRT_OK) {
-        print_error("no OpenCL device: %s\n", brt_last_error(NULL));
-        return -1;
-    }
-    *state = ctx;
-    return 0;
-}
-
-static int group_teardown(void **state)
-{
-    brt_context_release(*state);
-    return 0;
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -622,5 +605,5 @@ int main(void)
         cmocka_unit_test(test_curve_behind_ray),
         cmocka_unit_test(test_degenerate_geometry_no_nan),
     };
-    return cmocka_run_group_tests_name("stability", tests, group_setup, group_teardown);
+    return cmocka_run_group_tests_name("stability", tests, test_context_setup, test_context_teardown);
 }
