@@ -22,6 +22,12 @@
 #ifndef BRT_BUDAN_MAX_DEPTH
 #define BRT_BUDAN_MAX_DEPTH 8
 #endif
+/* The exact hull cull before the frame (see brt_budan_intersect): 1 on, 0 off. Measured on PoCL
+ * (alternating runs, noisy): 1..7% less per test on the three large scenes, whose candidates
+ * mostly miss, 5..20% more on single hair, curls and the aimed, mostly hitting test pairs. */
+#ifndef BRT_BUDAN_EARLY_CULL
+#define BRT_BUDAN_EARLY_CULL 1
+#endif
 /* At most 3 slab intervals are pushed; every split then pops one entry and pushes two. */
 #define BRT_BUDAN_STACK (BRT_BUDAN_MAX_DEPTH + 3)
 
@@ -373,7 +379,7 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
      * hull, so if the hull projected on any plane perpendicular to the ray misses the square
      * of half-side w_max around the ray, or its depth range misses [tmin, tmax], nothing can
      * hit. Most candidate segments a BVH yields end here. */
-    {
+    if (BRT_BUDAN_EARLY_CULL) {
         float3 bx, by;
         const float3 dn = dir / dlen;
         brt_basis_perp(dn, &bx, &by);
