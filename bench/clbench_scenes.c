@@ -254,12 +254,16 @@ static int scene_prepare(brt_context *ctx, const char *path, int w, int h, int w
     brt_status st = brt_scene_create(ctx, r->sd.curves, r->sd.ends, (uint32_t)r->sd.nseg, &r->scene);
     if (st == BRT_OK)
         st = brt_scene_get_bvh(r->scene, NULL, NULL, &r->bvh);
-    if (st == BRT_OK)
-        st = brt_camera_look_at(&r->cam, r->sd.eye, r->sd.look, r->sd.up, r->sd.fov_y,
-                                (uint32_t)w, (uint32_t)h);
     if (st != BRT_OK) {
-        fprintf(stderr, "clbench: %s: %s: %s\n", path, brt_status_string(st),
-                brt_last_error(st == BRT_ERR_INVALID_ARG && !r->scene ? ctx : ctx));
+        fprintf(stderr, "clbench: %s: %s: %s\n", path, brt_status_string(st), brt_last_error(ctx));
+        return -1;
+    }
+    /* brt_camera_look_at has no context: its message is the thread's. */
+    st = brt_camera_look_at(&r->cam, r->sd.eye, r->sd.look, r->sd.up, r->sd.fov_y, (uint32_t)w,
+                            (uint32_t)h);
+    if (st != BRT_OK) {
+        fprintf(stderr, "clbench: %s: camera: %s: %s\n", path, brt_status_string(st),
+                brt_last_error(NULL));
         return -1;
     }
     r->nrays = (size_t)w * h;

@@ -172,7 +172,7 @@ static cl_program from_binary(const brt_context *ctx, const unsigned char *bin, 
     return prog;
 }
 
-static unsigned char *program_binary(const brt_context *ctx, cl_program prog, size_t *len)
+static unsigned char *program_binary(cl_program prog, size_t *len)
 {
     size_t n = 0;
     if (clGetProgramInfo(prog, CL_PROGRAM_BINARY_SIZES, sizeof n, &n, NULL) != CL_SUCCESS || !n)
@@ -184,7 +184,6 @@ static unsigned char *program_binary(const brt_context *ctx, cl_program prog, si
         free(bin);
         return NULL;
     }
-    (void)ctx;
     *len = n;
     return bin;
 }
@@ -239,7 +238,7 @@ brt_status brt__program_build(brt_context *ctx, const char *cache_dir, const cha
     info->build_ms = brt__now_ms() - t0;
     if (file[0]) {
         size_t len = 0;
-        unsigned char *bin = program_binary(ctx, ctx->program, &len);
+        unsigned char *bin = program_binary(ctx->program, &len);
         if (bin)
             cache_write(dir, file, key, bin, len);
         free(bin);

@@ -79,17 +79,17 @@ BRT_INLINE void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
  * brt_budan_setup_rest(), which runs only when the slab leaves something to search. */
 BRT_INLINE void brt_budan_setup_q(float3 org, float3 dir, float dlen, float4 p0, float4 p1,
                                   float4 p2, float4 p3, brt_budan_seg *g, float3 *dh,
-                                  float3 *ex, float3 *ey, float3 a[4])
+                                  float3 *ex, float3 *ey, float3 A[4])
 {
     *dh = dir / dlen;
-    a[0] = p0.xyz - org;
-    a[1] = 3.0f * (p1.xyz - p0.xyz);
-    a[2] = 3.0f * ((p2.xyz - p1.xyz) - (p1.xyz - p0.xyz));
-    a[3] = (p3.xyz - p0.xyz) + 3.0f * (p1.xyz - p2.xyz);
-    brt_budan_frame(*dh, a[3], ex, ey);
-    g->q[0] = dot(*ex, a[0]);
-    g->q[1] = dot(*ex, a[1]);
-    g->q[2] = dot(*ex, a[2]);
+    A[0] = p0.xyz - org;
+    A[1] = 3.0f * (p1.xyz - p0.xyz);
+    A[2] = 3.0f * ((p2.xyz - p1.xyz) - (p1.xyz - p0.xyz));
+    A[3] = (p3.xyz - p0.xyz) + 3.0f * (p1.xyz - p2.xyz);
+    brt_budan_frame(*dh, A[3], ex, ey);
+    g->q[0] = dot(*ex, A[0]);
+    g->q[1] = dot(*ex, A[1]);
+    g->q[2] = dot(*ex, A[2]);
     g->r[0] = p0.w;
     g->r[1] = p1.w;
     g->r[2] = p2.w;
@@ -101,20 +101,20 @@ BRT_INLINE void brt_budan_setup_q(float3 org, float3 dir, float dlen, float4 p0,
      * 8u * sum|A_k| (u = 2^-24) of the exact projections. Culling uses w_max + pad so that it
      * never drops a true minimum; acceptance uses the unpadded radius. */
     g->pad = 4.0f * FLT_EPSILON *
-             (brt_max_abs3(a[0]) + brt_max_abs3(a[1]) + brt_max_abs3(a[2]) + brt_max_abs3(a[3])) *
+             (brt_max_abs3(A[0]) + brt_max_abs3(A[1]) + brt_max_abs3(A[2]) + brt_max_abs3(A[3])) *
              1.7320508f;
 }
 
 /* The rest of the setup: c and z, and the data at t = 1 from the control points. */
 BRT_INLINE void brt_budan_setup_rest(float3 org, float4 p1, float4 p2, float4 p3, float3 dh,
-                                     float3 ex, float3 ey, const float3 a[4], brt_budan_seg *g)
+                                     float3 ex, float3 ey, const float3 A[4], brt_budan_seg *g)
 {
     const float3 e0 = p3.xyz - org;
     const float3 e1 = 3.0f * (p3.xyz - p2.xyz);
     const float3 e2 = 6.0f * ((p3.xyz - p2.xyz) - (p2.xyz - p1.xyz));
     for (int k = 0; k < 4; ++k) {
-        g->c[k] = dot(ey, a[k]);
-        g->z[k] = dot(dh, a[k]);
+        g->c[k] = dot(ey, A[k]);
+        g->z[k] = dot(dh, A[k]);
     }
     g->q1[0] = dot(ex, e0);
     g->q1[1] = dot(ex, e1);
@@ -131,9 +131,9 @@ BRT_INLINE brt_budan_seg brt_budan_setup(float3 org, float3 dir, float dlen, flo
                                          float4 p2, float4 p3)
 {
     brt_budan_seg g;
-    float3 dh, ex, ey, a[4];
-    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, a);
-    brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, a, &g);
+    float3 dh, ex, ey, A[4];
+    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, A);
+    brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, A, &g);
     return g;
 }
 
@@ -403,8 +403,8 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
         }
     }
     brt_budan_seg g;
-    float3 dh, ex, ey, a[4];
-    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, a);
+    float3 dh, ex, ey, A[4];
+    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, A);
     const float W = g.wmax + g.pad;
 
     /* The q slab first: most candidate segments of a ray end here. */
@@ -414,7 +414,7 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
         best.s = NAN;
         return best;
     }
-    brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, a, &g);
+    brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, A, &g);
 
     float st_a[BRT_BUDAN_STACK], st_b[BRT_BUDAN_STACK];
     float3 st_ea[BRT_BUDAN_STACK], st_eb[BRT_BUDAN_STACK];

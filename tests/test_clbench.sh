@@ -113,6 +113,9 @@ if [ $rc -eq 1 ] && grep -qF "none.brs: cannot open" "$TMP/stderr" && [ ! -e "$T
 printf 'bezierrt-scene 1\nstrand 1\n0 0 0 1\n1 0 0 1\n' > "$TMP/trunc.brs"
 "$CLBENCH" render "$TMP/trunc.brs" --method budan --out "$TMP/n.png" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "trunc.brs:4: the strand of line 2 ends after 2 of 4 control points" "$TMP/stderr"; then ok "render: truncated scene"; else bad "render truncated scene (exit $rc)"; cat "$TMP/stderr"; fi
+printf 'bezierrt-scene 1\ncamera 0 0 5  0 0 0  0 0 1  40\nstrand 1\n0 0 0 1\n1 0 0 1\n2 0 0 1\n3 0 0 1\n' > "$TMP/badcam.brs"
+"$CLBENCH" render "$TMP/badcam.brs" --method budan --out "$TMP/n.png" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 1 ] && grep -qF "badcam.brs: camera: BRT_ERR_INVALID_ARG: brt_camera_look_at: up is parallel" "$TMP/stderr"; then ok "render: bad camera"; else bad "render bad camera (exit $rc)"; cat "$TMP/stderr"; fi
 "$CLBENCH" scenes --scenes "$TMP/scenes" --methods budan,linear,embree-round,embree-flat --width 48 --height 48 --repeat 1 --json "$TMP/s.json" --csv "$TMP/s.csv" --chart "$TMP/s.svg" --images "$TMP" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 0 ] && python3 - "$TMP/s.json" <<'PY'
 import json, sys
