@@ -34,7 +34,7 @@ SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/ben
                $(BUILD)/bench/parallel.o
 
 TESTS_DEVICE := test_api test_kernels test_budan test_stability test_bvh
-TESTS_HOST := test_reference test_pairs_io test_scene_io
+TESTS_HOST := test_reference test_pairs_io test_scene_io test_surface
 TESTS := $(TESTS_HOST) $(TESTS_DEVICE)
 TEST_BIN := $(TESTS:%=$(BUILD)/tests/%)
 

@@ -5,6 +5,7 @@
  * so a sign change there holds exactly one root, found by bisection to the last bit. This never
  * depends on a tolerance and never uses a fast method. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "ref_exact.h"
@@ -298,4 +299,218 @@ double brt_ref_ray_param(const brt_ray *ray, const brt_curve *cv, double t)
     if (setup(ray, cv, &f) != 0)
         return NAN;
     return make_min(&f, t).s;
+}
+
+/* ---- the surface semantics ---- */
+
+typedef struct surf {
+    real A[4][3];  /* C(t) - o, power basis */
+    real R[4];     /* radius, power basis */
+    real d[3], dd; /* direction and |d|^2 */
+} surf;
+
+static void surf_point(const surf *S, real t, real c[3], real T[3], real *r)
+{
+    for (int k = 0; k < 3; ++k) {
+        c[k] = ((S->A[3][k] * t + S->A[2][k]) * t + S->A[1][k]) * t + S->A[0][k];
+        T[k] = (3 * S->A[3][k] * t + 2 * S->A[2][k]) * t + S->A[1][k];
+    }
+    *r = ((S->R[3] * t + S->R[2]) * t + S->R[1]) * t + S->R[0];
+}
+
+/* The ray's crossings of the sphere of t on branch `br` (-1 or +1): s, and h = (X - C).T.
+ * Returns 0 where the ray misses that sphere. */
+static int surf_branch(const surf *S, real t, int br, real *s, real *h)
+{
+    real c[3], T[3], r;
+    surf_point(S, t, c, T, &r);
+    const real dc = S->d[0] * c[0] + S->d[1] * c[1] + S->d[2] * c[2];
+    const real cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    real disc = dc * dc - S->dd * (cc - r * r);
+    if (disc < 0)
+        return 0;
+    *s = (dc + br * sqrtl(disc)) / S->dd;
+    *h = 0;
+    for (int k = 0; k < 3; ++k)
+        *h += (*s * S->d[k] - c[k]) * T[k];
+    return 1;
+}
+
+typedef struct crossing {
+    real s, t;
+    real n[3];
+    int cap;
+} crossing;
+
+#define MAX_CROSSINGS 64
+
+static void add_crossing(crossing *x, int *n, real s, real t, const real nrm[3], int cap)
+{
+    if (*n >= MAX_CROSSINGS)
+        return;
+    real l = sqrtl(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+    x[*n] = (crossing){s, t, {nrm[0] / l, nrm[1] / l, nrm[2] / l}, cap};
+    ++*n;
+}
+
+static void tube_crossing(const surf *S, real t, int br, crossing *x, int *n)
+{
+    real s, h, c[3], T[3], r;
+    if (!surf_branch(S, t, br, &s, &h))
+        return;
+    surf_point(S, t, c, T, &r);
+    real X[3] = {s * S->d[0] - c[0], s * S->d[1] - c[1], s * S->d[2] - c[2]};
+    add_crossing(x, n, s, t, X, 0);
+}
+
+/* Roots of h on one branch over [a, b] (inside a domain interval), by sampling and bisection. */
+static void branch_roots(const surf *S, real a, real b, int br, crossing *x, int *n)
+{
+    enum { SAMPLES = 256 };
+    real prev_t = a, prev_h = 0, s;
+    int have = surf_branch(S, a, br, &s, &prev_h);
+    for (int i = 1; i <= SAMPLES; ++i) {
+        const real t = a + (b - a) * i / SAMPLES;
+        real h;
+        const int ok = surf_branch(S, t, br, &s, &h);
+        if (ok && have && ((prev_h < 0) != (h < 0) || h == 0)) {
+            real lo = prev_t, hi = t, hlo = prev_h;
+            for (int k = 0; k < 80; ++k) {
+                const real m = 0.5L * (lo + hi);
+                real hm;
+                if (!surf_branch(S, m, br, &s, &hm))
+                    break;
+                if ((hm < 0) == (hlo < 0) && hm != 0) {
+                    lo = m;
+                    hlo = hm;
+                } else {
+                    hi = m;
+                }
+            }
+            tube_crossing(S, 0.5L * (lo + hi), br, x, n);
+        }
+        prev_t = t;
+        prev_h = h;
+        have = ok;
+    }
+}
+
+static void cap_crossings(const surf *S, int end, int caps, crossing *x, int *n)
+{
+    real c[3], T[3], r;
+    surf_point(S, end, c, T, &r);
+    const real out = end ? 1 : -1; /* the cap faces away from the tube */
+    if (caps == BRT_CAPS_FLAT) {
+        const real dT = S->d[0] * T[0] + S->d[1] * T[1] + S->d[2] * T[2];
+        if (dT == 0)
+            return;
+        const real s = (c[0] * T[0] + c[1] * T[1] + c[2] * T[2]) / dT;
+        real X[3] = {s * S->d[0] - c[0], s * S->d[1] - c[1], s * S->d[2] - c[2]};
+        if (X[0] * X[0] + X[1] * X[1] + X[2] * X[2] <= r * r) {
+            real nrm[3] = {out * T[0], out * T[1], out * T[2]};
+            add_crossing(x, n, s, end, nrm, 1);
+        }
+    } else if (caps == BRT_CAPS_SPHERE) {
+        const real dc = S->d[0] * c[0] + S->d[1] * c[1] + S->d[2] * c[2];
+        const real cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+        const real disc = dc * dc - S->dd * (cc - r * r);
+        for (int br = -1; disc >= 0 && br <= 1; br += 2) {
+            const real s = (dc + br * sqrtl(disc)) / S->dd;
+            real X[3] = {s * S->d[0] - c[0], s * S->d[1] - c[1], s * S->d[2] - c[2]};
+            if (out * (X[0] * T[0] + X[1] * T[1] + X[2] * T[2]) >= 0) /* the outer half */
+                add_crossing(x, n, s, end, X, 1);
+        }
+    }
+}
+
+static int cmp_crossing(const void *a, const void *b)
+{
+    const crossing *x = a, *y = b;
+    return (x->s > y->s) - (x->s < y->s);
+}
+
+int brt_ref_surface(const brt_ray *ray, const brt_curve *cv, int caps, unsigned ends,
+                    brt_ref_surface_hit *out)
+{
+    memset(out, 0, sizeof *out);
+    out->s = out->t = NAN;
+    frame_polys f;
+    if (setup(ray, cv, &f) != 0)
+        return -1;
+    surf S;
+    const real o[3] = {ray->org_x, ray->org_y, ray->org_z};
+    real P[4][3], R[4];
+    for (int i = 0; i < 4; ++i) {
+        for (int k = 0; k < 3; ++k)
+            P[i][k] = cv->cp[i][k];
+        R[i] = cv->cp[i][3];
+    }
+    for (int k = 0; k < 3; ++k) {
+        S.A[0][k] = P[0][k] - o[k];
+        S.A[1][k] = 3 * (P[1][k] - P[0][k]);
+        S.A[2][k] = 3 * ((P[2][k] - P[1][k]) - (P[1][k] - P[0][k]));
+        S.A[3][k] = (P[3][k] - P[0][k]) + 3 * (P[1][k] - P[2][k]);
+    }
+    S.R[0] = R[0];
+    S.R[1] = 3 * (R[1] - R[0]);
+    S.R[2] = 3 * (R[0] - 2 * R[1] + R[2]);
+    S.R[3] = R[3] - 3 * R[2] + 3 * R[1] - R[0];
+    S.d[0] = ray->dir_x, S.d[1] = ray->dir_y, S.d[2] = ray->dir_z;
+    S.dd = S.d[0] * S.d[0] + S.d[1] * S.d[1] + S.d[2] * S.d[2];
+
+    /* The domain: D(t) - r(t)^2 <= 0, a sextic in t (fwd expansion). */
+    poly q2 = pmul(&f.fwd.q, &f.fwd.q), c2 = pmul(&f.fwd.c, &f.fwd.c), r2 = pmul(&f.fwd.r, &f.fwd.r);
+    poly D = padd(&q2, &c2);
+    for (int k = 0; k <= r2.deg; ++k)
+        r2.c[k] = -r2.c[k];
+    poly G = padd(&D, &r2);
+    ptrim(&G);
+    real roots[8], cuts[10];
+    int nr = is_zero_poly(&G) ? 0 : roots_in(&G, 0, 1, roots), nc = 0;
+    cuts[nc++] = 0;
+    for (int i = 0; i < nr; ++i)
+        if (roots[i] > 0 && roots[i] < 1)
+            cuts[nc++] = roots[i];
+    cuts[nc++] = 1;
+    crossing x[MAX_CROSSINGS];
+    int n = 0;
+    for (int i = 0; i + 1 < nc; ++i) {
+        const real a = cuts[i], b = cuts[i + 1];
+        if (!(peval(&G, 0.5L * (a + b)) < 0))
+            continue;
+        branch_roots(&S, a, b, -1, x, &n);
+        branch_roots(&S, a, b, +1, x, &n);
+    }
+    if (ends & BRT_END_T0)
+        cap_crossings(&S, 0, caps, x, &n);
+    if (ends & BRT_END_T1)
+        cap_crossings(&S, 1, caps, x, &n);
+    qsort(x, (size_t)n, sizeof x[0], cmp_crossing);
+    /* A root at a domain boundary is found on both branches (they meet there): keep one. */
+    int m = 0;
+    for (int i = 0; i < n; ++i)
+        if (m == 0 || x[i].cap != x[m - 1].cap ||
+            fabsl(x[i].s - x[m - 1].s) > 1e-12L * (1 + fabsl(x[i].s)) ||
+            fabsl(x[i].t - x[m - 1].t) > 1e-9L)
+            x[m++] = x[i];
+    n = m;
+    out->crossings = n;
+    int before = 0;
+    for (int i = 0; i < n; ++i) {
+        if (x[i].s < ray->tmin) {
+            ++before;
+            continue;
+        }
+        if (x[i].s > ray->tmax)
+            break;
+        out->hit = 1;
+        out->s = (double)x[i].s;
+        out->t = (double)x[i].t;
+        for (int k = 0; k < 3; ++k)
+            out->normal[k] = (double)x[i].n[k];
+        out->cap = x[i].cap;
+        break;
+    }
+    out->inside = before & 1;
+    return 0;
 }

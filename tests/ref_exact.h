@@ -38,4 +38,34 @@ double brt_ref_distance(const brt_ray *ray, const brt_curve *curve, double t);
 /* The exact ray parameter of the foot point of C(t). */
 double brt_ref_ray_param(const brt_ray *ray, const brt_curve *curve, double t);
 
+
+/* ---- The surface semantics (issue 7; docs/surface.md): the ray against the thick curve. ----
+ * The surface is swept by the circles of radius r(t) centred on C(t) in the planes normal to
+ * C'(t), t in [0,1]; a strand's own ends may be capped. A hit is the crossing of that surface
+ * of smallest s in [tmin, tmax]. */
+
+enum brt_ref_caps {
+    BRT_CAPS_OPEN = 0,  /* no cap: the tube is open at its ends (Embree, OptiX default) */
+    BRT_CAPS_FLAT = 1,  /* a disk of radius r in the normal plane at the end */
+    BRT_CAPS_SPHERE = 2 /* the outer half of the sphere of radius r at the end */
+};
+
+typedef struct brt_ref_surface_hit {
+    int hit;          /* a crossing with s in [tmin, tmax] */
+    double s, t;      /* the ray parameter; the curve parameter of the circle (0 or 1 on a cap) */
+    double normal[3]; /* unit, pointing out of the tube */
+    int cap;          /* the hit is on an end cap */
+    int inside;       /* the ray starts inside: an odd number of crossings before tmin */
+    int crossings;    /* crossings of the whole line (s of any sign) found */
+} brt_ref_surface_hit;
+
+/* The exact surface hit. The circles a ray can meet are where the distance from C(t) to the ray's
+ * line is at most r(t): the intervals between the roots of the sextic D(t) - r(t)^2. On them, the
+ * ray meets the sphere of radius r(t) about C(t) at s-(t) <= s+(t), and a point of the circle of
+ * t is a root of h(t) = (o + s(t) d - C(t)).C'(t) on either branch: sign changes on a fine
+ * sampling of each interval, bisected in long double. Caps are added on the ends `ends` allows.
+ * @return 0, or -1 for a zero or non-finite direction (a miss). */
+int brt_ref_surface(const brt_ray *ray, const brt_curve *curve, int caps, unsigned ends,
+                    brt_ref_surface_hit *out);
+
 #endif
