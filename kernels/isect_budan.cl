@@ -61,13 +61,11 @@ typedef struct brt_budan_local {
  * or A3 parallel to d): every switch-over threshold tried produced wrong hits (section 5). */
 BRT_INLINE void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
 {
-    const float m = brt_max_abs3(a3);
-    float3 x = (m > 0.0f) ? cross(dh, a3 / m) : (float3)(0.0f);
-    if (x.x == 0.0f && x.y == 0.0f && x.z == 0.0f) {
+    float3 x;
+    if (!brt_unit_cross(dh, a3, &x)) {
         brt_basis_perp(dh, ex, ey);
         return;
     }
-    x = brt_normalize3(x);
     x = brt_normalize3(x - dot(x, dh) * dh);
     *ex = x;
     *ey = cross(dh, x);

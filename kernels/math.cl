@@ -60,18 +60,28 @@ BRT_INLINE int brt_first_sign3(float x0, float x1, float x2)
     return s;
 }
 
+/* The unit vector along dh x v (v scaled first, so that tiny and huge v keep their direction);
+ * returns 0, leaving *out alone, when the cross product is exactly zero (v zero or parallel). */
+BRT_INLINE int brt_unit_cross(float3 dh, float3 v, float3 *out)
+{
+    const float m = brt_max_abs3(v);
+    const float3 x = (m > 0.0f) ? cross(dh, v / m) : (float3)(0.0f);
+    if (x.x == 0.0f && x.y == 0.0f && x.z == 0.0f)
+        return 0;
+    *out = brt_normalize3(x);
+    return 1;
+}
+
 /* The ray frame of pbrt's curve intersector (Nakamaru-Ohno): z along the unit direction dh, y
  * along dh x chord (chord = P3 - P0), so that the curve lies roughly along x; an arbitrary
  * basis when the chord is parallel to the ray or zero. */
 BRT_INLINE void brt_chord_frame(float3 dh, float3 chord, float3 *ex, float3 *ey)
 {
-    const float m = brt_max_abs3(chord);
-    float3 y = (m > 0.0f) ? cross(dh, chord / m) : (float3)(0.0f);
-    if (y.x == 0.0f && y.y == 0.0f && y.z == 0.0f) {
+    float3 y;
+    if (!brt_unit_cross(dh, chord, &y)) {
         brt_basis_perp(dh, ex, ey);
         return;
     }
-    y = brt_normalize3(y);
     *ey = y;
     *ex = cross(y, dh);
 }
