@@ -14,8 +14,10 @@ PAIRS   ?= $(firstword $(wildcard $(SHARED)/testdata/pairs.txt) tests/data/pairs
 WARN := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
         -Wcast-align -Wpointer-arith -Wundef -Wvla -Wformat=2 -Wwrite-strings -Werror
 CFLAGS ?= -O2 -g
+# -MMD -MP: each object records the headers it includes (build/**/*.d, included at the end), so
+# a changed header rebuilds exactly what uses it.
 override CFLAGS += -std=c11 $(WARN) -fPIC -Iinclude -Ihost -Ibench -Itests \
-                   -DCL_TARGET_OPENCL_VERSION=120 -D_POSIX_C_SOURCE=200809L
+                   -DCL_TARGET_OPENCL_VERSION=120 -D_POSIX_C_SOURCE=200809L -MMD -MP
 CL_LIBS := -lOpenCL
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 
@@ -69,7 +71,7 @@ $(BUILD)/kernel_source.c: $(KERNEL_SRC) Makefile
 $(BUILD)/kernel_source.o: $(BUILD)/kernel_source.c
 	$(CC) -c $(CFLAGS) -Wno-missing-variable-declarations -fvisibility=hidden -o $@ $<
 
-$(BUILD)/host/%.o: host/%.c host/internal.h include/bezierrt.h include/bezierrt_types.h Makefile
+$(BUILD)/host/%.o: host/%.c Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -fvisibility=hidden -o $@ $<
 
@@ -78,23 +80,19 @@ $(LIB): $(HOST_OBJ) $(BUILD)/kernel_source.o host/exports.map
 	      -Wl,--version-script=host/exports.map -o $@ $(HOST_OBJ) $(BUILD)/kernel_source.o $(CL_LIBS) -lm
 	ln -sf libbezierrt.so $(BUILD)/libbezierrt.so.$(SOMAJOR)
 
-$(BUILD)/tests/%.o: tests/%.c include/bezierrt.h include/bezierrt_types.h tests/ref_exact.h \
-                    bench/score.h bench/pairs_io.h Makefile
+$(BUILD)/tests/%.o: tests/%.c Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -DBRT_SOURCE_ROOT='"$(CURDIR)"' \
 	      -DBRT_KERNEL_LIB_SRC='"$(KERNEL_LIB_SRC)"' -o $@ $<
 
-$(BUILD)/bench/%.o: bench/%.c include/bezierrt.h include/bezierrt_types.h bench/pairs_io.h \
-                    bench/score.h bench/chart.h bench/scene_io.h bench/trace_ref.h bench/image.h \
-                    bench/peer_embree.h bench/parallel.h \
-                    tests/ref_exact.h Makefile
+$(BUILD)/bench/%.o: bench/%.c Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -o $@ $<
 
 # The one C++ translation unit: OpenImageIO behind bench/image.h.
 CXXFLAGS ?= -O2 -g
-override CXXFLAGS += -std=c++17 -Wall -Wextra -Werror -Ibench
-$(BUILD)/bench/image_oiio.o: bench/image_oiio.cpp bench/image.h Makefile
+override CXXFLAGS += -std=c++17 -Wall -Wextra -Werror -Ibench -MMD -MP
+$(BUILD)/bench/image_oiio.o: bench/image_oiio.cpp Makefile
 	@mkdir -p $(@D)
 	$(CXX) -c $(CXXFLAGS) -o $@ $<
 
@@ -104,7 +102,8 @@ $(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_OBJ) $(LIB)
 	$(CXX) $(LDFLAGS) -o $@ $(CLBENCH_OBJ) $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
 	      -Wl,-rpath,'$$ORIGIN' -lOpenImageIO -lOpenImageIO_Util -lembree3 -lm -lpthread
 
-$(BUILD)/gen_scenes: scenes/gen_scenes.c $(BUILD)/bench/scene_io.o bench/scene_io.h
+$(BUILD)/gen_scenes: scenes/gen_scenes.c $(BUILD)/bench/scene_io.o bench/scene_io.h \
+                     include/bezierrt_types.h
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ scenes/gen_scenes.c $(BUILD)/bench/scene_io.o -lm
 
 # Tests link the library through an rpath, except the host-only ones (no OpenCL at all).
@@ -263,3 +262,5 @@ clean:
 
 # Keep the objects of chained rules (tests/*.o): they are not temporaries.
 .SECONDARY:
+
+-include $(wildcard $(BUILD)/*.d $(BUILD)/*/*.d)
