@@ -23,6 +23,7 @@ void brt_scene_data_init(brt_scene_data *s, const char *name)
     memset(s, 0, sizeof *s);
     snprintf(s->name, sizeof s->name, "%s", name ? name : "");
     s->strand_first = calloc(1, sizeof *s->strand_first);
+    s->strand_cap = s->strand_first ? 1 : 0;
 }
 
 void brt_scene_data_free(brt_scene_data *s)
@@ -33,17 +34,14 @@ void brt_scene_data_free(brt_scene_data *s)
     memset(s, 0, sizeof *s);
 }
 
-/* Capacity grows by doubling; segments and strands are appended. */
+/* Room for nseg segments and nstrands strands (strand_first holds nstrands + 1 offsets);
+ * capacities double. */
 static int reserve(brt_scene_data *s, size_t nseg, size_t nstrands)
 {
-    static const size_t min_cap = 64;
-    size_t cap = min_cap;
-    while (cap < nseg)
-        cap *= 2;
-    size_t old = min_cap;
-    while (old < s->nseg)
-        old *= 2;
-    if (!s->curves || cap > old) {
+    if (nseg > s->seg_cap) {
+        size_t cap = s->seg_cap ? s->seg_cap : 64;
+        while (cap < nseg)
+            cap *= 2;
         brt_curve *c = realloc(s->curves, cap * sizeof *c);
         if (!c)
             return -1;
@@ -52,17 +50,17 @@ static int reserve(brt_scene_data *s, size_t nseg, size_t nstrands)
         if (!e)
             return -1;
         s->ends = e;
+        s->seg_cap = cap;
     }
-    size_t scap = min_cap, sold = min_cap;
-    while (scap < nstrands + 1)
-        scap *= 2;
-    while (sold < s->nstrands + 1)
-        sold *= 2;
-    if (scap > sold || s->nstrands == 0) {
-        size_t *f = realloc(s->strand_first, scap * sizeof *f);
+    if (nstrands + 1 > s->strand_cap) {
+        size_t cap = s->strand_cap ? s->strand_cap : 64;
+        while (cap < nstrands + 1)
+            cap *= 2;
+        size_t *f = realloc(s->strand_first, cap * sizeof *f);
         if (!f)
             return -1;
         s->strand_first = f;
+        s->strand_cap = cap;
     }
     return 0;
 }

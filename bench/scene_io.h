@@ -19,6 +19,7 @@ typedef struct brt_scene_data {
     float eye[3], look[3], up[3], fov_y;
     float bbox_lo[3], bbox_hi[3]; /* of the control points */
     float rmin, rmax;
+    size_t seg_cap, strand_cap; /* allocated entries of curves/ends and of strand_first */
 } brt_scene_data;
 
 /* Reads a scene file: cyHair when it starts with "HAIR", else the text format. On error returns
