@@ -24,7 +24,8 @@ SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-po
 # The kernel sources in build order. KERNEL_LIB_SRC is what another OpenCL program includes
 # (README.md, "Using the intersector in your own OpenCL program").
 KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.cl \
-                  kernels/isect_linear.cl kernels/bvh.cl kernels/camera.cl
+                  kernels/isect_linear.cl kernels/isect_phantom.cl kernels/bvh.cl \
+                  kernels/camera.cl
 KERNEL_SRC := $(KERNEL_LIB_SRC) kernels/probe.cl kernels/entry.cl
 
 HOST_SRC := host/context.c host/error.c host/program.c host/intersect.c host/bvh_build.c \
@@ -33,7 +34,7 @@ HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
 LIB := $(BUILD)/libbezierrt.so
 SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/bench/score.o \
                $(BUILD)/bench/chart.o $(BUILD)/bench/scene_io.o $(BUILD)/bench/trace_ref.o \
-               $(BUILD)/bench/parallel.o
+               $(BUILD)/bench/parallel.o $(BUILD)/bench/score_surface.o
 
 TESTS_DEVICE := test_api test_kernels test_budan test_stability test_bvh
 TESTS_HOST := test_reference test_pairs_io test_scene_io test_surface
@@ -97,7 +98,8 @@ $(BUILD)/bench/image_oiio.o: bench/image_oiio.cpp Makefile
 	$(CXX) -c $(CXXFLAGS) -o $@ $<
 
 CLBENCH_OBJ := $(BUILD)/bench/clbench.o $(BUILD)/bench/clbench_scenes.o \
-               $(BUILD)/bench/image_oiio.o $(BUILD)/bench/peer_embree.o
+               $(BUILD)/bench/clbench_surface.o $(BUILD)/bench/image_oiio.o \
+               $(BUILD)/bench/peer_embree.o
 $(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_OBJ) $(LIB)
 	$(CXX) $(LDFLAGS) -o $@ $(CLBENCH_OBJ) $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
 	      -Wl,-rpath,'$$ORIGIN' -lOpenImageIO -lOpenImageIO_Util -lembree3 -lm -lpthread

@@ -96,8 +96,29 @@ int brt_bench_run_pairs(brt_context *ctx, int method, const brt_ray *rays,
         *ns_per_test = (brt_bench_now_ns() - t0) / (double)n;
         return 0;
     }
-    brt_status st = brt_intersect_pairs(ctx, (brt_method)method, rays, curves, hits,
-                                        (uint32_t)n, NULL);
+    return brt_bench_time_pairs(ctx, (brt_method)method, 0, rays, curves, n, opt, hits,
+                                ns_per_test);
+}
+
+/* One call of the pair kernel of `method`, under its semantics. */
+static brt_status pairs_call(brt_context *ctx, brt_method method, unsigned caps,
+                             const brt_ray *rays, const brt_curve *curves, void *hits, size_t n,
+                             double *ns)
+{
+    if (brt_method_semantics(method) == BRT_SEMANTICS_SURFACE)
+        return brt_intersect_pairs_surface(ctx, method, caps, rays, curves, hits, (uint32_t)n,
+                                           ns);
+    return brt_intersect_pairs(ctx, method, rays, curves, hits, (uint32_t)n, ns);
+}
+
+int brt_bench_time_pairs(brt_context *ctx, brt_method method, unsigned caps, const brt_ray *rays,
+                         const brt_curve *curves, size_t n, const options *opt, void *hits,
+                         double *ns_per_test)
+{
+    const size_t hit_bytes = brt_method_semantics(method) == BRT_SEMANTICS_SURFACE
+                                 ? sizeof(brt_surface_hit)
+                                 : sizeof(brt_pair_hit);
+    brt_status st = pairs_call(ctx, method, caps, rays, curves, hits, n, NULL);
     if (st != BRT_OK) {
         fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
         return -1;
@@ -106,7 +127,7 @@ int brt_bench_run_pairs(brt_context *ctx, int method, const brt_ray *rays,
     size_t batch = reps * n;
     brt_ray *br = malloc(batch * sizeof *br);
     brt_curve *bc = malloc(batch * sizeof *bc);
-    brt_pair_hit *bh = malloc(batch * sizeof *bh);
+    void *bh = malloc(batch * hit_bytes);
     double *times = malloc((opt->repeat + 1) * sizeof *times);
     int rc = 0;
     if (!br || !bc || !bh || !times) {
@@ -119,7 +140,7 @@ int brt_bench_run_pairs(brt_context *ctx, int method, const brt_ray *rays,
     }
     for (unsigned long k = 0; k <= opt->repeat && !rc; ++k) {
         double ns = 0;
-        st = brt_intersect_pairs(ctx, (brt_method)method, br, bc, bh, (uint32_t)batch, &ns);
+        st = pairs_call(ctx, method, caps, br, bc, bh, batch, &ns);
         if (st != BRT_OK) {
             fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
             rc = -1;
@@ -357,6 +378,21 @@ static int cmd_sweep(const options *opt)
 static int cmd_pairs(int argc, char **argv)
 {
     options opt = {NULL, NULL, NULL, NULL, NULL, NULL, 5, 0, 1u << 20, 0, 0};
+    /* --semantics surface hands the whole command to clbench_surface.c; --semantics distance
+     * (the default) is dropped here. */
+    for (int i = 1; i + 1 < argc; ++i)
+        if (strcmp(argv[i], "--semantics") == 0) {
+            if (strcmp(argv[i + 1], "surface") == 0)
+                return brt_bench_cmd_pairs_surface(argc, argv);
+            if (strcmp(argv[i + 1], "distance") != 0) {
+                fprintf(stderr, "clbench pairs: --semantics: '%s' is not distance or surface\n",
+                        argv[i + 1]);
+                return 2;
+            }
+            memmove(&argv[i], &argv[i + 2], (size_t)(argc - i - 2) * sizeof *argv);
+            argc -= 2;
+            --i;
+        }
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -426,7 +462,8 @@ static int cmd_pairs(int argc, char **argv)
     int methods[MAX_METHODS], nm = 0;
     if (strcmp(opt.method, "all") == 0) {
         for (unsigned m = 0; m < BRT_METHOD_COUNT; ++m)
-            methods[nm++] = (int)m;
+            if (brt_method_semantics((brt_method)m) == BRT_SEMANTICS_DISTANCE)
+                methods[nm++] = (int)m;
         methods[nm++] = METHOD_REFERENCE;
     } else if (strcmp(opt.method, "reference") == 0) {
         methods[nm++] = METHOD_REFERENCE;
@@ -434,6 +471,11 @@ static int cmd_pairs(int argc, char **argv)
         brt_method m;
         if (brt_method_from_name(opt.method, &m) != BRT_OK) {
             fprintf(stderr, "clbench pairs: unknown method '%s' (try --help)\n", opt.method);
+            return 2;
+        }
+        if (brt_method_semantics(m) != BRT_SEMANTICS_DISTANCE) {
+            fprintf(stderr, "clbench pairs: method '%s' computes the surface semantics: add "
+                            "--semantics surface\n", opt.method);
             return 2;
         }
         methods[nm++] = (int)m;

@@ -26,12 +26,23 @@ int brt_bench_run_pairs(brt_context *ctx, int method, const brt_ray *rays,
                         const brt_curve *curves, size_t n, const options *opt, brt_pair_hit *hits,
                         double *ns_per_test);
 
+/* The same for any method of the library, under the method's semantics: hits are brt_pair_hit
+ * or brt_surface_hit (with `caps`). */
+int brt_bench_time_pairs(brt_context *ctx, brt_method method, unsigned caps, const brt_ray *rays,
+                         const brt_curve *curves, size_t n, const options *opt, void *hits,
+                         double *ns_per_test);
+
 /* A file written under a temporary name and renamed when complete. */
 FILE *brt_bench_open_atomic(const char *path, char *tmp, size_t cap);
 int brt_bench_close_atomic(FILE *f, const char *tmp, const char *path);
 void brt_bench_json_string(FILE *f, const char *s);
 
 int brt_bench_cmd_scenes(int argc, char **argv);
+/* clbench pairs --semantics surface (bench/clbench_surface.c). */
+int brt_bench_cmd_pairs_surface(int argc, char **argv);
+/* Parses --caps: "open", "flat" or "sphere". */
+int brt_bench_parse_caps(const char *s, unsigned *out);
+const char *brt_bench_caps_name(unsigned caps);
 int brt_bench_cmd_render(int argc, char **argv);
 
 #endif

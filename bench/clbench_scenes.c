@@ -700,14 +700,15 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                 brt_embree *e = NULL;
                 char err[512];
                 const int threads = info.compute_units > 0 ? (int)info.compute_units : 1;
-                if (brt_embree_create(r.sd.curves, r.sd.nseg, methods[mi] == METHOD_EMBREE_FLAT,
+                if (brt_embree_create(r.sd.curves, r.sd.nseg,
+                                      methods[mi] == METHOD_EMBREE_FLAT ? BRT_EMBREE_FLAT : 0,
                                       threads, &e, &rw->build_ms, err, sizeof err)) {
                     fprintf(stderr, "clbench: %s: %s\n", r.sd.name, err);
                     rc = 1;
                     break;
                 }
                 for (unsigned long k = 0; k <= repeat; ++k)
-                    brt_embree_trace(e, r.rays, r.nrays, threads, hits, &times[k]);
+                    brt_embree_trace(e, r.rays, r.nrays, threads, hits, NULL, &times[k]);
                 brt_embree_release(e);
             } else {
                 rw->build_ms = r.bvh.build_ms;

@@ -48,8 +48,8 @@ static int embree_failed(RTCDevice dev, const char *what, char *err, size_t errc
     return -1;
 }
 
-int brt_embree_create(const brt_curve *curves, size_t n, int flat, int threads, brt_embree **out,
-                      double *build_ms, char *err, size_t errcap)
+int brt_embree_create(const brt_curve *curves, size_t n, int flags, int threads,
+                      brt_embree **out, double *build_ms, char *err, size_t errcap)
 {
     *out = NULL;
     brt_embree *e = calloc(1, sizeof *e);
@@ -70,8 +70,11 @@ int brt_embree_create(const brt_curve *curves, size_t n, int flat, int threads, 
     for (size_t i = 0; i < n; ++i)
         e->index[i] = (unsigned)(4 * i);
     e->scene = rtcNewScene(e->device);
-    RTCGeometry g = rtcNewGeometry(e->device, flat ? RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE
-                                                   : RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE);
+    if (flags & BRT_EMBREE_PAIRS)
+        rtcSetSceneFlags(e->scene, RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
+    RTCGeometry g = rtcNewGeometry(e->device, (flags & BRT_EMBREE_FLAT)
+                                                  ? RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE
+                                                  : RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE);
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, curves, 0,
                                4 * sizeof(float), 4 * n);
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, e->index, 0,
@@ -94,17 +97,37 @@ int brt_embree_create(const brt_curve *curves, size_t n, int flat, int threads, 
     return 0;
 }
 
+/* The intersect context of a pair query: Embree's own first, then the one primitive wanted. */
+typedef struct pair_context {
+    struct RTCIntersectContext ctx;
+    unsigned prim;
+} pair_context;
+
+static void only_the_pair(const struct RTCFilterFunctionNArguments *args)
+{
+    const pair_context *pc = (const pair_context *)args->context;
+    /* RTCHitN is N-wide SoA: Ng x, y, z, u, v, then primID (RTCHitN_primID, C++ only). */
+    const unsigned *prim = (const unsigned *)(const void *)args->hit + 5 * args->N;
+    for (unsigned i = 0; i < args->N; ++i)
+        if (args->valid[i] && prim[i] != pc->prim)
+            args->valid[i] = 0;
+}
+
 typedef struct trace_job {
     RTCScene scene;
     const brt_ray *rays;
     brt_hit *hits;
+    brt_surface_hit *shits;
+    int pairs;
 } trace_job;
 
 static void trace_share(void *arg, size_t begin, size_t end)
 {
     const trace_job *j = arg;
-    struct RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
+    pair_context pc;
+    rtcInitIntersectContext(&pc.ctx);
+    if (j->pairs)
+        pc.ctx.filter = only_the_pair;
     for (size_t i = begin; i < end; ++i) {
         const brt_ray *r = &j->rays[i];
         struct RTCRayHit rh;
@@ -120,24 +143,47 @@ static void trace_share(void *arg, size_t begin, size_t end)
         rh.ray.mask = 0xFFFFFFFFu;
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(j->scene, &ctx, &rh);
-        brt_hit *h = &j->hits[i];
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-            h->s = h->t = h->dist = NAN;
-            h->segment = BRT_NO_HIT;
-        } else {
-            h->s = rh.ray.tfar;
-            h->t = rh.hit.u;
+        pc.prim = (unsigned)i;
+        rtcIntersect1(j->scene, &pc.ctx, &rh);
+        const int miss = rh.hit.geomID == RTC_INVALID_GEOMETRY_ID;
+        if (j->hits) {
+            brt_hit *h = &j->hits[i];
+            h->s = miss ? NAN : rh.ray.tfar;
+            h->t = miss ? NAN : rh.hit.u;
             h->dist = NAN;
-            h->segment = rh.hit.primID;
+            h->segment = miss ? BRT_NO_HIT : rh.hit.primID;
+        }
+        if (j->shits) {
+            brt_surface_hit *h = &j->shits[i];
+            const float nl = sqrtf(rh.hit.Ng_x * rh.hit.Ng_x + rh.hit.Ng_y * rh.hit.Ng_y +
+                                   rh.hit.Ng_z * rh.hit.Ng_z);
+            h->s = miss ? NAN : rh.ray.tfar;
+            h->t = miss ? NAN : rh.hit.u;
+            h->segment = miss ? BRT_NO_HIT : j->pairs ? 0u : rh.hit.primID;
+            h->nx = miss || !(nl > 0) ? NAN : rh.hit.Ng_x / nl;
+            h->ny = miss || !(nl > 0) ? NAN : rh.hit.Ng_y / nl;
+            h->nz = miss || !(nl > 0) ? NAN : rh.hit.Ng_z / nl;
+            const float nd = h->nx * r->dir_x + h->ny * r->dir_y + h->nz * r->dir_z;
+            h->flags = miss ? 0u : BRT_SURFACE_HIT | (nd > 0 ? BRT_SURFACE_INSIDE : 0u);
+            h->pad = 0;
         }
     }
 }
 
 int brt_embree_trace(brt_embree *e, const brt_ray *rays, size_t n, int threads, brt_hit *hits,
-                     double *wall_ns)
+                     brt_surface_hit *shits, double *wall_ns)
 {
-    trace_job j = {e->scene, rays, hits};
+    trace_job j = {e->scene, rays, hits, shits, 0};
+    const double t0 = now_ms();
+    brt_bench_parallel(n, threads, trace_share, &j);
+    *wall_ns = (now_ms() - t0) * 1e6;
+    return 0;
+}
+
+int brt_embree_pairs(brt_embree *e, const brt_ray *rays, size_t n, int threads,
+                     brt_surface_hit *hits, double *wall_ns)
+{
+    trace_job j = {e->scene, rays, NULL, hits, 1};
     const double t0 = now_ms();
     brt_bench_parallel(n, threads, trace_share, &j);
     *wall_ns = (now_ms() - t0) * 1e6;

@@ -8,7 +8,38 @@
 
 #define MAX_IDS 64
 
-static const char *const method_names[BRT_METHOD_COUNT] = {"budan", "linear", "uniform"};
+static const char *const method_names[BRT_METHOD_COUNT] = {"budan", "linear", "uniform",
+                                                            "phantom"};
+/* BRT_SEMANTICS_* of each method. */
+static const int method_semantics[BRT_METHOD_COUNT] = {
+    BRT_SEMANTICS_DISTANCE, BRT_SEMANTICS_DISTANCE, BRT_SEMANTICS_DISTANCE, BRT_SEMANTICS_SURFACE};
+
+int brt_method_semantics(brt_method method)
+{
+    return (unsigned)method < BRT_METHOD_COUNT ? method_semantics[method] : -1;
+}
+
+brt_status brt__check_method(brt_context *ctx, const char *fn, brt_method method, int want)
+{
+    if ((unsigned)method >= BRT_METHOD_COUNT)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: unknown method %d", fn, (int)method);
+    if (method_semantics[method] != want)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG,
+                         "%s: method '%s' computes the %s semantics; use the %s call", fn,
+                         method_names[method],
+                         method_semantics[method] == BRT_SEMANTICS_SURFACE ? "surface" : "distance",
+                         method_semantics[method] == BRT_SEMANTICS_SURFACE ? "*_surface" : "plain");
+    return BRT_OK;
+}
+
+brt_status brt__check_caps(brt_context *ctx, const char *fn, unsigned caps)
+{
+    if (caps >= BRT_CAPS_COUNT)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG,
+                         "%s: caps %u is not BRT_CAPS_OPEN, BRT_CAPS_FLAT or BRT_CAPS_SPHERE", fn,
+                         caps);
+    return BRT_OK;
+}
 
 const char *brt_method_name(brt_method method)
 {

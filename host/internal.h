@@ -32,7 +32,7 @@ struct brt_context {
     cl_kernel camera_rays;
     cl_mem rays, curves, hits;         /* pair buffers, grown on demand */
     size_t capacity;                   /* pairs the buffers hold */
-    brt_pair_hit *staging;             /* read-back, copied out only on success */
+    void *staging;                     /* read-back, copied out only on success */
     brt_context_info info;
     cl_ulong max_alloc;  /* CL_DEVICE_MAX_MEM_ALLOC_SIZE, or $BRT_DEVICE_MEMORY_LIMIT if smaller */
     cl_ulong global_mem; /* CL_DEVICE_GLOBAL_MEM_SIZE, likewise */
@@ -52,6 +52,12 @@ void brt__clear_error(brt_context *ctx);
 /* Appends text to the detail message of ctx (or this thread) without changing the status. */
 void brt__append_error(brt_context *ctx, const char *text);
 const char *brt__cl_error_name(cl_int err);
+
+/* Refuses an unknown method, or one that does not compute semantics `want` (BRT_SEMANTICS_*),
+ * with a message naming the function `fn` and the call to use instead. */
+brt_status brt__check_method(brt_context *ctx, const char *fn, brt_method method, int want);
+/* Refuses caps that are not a BRT_CAPS_* value. */
+brt_status brt__check_caps(brt_context *ctx, const char *fn, unsigned caps);
 
 /* Frees the context's pair buffers (brt_intersect_pairs), leaving it with none. */
 void brt__release_pair_buffers(brt_context *ctx);

@@ -1,59 +1,63 @@
 /* intersect.c - argument binding, upload, enqueue and read-back of the per-pair kernels. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "internal.h"
 
+/* Bytes of one pair's hit, whichever the semantics: the buffers serve both. */
+#define HIT_BYTES (sizeof(brt_surface_hit) > sizeof(brt_pair_hit) ? sizeof(brt_surface_hit) \
+                                                                   : sizeof(brt_pair_hit))
+
 /* Grows the pair buffers to hold `count` pairs; keeps them when they already do. */
-static brt_status ensure_capacity(brt_context *ctx, size_t count)
+static brt_status ensure_capacity(brt_context *ctx, const char *fn, size_t count)
 {
     if (ctx->capacity >= count)
         return BRT_OK;
-    const size_t per = sizeof(brt_ray) + sizeof(brt_curve) + sizeof(brt_pair_hit);
-    brt_status st = brt__check_alloc(ctx, "brt_intersect_pairs: the pair curves",
-                                     count * sizeof(brt_curve), count * per);
+    const size_t per = sizeof(brt_ray) + sizeof(brt_curve) + HIT_BYTES;
+    char what[96];
+    snprintf(what, sizeof what, "%s: the pair curves", fn);
+    brt_status st = brt__check_alloc(ctx, what, count * sizeof(brt_curve), count * per);
     if (st != BRT_OK)
         return st;
     brt__release_pair_buffers(ctx);
-    ctx->staging = malloc(count * sizeof(brt_pair_hit));
+    ctx->staging = malloc(count * HIT_BYTES);
     if (!ctx->staging)
-        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_intersect_pairs: %zu bytes of host memory",
-                         count * sizeof(brt_pair_hit));
+        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "%s: %zu bytes of host memory", fn,
+                         count * HIT_BYTES);
     cl_int err = CL_SUCCESS;
     ctx->rays = clCreateBuffer(ctx->cl, CL_MEM_READ_ONLY, count * sizeof(brt_ray), NULL, &err);
     BRT_TRY_CL(ctx, err);
     ctx->curves = clCreateBuffer(ctx->cl, CL_MEM_READ_ONLY, count * sizeof(brt_curve), NULL, &err);
     BRT_TRY_CL(ctx, err);
-    ctx->hits = clCreateBuffer(ctx->cl, CL_MEM_WRITE_ONLY, count * sizeof(brt_pair_hit), NULL, &err);
+    ctx->hits = clCreateBuffer(ctx->cl, CL_MEM_WRITE_ONLY, count * HIT_BYTES, NULL, &err);
     BRT_TRY_CL(ctx, err);
     ctx->capacity = count;
     return BRT_OK;
 }
 
-brt_status brt_intersect_pairs(brt_context *ctx,
-                               brt_method method,
-                               const brt_ray *rays,
-                               const brt_curve *curves,
-                               brt_pair_hit *hits,
-                               uint32_t count,
-                               double *kernel_ns)
+/* Checks the arguments both pair calls share; `want` is the semantics the call computes. */
+static brt_status check_pairs(brt_context *ctx, const char *fn, brt_method method, int want,
+                              const void *rays, const void *curves, const void *hits,
+                              uint32_t count)
 {
     if (!ctx)
-        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_intersect_pairs: ctx is NULL");
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "%s: ctx is NULL", fn);
     brt__clear_error(ctx);
     if (!rays || !curves || !hits)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_intersect_pairs: %s is NULL",
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s is NULL", fn,
                          !rays ? "rays" : !curves ? "curves" : "hits");
     if (count == 0)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_intersect_pairs: count is 0");
-    if ((unsigned)method >= BRT_METHOD_COUNT)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_intersect_pairs: unknown method %d",
-                         (int)method);
-    brt_status st = ensure_capacity(ctx, count);
-    if (st != BRT_OK)
-        return st;
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: count is 0", fn);
+    return brt__check_method(ctx, fn, method, want);
+}
 
-    cl_kernel k = ctx->pairs[method];
+/* Uploads, runs `k` (its hit and count arguments and any extra set here), reads `hit_bytes` a
+ * pair back into `hits`. */
+static brt_status run_pairs(brt_context *ctx, cl_kernel k, const brt_ray *rays,
+                            const brt_curve *curves, void *hits, size_t hit_bytes, uint32_t count,
+                            double *kernel_ns)
+{
     const cl_uint n = count;
     BRT_TRY_CL(ctx, clEnqueueWriteBuffer(ctx->queue, ctx->rays, CL_FALSE, 0,
                                          (size_t)count * sizeof(brt_ray), rays, 0, NULL, NULL));
@@ -66,9 +70,8 @@ brt_status brt_intersect_pairs(brt_context *ctx,
     const size_t global = count;
     cl_event ev = NULL;
     BRT_TRY_CL(ctx, clEnqueueNDRangeKernel(ctx->queue, k, 1, NULL, &global, NULL, 0, NULL, &ev));
-    cl_int err = clEnqueueReadBuffer(ctx->queue, ctx->hits, CL_TRUE, 0,
-                                     (size_t)count * sizeof(brt_pair_hit), ctx->staging, 0, NULL,
-                                     NULL);
+    cl_int err = clEnqueueReadBuffer(ctx->queue, ctx->hits, CL_TRUE, 0, (size_t)count * hit_bytes,
+                                     ctx->staging, 0, NULL, NULL);
     if (err == CL_SUCCESS && kernel_ns) {
         cl_ulong start = 0, end = 0;
         err = clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof start, &start, NULL);
@@ -79,6 +82,46 @@ brt_status brt_intersect_pairs(brt_context *ctx,
     }
     clReleaseEvent(ev);
     BRT_TRY_CL(ctx, err);
-    memcpy(hits, ctx->staging, (size_t)count * sizeof(brt_pair_hit));
+    memcpy(hits, ctx->staging, (size_t)count * hit_bytes);
     return BRT_OK;
+}
+
+brt_status brt_intersect_pairs(brt_context *ctx,
+                               brt_method method,
+                               const brt_ray *rays,
+                               const brt_curve *curves,
+                               brt_pair_hit *hits,
+                               uint32_t count,
+                               double *kernel_ns)
+{
+    static const char fn[] = "brt_intersect_pairs";
+    brt_status st = check_pairs(ctx, fn, method, BRT_SEMANTICS_DISTANCE, rays, curves, hits, count);
+    if (st == BRT_OK)
+        st = ensure_capacity(ctx, fn, count);
+    if (st != BRT_OK)
+        return st;
+    return run_pairs(ctx, ctx->pairs[method], rays, curves, hits, sizeof *hits, count, kernel_ns);
+}
+
+brt_status brt_intersect_pairs_surface(brt_context *ctx,
+                                       brt_method method,
+                                       unsigned caps,
+                                       const brt_ray *rays,
+                                       const brt_curve *curves,
+                                       brt_surface_hit *hits,
+                                       uint32_t count,
+                                       double *kernel_ns)
+{
+    static const char fn[] = "brt_intersect_pairs_surface";
+    brt_status st = check_pairs(ctx, fn, method, BRT_SEMANTICS_SURFACE, rays, curves, hits, count);
+    if (st == BRT_OK)
+        st = brt__check_caps(ctx, fn, caps);
+    if (st == BRT_OK)
+        st = ensure_capacity(ctx, fn, count);
+    if (st != BRT_OK)
+        return st;
+    cl_kernel k = ctx->pairs[method];
+    const cl_uint c = caps;
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_CAPS, sizeof c, &c));
+    return run_pairs(ctx, k, rays, curves, hits, sizeof *hits, count, kernel_ns);
 }

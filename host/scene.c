@@ -196,32 +196,38 @@ static brt_status run_and_read(brt_context *ctx, cl_kernel k, size_t global, cl_
     return BRT_OK;
 }
 
-brt_status brt_scene_intersect(brt_scene *scene, brt_method method, brt_query query,
-                               const brt_ray *rays, brt_hit *hits, uint32_t count,
-                               double *kernel_ns)
+/* Checks what every scene query shares. */
+static brt_status check_query(brt_scene *scene, const char *fn, brt_method method, int want,
+                              unsigned caps)
 {
     if (!scene)
-        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_scene_intersect: scene is NULL");
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "%s: scene is NULL", fn);
+    brt__clear_error(scene->ctx);
+    brt_status st = brt__check_method(scene->ctx, fn, method, want);
+    if (st == BRT_OK && want == BRT_SEMANTICS_SURFACE)
+        st = brt__check_caps(scene->ctx, fn, caps);
+    return st;
+}
+
+/* Traces rays with kernel k (trace_<method>), hit_bytes a ray read back into hits. */
+static brt_status trace(brt_scene *scene, const char *fn, cl_kernel k, brt_query query,
+                        const brt_ray *rays, void *hits, size_t hit_bytes, uint32_t count,
+                        double *kernel_ns)
+{
     brt_context *ctx = scene->ctx;
-    brt__clear_error(ctx);
     if (!rays || !hits || count == 0)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_intersect: %s",
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s", fn,
                          !rays ? "rays is NULL" : !hits ? "hits is NULL" : "count is 0");
-    if ((unsigned)method >= BRT_METHOD_COUNT)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_intersect: unknown method %d",
-                         (int)method);
     if (query != BRT_QUERY_CLOSEST && query != BRT_QUERY_ANY)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_intersect: unknown query %d",
-                         (int)query);
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: unknown query %d", fn, (int)query);
     brt_status st = ensure(ctx, &scene->rays, &scene->ray_capacity,
                            (size_t)count * sizeof(brt_ray), CL_MEM_READ_ONLY);
     if (st == BRT_OK)
-        st = ensure(ctx, &scene->hits, &scene->hit_capacity, (size_t)count * sizeof(brt_hit),
+        st = ensure(ctx, &scene->hits, &scene->hit_capacity, (size_t)count * hit_bytes,
                     CL_MEM_WRITE_ONLY);
+    if (st == BRT_OK)
+        st = set_scene_args(scene, k);
     if (st != BRT_OK)
-        return st;
-    cl_kernel k = ctx->trace[method];
-    if ((st = set_scene_args(scene, k)) != BRT_OK)
         return st;
     const cl_uint n = count, any = query == BRT_QUERY_ANY;
     BRT_TRY_CL(ctx, clEnqueueWriteBuffer(ctx->queue, scene->rays, CL_FALSE, 0,
@@ -230,8 +236,33 @@ brt_status brt_scene_intersect(brt_scene *scene, brt_method method, brt_query qu
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof n, &n));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof any, &any));
-    return run_and_read(ctx, k, count, scene->hits, hits, (size_t)count * sizeof(brt_hit),
-                        kernel_ns);
+    return run_and_read(ctx, k, count, scene->hits, hits, (size_t)count * hit_bytes, kernel_ns);
+}
+
+brt_status brt_scene_intersect(brt_scene *scene, brt_method method, brt_query query,
+                               const brt_ray *rays, brt_hit *hits, uint32_t count,
+                               double *kernel_ns)
+{
+    static const char fn[] = "brt_scene_intersect";
+    brt_status st = check_query(scene, fn, method, BRT_SEMANTICS_DISTANCE, 0);
+    if (st != BRT_OK)
+        return st;
+    return trace(scene, fn, scene->ctx->trace[method], query, rays, hits, sizeof *hits, count,
+                 kernel_ns);
+}
+
+brt_status brt_scene_intersect_surface(brt_scene *scene, brt_method method, unsigned caps,
+                                       brt_query query, const brt_ray *rays,
+                                       brt_surface_hit *hits, uint32_t count, double *kernel_ns)
+{
+    static const char fn[] = "brt_scene_intersect_surface";
+    brt_status st = check_query(scene, fn, method, BRT_SEMANTICS_SURFACE, caps);
+    if (st != BRT_OK)
+        return st;
+    cl_kernel k = scene->ctx->trace[method];
+    const cl_uint c = caps;
+    BRT_TRY_CL(scene->ctx, clSetKernelArg(k, BRT_SCENE_ARG_CAPS, sizeof c, &c));
+    return trace(scene, fn, k, query, rays, hits, sizeof *hits, count, kernel_ns);
 }
 
 brt_status brt_camera_look_at(brt_camera *cam, const float eye[3], const float look[3],
@@ -320,31 +351,51 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
     return st;
 }
 
-brt_status brt_scene_render(brt_scene *scene, brt_method method, const brt_camera *cam,
-                            uint32_t width, uint32_t height, brt_hit *hits, double *kernel_ns)
+/* Renders width x height camera rays with kernel k (render_<method>). */
+static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, const brt_camera *cam,
+                         uint32_t width, uint32_t height, void *hits, size_t hit_bytes,
+                         double *kernel_ns)
 {
-    if (!scene)
-        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_scene_render: scene is NULL");
     brt_context *ctx = scene->ctx;
-    brt__clear_error(ctx);
     if (!cam || !hits || width == 0 || height == 0 || (uint64_t)width * height > UINT32_MAX)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_render: %s",
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s", fn,
                          !cam || !hits ? "NULL argument" : "bad image size");
-    if ((unsigned)method >= BRT_METHOD_COUNT)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_render: unknown method %d",
-                         (int)method);
     const size_t n = (size_t)width * height;
-    brt_status st = ensure(ctx, &scene->hits, &scene->hit_capacity, n * sizeof(brt_hit),
+    brt_status st = ensure(ctx, &scene->hits, &scene->hit_capacity, n * hit_bytes,
                            CL_MEM_WRITE_ONLY);
+    if (st == BRT_OK)
+        st = set_scene_args(scene, k);
     if (st != BRT_OK)
-        return st;
-    cl_kernel k = ctx->render[method];
-    if ((st = set_scene_args(scene, k)) != BRT_OK)
         return st;
     const cl_uint w = width, h = height;
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_INPUT, sizeof *cam, cam));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof w, &w));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof h, &h));
-    return run_and_read(ctx, k, n, scene->hits, hits, n * sizeof(brt_hit), kernel_ns);
+    return run_and_read(ctx, k, n, scene->hits, hits, n * hit_bytes, kernel_ns);
+}
+
+brt_status brt_scene_render(brt_scene *scene, brt_method method, const brt_camera *cam,
+                            uint32_t width, uint32_t height, brt_hit *hits, double *kernel_ns)
+{
+    static const char fn[] = "brt_scene_render";
+    brt_status st = check_query(scene, fn, method, BRT_SEMANTICS_DISTANCE, 0);
+    if (st != BRT_OK)
+        return st;
+    return render(scene, fn, scene->ctx->render[method], cam, width, height, hits, sizeof *hits,
+                  kernel_ns);
+}
+
+brt_status brt_scene_render_surface(brt_scene *scene, brt_method method, unsigned caps,
+                                    const brt_camera *cam, uint32_t width, uint32_t height,
+                                    brt_surface_hit *hits, double *kernel_ns)
+{
+    static const char fn[] = "brt_scene_render_surface";
+    brt_status st = check_query(scene, fn, method, BRT_SEMANTICS_SURFACE, caps);
+    if (st != BRT_OK)
+        return st;
+    cl_kernel k = scene->ctx->render[method];
+    const cl_uint c = caps;
+    BRT_TRY_CL(scene->ctx, clSetKernelArg(k, BRT_SCENE_ARG_CAPS, sizeof c, &c));
+    return render(scene, fn, k, cam, width, height, hits, sizeof *hits, kernel_ns);
 }

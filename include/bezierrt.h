@@ -50,9 +50,21 @@ typedef enum brt_status {
 typedef enum brt_method {
     BRT_METHOD_BUDAN = 0,  /* Budan-Fourier / Vincent root isolation + one Ridders step */
     BRT_METHOD_LINEAR = 1, /* adaptive linearization as pbrt does it (baseline) */
-    BRT_METHOD_UNIFORM = 2 /* fixed-N linearization, Embree flat-curve style (baseline) */
+    BRT_METHOD_UNIFORM = 2, /* fixed-N linearization, Embree flat-curve style (baseline) */
+    BRT_METHOD_PHANTOM = 3  /* Reshetov-Luebke 2018 cone iteration: the surface semantics */
 } brt_method;
-#define BRT_METHOD_COUNT 3
+#define BRT_METHOD_COUNT 4
+
+/* What a method computes (docs/surface.md). The distance semantics (ALGORITHM.md section 1,
+ * brt_pair_hit / brt_hit): the minimum of the distance from the centreline to the ray's line,
+ * a hit when it is within the radius. The surface semantics (brt_surface_hit): the first
+ * crossing of the ray with the swept surface of the thick curve, with its true normal; its calls
+ * end in _surface and take the end caps (BRT_CAPS_*). A method serves one semantics; the other's
+ * calls refuse it with BRT_ERR_INVALID_ARG. */
+typedef enum brt_semantics {
+    BRT_SEMANTICS_DISTANCE = 0, /* budan, linear, uniform */
+    BRT_SEMANTICS_SURFACE = 1   /* phantom */
+} brt_semantics;
 
 typedef struct brt_context brt_context;
 typedef struct brt_scene brt_scene;
@@ -115,8 +127,8 @@ BRT_API void brt_context_release(brt_context *ctx);
 BRT_API brt_status brt_context_get_info(const brt_context *ctx, brt_context_info *info);
 
 /* brt_intersect_pairs() :
- * Intersects `count` independent pairs: ray rays[i] against segment curves[i], with `method`,
- * under the distance semantics (see brt_pair_hit), both curve ends counting as possible minima.
+ * Intersects `count` independent pairs: ray rays[i] against segment curves[i], with `method`
+ * (a distance-semantics method: budan, linear or uniform), under the distance semantics (see brt_pair_hit), both curve ends counting as possible minima.
  * Writes hits[i]. Blocks until `hits` is filled. Device buffers are kept in the context and
  * reused by the next call of the same or smaller size.
  * kernel_ns: if not NULL, receives the kernel's execution time from OpenCL profiling events
@@ -130,6 +142,24 @@ BRT_API brt_status brt_intersect_pairs(brt_context *ctx,
                                        brt_pair_hit *hits,
                                        uint32_t count,
                                        double *kernel_ns);
+
+/* brt_intersect_pairs_surface() :
+ * As brt_intersect_pairs(), under the surface semantics: the first crossing in [tmin, tmax] of
+ * ray rays[i] with the swept surface of segment curves[i] (docs/surface.md), both ends capped
+ * as `caps` says (BRT_CAPS_OPEN, BRT_CAPS_FLAT or BRT_CAPS_SPHERE), written to hits[i]
+ * (segment 0 on a hit). `method` must be a surface-semantics method (BRT_METHOD_PHANTOM).
+ * Build options: -DBRT_PHANTOM_ITERS=n (cone steps a pass, default 32), -DBRT_PHANTOM_EPS=f
+ * (the stop rule on the step in t, default 5e-5f).
+ * @return as brt_intersect_pairs(); BRT_ERR_INVALID_ARG also for a distance-semantics method or
+ *         unknown caps. */
+BRT_API brt_status brt_intersect_pairs_surface(brt_context *ctx,
+                                               brt_method method,
+                                               unsigned caps,
+                                               const brt_ray *rays,
+                                               const brt_curve *curves,
+                                               brt_surface_hit *hits,
+                                               uint32_t count,
+                                               double *kernel_ns);
 
 /* brt_scene_create() :
  * Builds a flat BVH over `count` segments on the host (binned SAH over each segment's box: the
@@ -170,6 +200,21 @@ BRT_API brt_status brt_scene_intersect(brt_scene *scene,
                                        uint32_t count,
                                        double *kernel_ns);
 
+/* brt_scene_intersect_surface() :
+ * As brt_scene_intersect(), under the surface semantics with a surface-semantics method: caps
+ * (BRT_CAPS_*) close the strands' own ends (the `ends` bits given to brt_scene_create); interior
+ * joints are never capped, so a C1 strand has neither a crack nor a second crossing there.
+ * BRT_CAPS_SPHERE is the choice for rendering (closed, round tips); BRT_CAPS_OPEN matches
+ * Embree's round curves. */
+BRT_API brt_status brt_scene_intersect_surface(brt_scene *scene,
+                                               brt_method method,
+                                               unsigned caps,
+                                               brt_query query,
+                                               const brt_ray *rays,
+                                               brt_surface_hit *hits,
+                                               uint32_t count,
+                                               double *kernel_ns);
+
 /* brt_camera_look_at() : a pinhole camera at `eye` looking at `look`, `up` giving the image's
  * up direction, `fov_y_deg` the vertical field of view, for a width x height image.
  * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size, eye == look, up parallel to the
@@ -201,8 +246,23 @@ BRT_API brt_status brt_scene_render(brt_scene *scene,
                                     brt_hit *hits,
                                     double *kernel_ns);
 
-/* brt_method_name() : "budan", "linear", "uniform"; NULL for an unknown value. */
+/* brt_scene_render_surface() : brt_scene_render() under the surface semantics (see
+ * brt_scene_intersect_surface). */
+BRT_API brt_status brt_scene_render_surface(brt_scene *scene,
+                                            brt_method method,
+                                            unsigned caps,
+                                            const brt_camera *cam,
+                                            uint32_t width,
+                                            uint32_t height,
+                                            brt_surface_hit *hits,
+                                            double *kernel_ns);
+
+/* brt_method_name() : "budan", "linear", "uniform", "phantom"; NULL for an unknown value. */
 BRT_API const char *brt_method_name(brt_method method);
+
+/* brt_method_semantics() : BRT_SEMANTICS_DISTANCE or BRT_SEMANTICS_SURFACE; -1 for an unknown
+ * method. */
+BRT_API int brt_method_semantics(brt_method method);
 
 /* brt_method_from_name() : the inverse of brt_method_name(). @return BRT_ERR_INVALID_ARG for an
  * unknown name (or a NULL argument), *out untouched. */

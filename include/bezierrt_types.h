@@ -59,6 +59,30 @@ typedef struct BRT_ALIGN16 brt_hit {
 
 #define BRT_NO_HIT 0xFFFFFFFFu
 
+/* Result of a query under the surface semantics (docs/surface.md): the ray against the thick
+ * curve's swept surface. s is the ray parameter where the ray crosses it, t the curve parameter
+ * of the circle met (0 or 1 on an end cap), n the unit surface normal there, pointing out of
+ * the tube. segment: the caller's index (scene queries) or 0 (pair queries) on a hit,
+ * BRT_NO_HIT on a miss (s, t, n then NaN, flags 0). */
+typedef struct BRT_ALIGN16 brt_surface_hit {
+    float s, t;
+    brt_u32 segment;
+    brt_u32 flags; /* BRT_SURFACE_* */
+    float nx, ny, nz;
+    float pad;
+} brt_surface_hit;
+
+#define BRT_SURFACE_HIT 1u    /* a crossing in [tmin, tmax] */
+#define BRT_SURFACE_INSIDE 2u /* the crossing leaves the tube (n . d > 0): the ray began inside */
+#define BRT_SURFACE_CAP 4u    /* the crossing is on an end cap */
+
+/* End caps of the surface semantics, at a strand's own ends (the BRT_END_* bits); interior
+ * joints never get one. Values pinned. */
+#define BRT_CAPS_OPEN 0u   /* none: the tube is open (Embree's and OptiX's round curves) */
+#define BRT_CAPS_FLAT 1u   /* the disk of radius r in the normal plane at the end */
+#define BRT_CAPS_SPHERE 2u /* the outer half of the sphere of radius r about the end */
+#define BRT_CAPS_COUNT 3u
+
 /* A pinhole camera as the kernels use it: the ray of pixel (x, y) leaves `org` along
  * dir00 + (x + 1/2) du + (y + 1/2) dv (not normalized), for s in [0, tmax]; y grows downwards.
  * brt_camera_look_at() fills it. */
@@ -74,7 +98,9 @@ enum brt_pairs_arg {
     BRT_PAIRS_ARG_RAYS = 0,   /* __global const brt_ray *   */
     BRT_PAIRS_ARG_CURVES = 1, /* __global const brt_curve * */
     BRT_PAIRS_ARG_HITS = 2,   /* __global brt_pair_hit *    */
-    BRT_PAIRS_ARG_COUNT = 3   /* uint: number of pairs      */
+    BRT_PAIRS_ARG_COUNT = 3,  /* uint: number of pairs      */
+    BRT_PAIRS_ARG_CAPS = 4    /* uint: BRT_CAPS_* (surface-semantics kernels only; their hits
+                                 are brt_surface_hit) */
 };
 
 /* Bits of the `ends` argument of the intersectors: which curve ends may count as end-point
@@ -92,14 +118,16 @@ enum brt_scene_arg {
     BRT_SCENE_ARG_INPUT = 4,  /* rays (__global const brt_ray *) or the camera (brt_camera) */
     BRT_SCENE_ARG_HITS = 5,   /* __global brt_hit * */
     BRT_SCENE_ARG_COUNT = 6,  /* uint: rays, or the image width */
-    BRT_SCENE_ARG_EXTRA = 7   /* uint: any-hit flag (trace), or the image height (render) */
+    BRT_SCENE_ARG_EXTRA = 7,  /* uint: any-hit flag (trace), or the image height (render) */
+    BRT_SCENE_ARG_CAPS = 8    /* uint: BRT_CAPS_* (surface-semantics kernels only; their hits
+                                 are brt_surface_hit) */
 };
 
 /* Depth of the traversal stack: the host builder refuses deeper trees. */
 #define BRT_BVH_STACK 64
 
 /* Number of words brt_layout_probe writes. */
-#define BRT_LAYOUT_PROBE_WORDS 20
+#define BRT_LAYOUT_PROBE_WORDS 24
 
 BRT_STATIC_ASSERT(sizeof(brt_curve) == 64, "brt_curve is 4 rows");
 BRT_STATIC_ASSERT(sizeof(brt_ray) == 32, "brt_ray is 2 rows");
@@ -113,5 +141,8 @@ BRT_STATIC_ASSERT(offsetof(brt_bvh_node, count) == 28, "count is the .w of row 1
 BRT_STATIC_ASSERT(sizeof(brt_hit) == 16, "brt_hit is 1 row");
 BRT_STATIC_ASSERT(offsetof(brt_hit, segment) == 12, "segment is the .w of the row");
 BRT_STATIC_ASSERT(sizeof(brt_camera) == 64, "brt_camera is 4 rows");
+BRT_STATIC_ASSERT(sizeof(brt_surface_hit) == 32, "brt_surface_hit is 2 rows");
+BRT_STATIC_ASSERT(offsetof(brt_surface_hit, flags) == 12, "flags is the .w of row 0");
+BRT_STATIC_ASSERT(offsetof(brt_surface_hit, nx) == 16, "the normal starts row 1");
 
 #endif /* BEZIERRT_TYPES_H */

@@ -15,33 +15,62 @@ BRT_INLINE float brt_box_enter(float3 org, float3 inv_dir, float tmin, float tma
     return enter <= leave ? enter : INFINITY;
 }
 
+/* What a leaf test yields under either semantics: s, t and dist (distance semantics), or the
+ * ray-space-free outputs of the surface semantics (world normal, flags); flags != 0 on a hit.
+ * segment: the caller's index, once traversal has chosen. */
+typedef struct brt_leaf_hit {
+    float s, t, dist;
+    uint flags, segment;
+    float3 n;
+} brt_leaf_hit;
+
 /* The intersector of a method (BRT_METHOD_* values). Called with a constant, so each entry point
- * compiles to one intersector with no branch left. */
-BRT_INLINE brt_pair_hit brt_intersect_method(int method, float3 org, float3 dir, float tmin,
+ * compiles to one intersector with no branch left and no unused output computed. */
+BRT_INLINE brt_leaf_hit brt_intersect_method(int method, float3 org, float3 dir, float tmin,
                                              float tmax, float4 p0, float4 p1, float4 p2,
-                                             float4 p3, uint ends)
+                                             float4 p3, uint ends, uint caps)
 {
-    if (method == 1)
-        return brt_linear_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
-    if (method == 2)
-        return brt_uniform_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
-    return brt_budan_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
+    brt_leaf_hit out;
+    out.segment = BRT_NO_HIT;
+    if (method == 3) {
+        const brt_surface_hit h =
+            brt_phantom_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends, caps);
+        out.s = h.s;
+        out.t = h.t;
+        out.dist = NAN;
+        out.flags = h.flags;
+        out.n = (float3)(h.nx, h.ny, h.nz);
+        return out;
+    }
+    const brt_pair_hit h =
+        method == 1   ? brt_linear_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends)
+        : method == 2 ? brt_uniform_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends)
+                      : brt_budan_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
+    out.s = h.s;
+    out.t = h.t;
+    out.dist = h.dist;
+    out.flags = h.hit ? BRT_SURFACE_HIT : 0u;
+    out.n = (float3)(NAN);
+    return out;
 }
 
 /* brt_bvh_trace() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of the
- * ray o + s d, s in [tmin, tmax], among the scene's segments. A node's box is tested when it is
- * taken from the stack, against the closest hit so far; an inner node pushes its farther child
- * first. The host builder keeps the depth below BRT_BVH_STACK. */
-BRT_INLINE brt_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
-                                 __global const uint *ids, __global const brt_bvh_node *nodes,
-                                 float3 org, float3 dir, float tmin, float tmax, int any_hit,
-                                 int method)
+ * ray o + s d, s in [tmin, tmax], among the scene's segments, with `method` (and `caps` for the
+ * surface semantics). A node's box is tested when it is taken from the stack, against the
+ * closest hit so far; an inner node pushes its farther child first. The host builder keeps the
+ * depth below BRT_BVH_STACK. */
+BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
+                                      __global const uint *ids,
+                                      __global const brt_bvh_node *nodes, float3 org, float3 dir,
+                                      float tmin, float tmax, int any_hit, int method, uint caps)
 {
-    brt_hit best;
+    brt_leaf_hit best;
     best.s = NAN;
     best.t = NAN;
     best.dist = NAN;
+    best.flags = 0u;
     best.segment = BRT_NO_HIT;
+    best.n = (float3)(NAN);
     float best_s = tmax;
     const float3 inv = 1.0f / dir;
     uint stack[BRT_BVH_STACK];
@@ -73,14 +102,12 @@ BRT_INLINE brt_hit brt_bvh_trace(__global const brt_curve *curves, __global cons
         }
         for (uint k = first; k < first + count; ++k) {
             __global const float *cp = (__global const float *)&curves[k];
-            const brt_pair_hit h =
+            const brt_leaf_hit h =
                 brt_intersect_method(method, org, dir, tmin, best_s, vload4(0, cp), vload4(1, cp),
-                                     vload4(2, cp), vload4(3, cp), ends[k]);
-            if (h.hit && h.s <= best_s) {
+                                     vload4(2, cp), vload4(3, cp), ends[k], caps);
+            if (h.flags && h.s <= best_s) {
                 best_s = h.s;
-                best.s = h.s;
-                best.t = h.t;
-                best.dist = h.dist;
+                best = h;
                 best.segment = ids[k];
                 if (any_hit)
                     return best;

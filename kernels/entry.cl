@@ -29,6 +29,46 @@ __kernel void brt_pairs_uniform(__global const brt_ray *rays, __global const brt
     BRT_PAIRS_BODY(brt_uniform_intersect);
 }
 
+/* Pairs under the surface semantics: the hits are brt_surface_hit; caps as BRT_CAPS_*. */
+__kernel void brt_pairs_phantom(__global const brt_ray *rays, __global const brt_curve *curves,
+                                __global brt_surface_hit *hits, const uint count, const uint caps)
+{
+    const uint i = get_global_id(0);
+    if (i >= count)
+        return;
+    const float4 r0 = vload4(0, (__global const float *)&rays[i]);
+    const float4 r1 = vload4(1, (__global const float *)&rays[i]);
+    __global const float *cp = (__global const float *)&curves[i];
+    hits[i] = brt_phantom_intersect(r0.xyz, r1.xyz, r0.w, r1.w, vload4(0, cp), vload4(1, cp),
+                                    vload4(2, cp), vload4(3, cp), BRT_END_T0 | BRT_END_T1, caps);
+}
+
+/* A traversal result as the distance semantics reports it. */
+BRT_INLINE brt_hit brt_distance_hit(brt_leaf_hit h)
+{
+    brt_hit o;
+    o.s = h.s;
+    o.t = h.t;
+    o.dist = h.dist;
+    o.segment = h.segment;
+    return o;
+}
+
+/* ... and as the surface semantics does. */
+BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
+{
+    brt_surface_hit o;
+    o.s = h.s;
+    o.t = h.t;
+    o.segment = h.segment;
+    o.flags = h.flags;
+    o.nx = h.n.x;
+    o.ny = h.n.y;
+    o.nz = h.n.z;
+    o.pad = 0.0f;
+    return o;
+}
+
 /* Scene traversal, one kernel per method: rays in, closest (or any) hits out. */
 #define BRT_TRACE_KERNEL(name, method)                                                             \
     __kernel void brt_trace_##name(__global const brt_curve *curves, __global const uint *ends,    \
@@ -41,8 +81,8 @@ __kernel void brt_pairs_uniform(__global const brt_ray *rays, __global const brt
             return;                                                                                \
         const float4 r0 = vload4(0, (__global const float *)&rays[i]);                             \
         const float4 r1 = vload4(1, (__global const float *)&rays[i]);                             \
-        hits[i] = brt_bvh_trace(curves, ends, ids, nodes, r0.xyz, r1.xyz, r0.w, r1.w,             \
-                                any_hit != 0u, method);                                            \
+        hits[i] = brt_distance_hit(brt_bvh_trace(curves, ends, ids, nodes, r0.xyz, r1.xyz, r0.w,  \
+                                                 r1.w, any_hit != 0u, method, 0u));                \
     }
 
 /* Whole frames: camera rays made here, traced, closest hits out (row-major). */
@@ -56,8 +96,10 @@ __kernel void brt_pairs_uniform(__global const brt_ray *rays, __global const brt
         if (i >= width * height)                                                                   \
             return;                                                                                \
         const brt_ray r = brt_camera_ray(cam, i % width, i / width);                               \
-        hits[i] = brt_bvh_trace(curves, ends, ids, nodes, (float3)(r.org_x, r.org_y, r.org_z),     \
-                                (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin, r.tmax, 0, method);   \
+        hits[i] = brt_distance_hit(brt_bvh_trace(curves, ends, ids, nodes,                        \
+                                                 (float3)(r.org_x, r.org_y, r.org_z),              \
+                                                 (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin,      \
+                                                 r.tmax, 0, method, 0u));                          \
     }
 
 BRT_TRACE_KERNEL(budan, 0)
@@ -66,6 +108,36 @@ BRT_TRACE_KERNEL(uniform, 2)
 BRT_RENDER_KERNEL(budan, 0)
 BRT_RENDER_KERNEL(linear, 1)
 BRT_RENDER_KERNEL(uniform, 2)
+
+/* The surface semantics' scene kernels: brt_surface_hit out, caps as the last argument. */
+__kernel void brt_trace_phantom(__global const brt_curve *curves, __global const uint *ends,
+                                __global const uint *ids, __global const brt_bvh_node *nodes,
+                                __global const brt_ray *rays, __global brt_surface_hit *hits,
+                                const uint count, const uint any_hit, const uint caps)
+{
+    const uint i = get_global_id(0);
+    if (i >= count)
+        return;
+    const float4 r0 = vload4(0, (__global const float *)&rays[i]);
+    const float4 r1 = vload4(1, (__global const float *)&rays[i]);
+    hits[i] = brt_surface_hit_of(brt_bvh_trace(curves, ends, ids, nodes, r0.xyz, r1.xyz, r0.w,
+                                               r1.w, any_hit != 0u, 3, caps));
+}
+
+__kernel void brt_render_phantom(__global const brt_curve *curves, __global const uint *ends,
+                                 __global const uint *ids, __global const brt_bvh_node *nodes,
+                                 const brt_camera cam, __global brt_surface_hit *hits,
+                                 const uint width, const uint height, const uint caps)
+{
+    const uint i = get_global_id(0);
+    if (i >= width * height)
+        return;
+    const brt_ray r = brt_camera_ray(cam, i % width, i / width);
+    hits[i] = brt_surface_hit_of(brt_bvh_trace(curves, ends, ids, nodes,
+                                               (float3)(r.org_x, r.org_y, r.org_z),
+                                               (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin,
+                                               r.tmax, 0, 3, caps));
+}
 
 __kernel void brt_camera_rays(const brt_camera cam, __global brt_ray *rays, const uint width,
                               const uint height)

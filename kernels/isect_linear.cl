@@ -35,17 +35,6 @@ BRT_INLINE int brt_linear_depth(float4 c0, float4 c1, float4 c2, float4 c3, floa
     return clamp(ilogb(r0) / 2, 0, BRT_LINEAR_MAX_DEPTH);
 }
 
-/* The box of the four (ray-space) control points grown by their largest radius must contain
- * the ray's segment: x and y contain 0, z overlaps [zlo, zhi]. */
-BRT_INLINE int brt_linear_box_hits(float4 c0, float4 c1, float4 c2, float4 c3, float zlo, float zhi)
-{
-    const float4 lo = fmin(fmin(c0, c1), fmin(c2, c3));
-    const float4 hi = fmax(fmax(c0, c1), fmax(c2, c3));
-    const float r = hi.w;
-    return !(lo.x - r > 0.0f || hi.x + r < 0.0f || lo.y - r > 0.0f || hi.y + r < 0.0f ||
-             lo.z - r > zhi || hi.z + r < zlo);
-}
-
 /* pbrt's leaf test on the sub-curve c0..c3 covering [u0, u1] of the segment. */
 BRT_INLINE void brt_linear_leaf(float4 c0, float4 c1, float4 c2, float4 c3, float u0, float u1,
                             float inv_dlen, float tmin, float tmax, brt_pair_hit *best)
@@ -119,7 +108,7 @@ BRT_INLINE brt_pair_hit brt_linear_intersect(float3 org, float3 dir, float tmin,
         const float4 c0 = cs[sp][0], c1 = cs[sp][1], c2 = cs[sp][2], c3 = cs[sp][3];
         const float u0 = us[sp][0], u1 = us[sp][1];
         const int depth = ds[sp];
-        if (!brt_linear_box_hits(c0, c1, c2, c3, zlo, zhi))
+        if (!brt_ray_space_box_hits(c0, c1, c2, c3, zlo, zhi))
             continue;
         if (depth == 0) {
             brt_linear_leaf(c0, c1, c2, c3, u0, u1, inv_dlen, tmin, tmax, &best);

@@ -107,6 +107,18 @@ BRT_INLINE float brt_length3(float3 v)
     return (m > 0.0f) ? m * length(v / m) : 0.0f;
 }
 
+/* The box of the four (ray-space) control points grown by their largest radius must contain
+ * the ray's segment: x and y contain 0, z overlaps [zlo, zhi]. */
+BRT_INLINE int brt_ray_space_box_hits(float4 c0, float4 c1, float4 c2, float4 c3, float zlo,
+                                      float zhi)
+{
+    const float4 lo = fmin(fmin(c0, c1), fmin(c2, c3));
+    const float4 hi = fmax(fmax(c0, c1), fmax(c2, c3));
+    const float r = hi.w;
+    return !(lo.x - r > 0.0f || hi.x + r < 0.0f || lo.y - r > 0.0f || hi.y + r < 0.0f ||
+             lo.z - r > zhi || hi.z + r < zlo);
+}
+
 /* The miss record of the pair kernels. */
 BRT_INLINE brt_pair_hit brt_pair_miss(void)
 {

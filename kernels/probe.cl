@@ -10,6 +10,7 @@ __kernel void brt_layout_probe(__global uint *out)
     brt_bvh_node n;
     brt_hit sh;
     brt_camera cam;
+    brt_surface_hit su;
     if (get_global_id(0) != 0)
         return;
     out[0] = (uint)sizeof(brt_curve);
@@ -32,4 +33,8 @@ __kernel void brt_layout_probe(__global uint *out)
     out[17] = (uint)sizeof(brt_camera);
     out[18] = BRT_OFFSET(cam, du_x);
     out[19] = BRT_OFFSET(cam, dv_z);
+    out[20] = (uint)sizeof(brt_surface_hit);
+    out[21] = (uint)__alignof__(brt_surface_hit);
+    out[22] = BRT_OFFSET(su, flags);
+    out[23] = BRT_OFFSET(su, nz);
 }

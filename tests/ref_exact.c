@@ -309,17 +309,25 @@ typedef struct surf {
     real d[3], dd; /* direction and |d|^2 */
 } surf;
 
+/* C(t) - o, the tangent C'(t) and r(t). Where C'(t) is zero (an end whose neighbouring control
+ * point coincides with it) the tangent is its limit direction: C''(t) at t = 0, -C''(t) at
+ * t = 1, so that the plane of that end circle is the limit of the planes beside it. */
 static void surf_point(const surf *S, real t, real c[3], real T[3], real *r)
 {
     for (int k = 0; k < 3; ++k) {
         c[k] = ((S->A[3][k] * t + S->A[2][k]) * t + S->A[1][k]) * t + S->A[0][k];
         T[k] = (3 * S->A[3][k] * t + 2 * S->A[2][k]) * t + S->A[1][k];
     }
+    if (T[0] == 0 && T[1] == 0 && T[2] == 0)
+        for (int k = 0; k < 3; ++k)
+            T[k] = (t < 0.5L ? 1 : -1) * (6 * S->A[3][k] * t + 2 * S->A[2][k]);
     *r = ((S->R[3] * t + S->R[2]) * t + S->R[1]) * t + S->R[0];
 }
 
 /* The ray's crossings of the sphere of t on branch `br` (-1 or +1): s, and h = (X - C).T.
- * Returns 0 where the ray misses that sphere. */
+ * Only called inside a domain interval, where the ray meets every sphere: a discriminant below
+ * zero there is rounding at the interval's ends (its roots), where the branches meet, and is
+ * taken as zero, so that a crossing right beside an end is still bracketed. */
 static int surf_branch(const surf *S, real t, int br, real *s, real *h)
 {
     real c[3], T[3], r;
@@ -328,7 +336,7 @@ static int surf_branch(const surf *S, real t, int br, real *s, real *h)
     const real cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
     real disc = dc * dc - S->dd * (cc - r * r);
     if (disc < 0)
-        return 0;
+        disc = 0;
     *s = (dc + br * sqrtl(disc)) / S->dd;
     *h = 0;
     for (int k = 0; k < 3; ++k)
@@ -363,14 +371,18 @@ static void tube_crossing(const surf *S, real t, int br, crossing *x, int *n)
     add_crossing(x, n, s, t, X, 0);
 }
 
-/* Roots of h on one branch over [a, b] (inside a domain interval), by sampling and bisection. */
+/* Roots of h on one branch over [a, b] (inside a domain interval), by sampling and bisection.
+ * The samples are Chebyshev-spaced, t = a + (b - a)(1 - cos phi)/2 for uniform phi: the
+ * branches have square-root ends, which that spacing makes smooth, so crossings squeezed
+ * against an end are sampled as finely as those in the middle. */
 static void branch_roots(const surf *S, real a, real b, int br, crossing *x, int *n)
 {
-    enum { SAMPLES = 256 };
+    enum { SAMPLES = 512 };
+    const real pi = 3.141592653589793238462643383279503L;
     real prev_t = a, prev_h = 0, s;
     int have = surf_branch(S, a, br, &s, &prev_h);
     for (int i = 1; i <= SAMPLES; ++i) {
-        const real t = a + (b - a) * i / SAMPLES;
+        const real t = i == SAMPLES ? b : a + (b - a) * 0.5L * (1 - cosl(pi * i / SAMPLES));
         real h;
         const int ok = surf_branch(S, t, br, &s, &h);
         if (ok && have && ((prev_h < 0) != (h < 0) || h == 0)) {
@@ -395,7 +407,7 @@ static void branch_roots(const surf *S, real a, real b, int br, crossing *x, int
     }
 }
 
-static void cap_crossings(const surf *S, int end, int caps, crossing *x, int *n)
+static void cap_crossings(const surf *S, int end, unsigned caps, crossing *x, int *n)
 {
     real c[3], T[3], r;
     surf_point(S, end, c, T, &r);
@@ -429,7 +441,7 @@ static int cmp_crossing(const void *a, const void *b)
     return (x->s > y->s) - (x->s < y->s);
 }
 
-int brt_ref_surface(const brt_ray *ray, const brt_curve *cv, int caps, unsigned ends,
+int brt_ref_surface(const brt_ray *ray, const brt_curve *cv, unsigned caps, unsigned ends,
                     brt_ref_surface_hit *out)
 {
     memset(out, 0, sizeof *out);

@@ -44,11 +44,7 @@ double brt_ref_ray_param(const brt_ray *ray, const brt_curve *curve, double t);
  * C'(t), t in [0,1]; a strand's own ends may be capped. A hit is the crossing of that surface
  * of smallest s in [tmin, tmax]. */
 
-enum brt_ref_caps {
-    BRT_CAPS_OPEN = 0,  /* no cap: the tube is open at its ends (Embree, OptiX default) */
-    BRT_CAPS_FLAT = 1,  /* a disk of radius r in the normal plane at the end */
-    BRT_CAPS_SPHERE = 2 /* the outer half of the sphere of radius r at the end */
-};
+/* caps: BRT_CAPS_OPEN, BRT_CAPS_FLAT or BRT_CAPS_SPHERE (bezierrt_types.h). */
 
 typedef struct brt_ref_surface_hit {
     int hit;          /* a crossing with s in [tmin, tmax] */
@@ -65,7 +61,7 @@ typedef struct brt_ref_surface_hit {
  * t is a root of h(t) = (o + s(t) d - C(t)).C'(t) on either branch: sign changes on a fine
  * sampling of each interval, bisected in long double. Caps are added on the ends `ends` allows.
  * @return 0, or -1 for a zero or non-finite direction (a miss). */
-int brt_ref_surface(const brt_ray *ray, const brt_curve *curve, int caps, unsigned ends,
+int brt_ref_surface(const brt_ray *ray, const brt_curve *curve, unsigned caps, unsigned ends,
                     brt_ref_surface_hit *out);
 
 #endif

@@ -133,19 +133,46 @@ static void test_traversal_matches_brute_force(void **state)
     assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
     brt_ray *pr = calloc((size_t)NSEG, sizeof *pr);
     brt_pair_hit *ph = calloc((size_t)NSEG, sizeof *ph);
+    brt_surface_hit *psh = calloc((size_t)NSEG, sizeof *psh);
     brt_hit *closest = calloc(NRAY, sizeof *closest), *any = calloc(NRAY, sizeof *any);
+    brt_surface_hit *sclosest = calloc(NRAY, sizeof *sclosest), *sany = calloc(NRAY, sizeof *sany);
     for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
-        assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays, closest,
-                                             NRAY, NULL),
-                         BRT_OK);
-        assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_ANY, rays, any, NRAY,
-                                             NULL),
-                         BRT_OK);
+        /* The surface semantics (phantom) through its own calls, with spherical caps. */
+        const int surface = brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
+        if (surface) {
+            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                         BRT_QUERY_CLOSEST, rays, sclosest, NRAY,
+                                                         NULL),
+                             BRT_OK);
+            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                         BRT_QUERY_ANY, rays, sany, NRAY, NULL),
+                             BRT_OK);
+            for (int i = 0; i < NRAY; ++i) {
+                closest[i] = (brt_hit){sclosest[i].s, sclosest[i].t, NAN, sclosest[i].segment};
+                any[i] = (brt_hit){sany[i].s, sany[i].t, NAN, sany[i].segment};
+            }
+        } else {
+            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays,
+                                                 closest, NRAY, NULL),
+                             BRT_OK);
+            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_ANY, rays, any,
+                                                 NRAY, NULL),
+                             BRT_OK);
+        }
         int hits = 0;
         for (int i = 0; i < NRAY; ++i) {
             for (int j = 0; j < NSEG; ++j)
                 pr[j] = rays[i];
-            assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, pr, c, ph, NSEG, NULL), BRT_OK);
+            if (surface) {
+                assert_int_equal(brt_intersect_pairs_surface(ctx, (brt_method)m, BRT_CAPS_SPHERE,
+                                                             pr, c, psh, NSEG, NULL),
+                                 BRT_OK);
+                for (int j = 0; j < NSEG; ++j)
+                    ph[j] = (brt_pair_hit){psh[j].t, psh[j].s, NAN, psh[j].flags & BRT_SURFACE_HIT};
+            } else {
+                assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, pr, c, ph, NSEG, NULL),
+                                 BRT_OK);
+            }
             int best = -1;
             for (int j = 0; j < NSEG; ++j)
                 if (ph[j].hit && (best < 0 || ph[j].s < ph[best].s))
@@ -162,6 +189,10 @@ static void test_traversal_matches_brute_force(void **state)
                          (double)closest[i].s, best, (double)ph[best].s);
             assert_true(closest[i].s == ph[best].s);
             assert_true(closest[i].t == ph[best].t);
+            if (surface) {
+                assert_true(sclosest[i].nx == psh[best].nx && sclosest[i].nz == psh[best].nz);
+                assert_int_equal(sclosest[i].flags, psh[best].flags);
+            }
             assert_true(any[i].segment < NSEG);
             assert_true(ph[any[i].segment].hit);
         }
@@ -169,6 +200,9 @@ static void test_traversal_matches_brute_force(void **state)
                       brt_method_name((brt_method)m), hits, NRAY);
         assert_true(hits > NRAY / 4);
     }
+    free(psh);
+    free(sclosest);
+    free(sany);
     free(pr);
     free(ph);
     free(closest);

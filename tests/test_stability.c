@@ -22,6 +22,7 @@
 #include "bezierrt.h"
 #include "ref_exact.h"
 #include "score.h"
+#include "score_surface.h"
 #include "test_common.h"
 
 #define N_PAIRS 400
@@ -385,6 +386,7 @@ typedef struct case_result {
     double reported_dist_err[BRT_METHOD_COUNT]; /* max |hit.dist - dist*| / w* */
     size_t linear_violations; /* outside what pbrt's depth formula is designed to give */
     size_t two_accepted;      /* pairs whose reference accepts two or more minima */
+    brt_surface_score surface; /* phantom under the surface semantics (open ends) */
 } case_result;
 
 static void run_case(void **state, const char *name, case_fn gen, unsigned long seed_base,
@@ -409,7 +411,29 @@ static void run_case(void **state, const char *name, case_fn gen, unsigned long 
         }
         res->two_accepted += accepted >= 2;
     }
+    /* The same pairs under the surface semantics: phantom against the exact surface reference. */
+    brt_surface_hit *sh = calloc(N_PAIRS, sizeof *sh);
+    assert_non_null(sh);
+    assert_int_equal(brt_intersect_pairs_surface(ctx, BRT_METHOD_PHANTOM, BRT_CAPS_OPEN, rays,
+                                                 curves, sh, N_PAIRS, NULL),
+                     BRT_OK);
+    memset(&res->surface, 0, sizeof res->surface);
+    for (int i = 0; i < N_PAIRS; ++i) {
+        brt_ref_surface_hit rs;
+        assert_int_equal(brt_ref_surface(&rays[i], &curves[i], BRT_CAPS_OPEN,
+                                         BRT_END_T0 | BRT_END_T1, &rs),
+                         0);
+        const size_t wrong = brt_surface_score_wrong(&res->surface);
+        brt_surface_score_add(&res->surface, &rays[i], &curves[i], BRT_CAPS_OPEN,
+                              BRT_END_T0 | BRT_END_T1, &rs, &sh[i], (size_t)i);
+        if (brt_surface_score_wrong(&res->surface) > wrong)
+            print_error("  %s phantom: surface hit %u s %.9g, reference %d s %.9g (pair %d)\n",
+                        name, sh[i].flags, (double)sh[i].s, rs.hit, rs.s, i);
+    }
+    free(sh);
     for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        if (brt_method_semantics((brt_method)m) != BRT_SEMANTICS_DISTANCE)
+            continue;
         assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, rays, curves, hits, N_PAIRS, NULL),
                          BRT_OK);
         brt_score *s = &res->score[m];
@@ -445,7 +469,15 @@ static void run_case(void **state, const char *name, case_fn gen, unsigned long 
     }
     print_message("%-18s %-8s %5s %5s %5s %5s %5s %10s %10s %10s\n", name, "method", "hits",
                   "f.hit", "f.mis", "far", "band", "dist mean", "dist max", "|t-t*|");
+    const brt_surface_score *ss = &res->surface;
+    print_message("%-18s %-8s %5zu %5zu %5zu %5zu %5zu |s-s*| mean %.3g max %.3g radii, normal "
+                  "max %.3g deg (surface semantics)\n",
+                  "", "phantom", ss->hits, ss->false_hits, ss->false_misses, ss->far, ss->band,
+                  ss->scored ? ss->s_err_sum / (double)ss->scored : 0.0, ss->s_err_max,
+                  ss->n_err_max);
     for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        if (brt_method_semantics((brt_method)m) != BRT_SEMANTICS_DISTANCE)
+            continue;
         const brt_score *s = &res->score[m];
         print_message("%-18s %-8s %5zu %5zu %5zu %5zu %5zu %10.3g %10.3g %10.3g\n", "",
                       brt_method_name((brt_method)m), s->hits, s->false_hits, s->false_misses,
@@ -457,8 +489,23 @@ static void run_case(void **state, const char *name, case_fn gen, unsigned long 
     free(ref);
 }
 
+/* Phantom under the surface semantics: at most 1 in 200 answers wrong outside the band (each
+ * printed above: so far one ray starting inside a tube whose surface folds, which settles on an
+ * exit 0.025 radii beyond the nearest), and outside the thin case (radii near float32's
+ * resolution of the distance) s within 2% of a radius and the normal within 2 degrees. */
+static void assert_phantom(const case_result *r, int thin)
+{
+    const brt_surface_score *s = &r->surface;
+    assert_true(brt_surface_score_wrong(s) <= N_PAIRS / 200);
+    if (!thin) {
+        assert_true(s->s_err_max <= 0.02);
+        assert_true(s->n_err_max <= 2.0);
+    }
+}
+
 static void assert_budan(const case_result *r, int thin)
 {
+    assert_phantom(r, thin);
     const brt_score *s = &r->score[BRT_METHOD_BUDAN];
     assert_int_equal(brt_score_wrong(s), 0);
     if (thin) {
@@ -556,8 +603,47 @@ static void test_degenerate_geometry_no_nan(void **state)
         aimed_ray(&rays[i], aim, rnd_unit(), urange(2, 6));
         set_curve(&curves[i], P, r);
     }
-    size_t ref_hits = 0, budan_agree = 0;
+    size_t ref_hits = 0, budan_agree = 0, sphere_hits = 0;
+    /* Phantom with spherical caps: a zero-length segment is the sphere of its radius (a closed
+     * form); no hit may carry a NaN or a normal that is not unit. */
+    brt_surface_hit *sh = calloc(N, sizeof *sh);
+    assert_non_null(sh);
+    assert_int_equal(brt_intersect_pairs_surface(ctx, BRT_METHOD_PHANTOM, BRT_CAPS_SPHERE, rays,
+                                                 curves, sh, N, NULL),
+                     BRT_OK);
+    for (int i = 0; i < N; ++i) {
+        const brt_ray *q = &rays[i];
+        const double o[3] = {q->org_x - curves[i].cp[0][0], q->org_y - curves[i].cp[0][1],
+                             q->org_z - curves[i].cp[0][2]};
+        const double d[3] = {q->dir_x, q->dir_y, q->dir_z}, r = curves[i].cp[0][3];
+        const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        const double od = o[0] * d[0] + o[1] * d[1] + o[2] * d[2];
+        const double disc = od * od - dd * (o[0] * o[0] + o[1] * o[1] + o[2] * o[2] - r * r);
+        const int is_point = i % 3 == 0;
+        if (!(sh[i].flags & BRT_SURFACE_HIT)) {
+            assert_int_equal(sh[i].segment, BRT_NO_HIT);
+            /* The sphere's silhouette within float32 resolution may go either way. */
+            if (is_point)
+                assert_true(disc <= 1e-5 * dd * r * r);
+            continue;
+        }
+        const double nl = sqrt((double)sh[i].nx * sh[i].nx + (double)sh[i].ny * sh[i].ny +
+                               (double)sh[i].nz * sh[i].nz);
+        assert_true(isfinite(sh[i].s) && sh[i].s >= q->tmin && sh[i].s <= q->tmax);
+        assert_true(isfinite(sh[i].t) && sh[i].t >= 0 && sh[i].t <= 1);
+        assert_true(fabs(nl - 1) < 1e-5);
+        if (is_point) {
+            const double s = (-od - sqrt(fmax(disc, 0))) / dd;
+            assert_true(fabs(sh[i].s - s) * sqrt(dd) <= 1e-3 * r);
+            ++sphere_hits;
+        }
+    }
+    free(sh);
+    print_message("degenerate: phantom hit %zu of the %d points as spheres\n", sphere_hits, N / 3);
+    assert_true(sphere_hits > N / 12);
     for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        if (brt_method_semantics((brt_method)m) != BRT_SEMANTICS_DISTANCE)
+            continue;
         assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, rays, curves, hits, N, NULL),
                          BRT_OK);
         for (int i = 0; i < N; ++i) {

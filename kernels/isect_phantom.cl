@@ -1,0 +1,292 @@
+/* isect_phantom.cl - the surface semantics (docs/surface.md): a ray against the thick curve's
+ * swept surface, by the Phantom ray-hair intersector of Reshetov and Luebke (HPG 2018),
+ * ALGORITHM.md section 8. In a frame with the ray along +z from the origin, the surface near
+ * the circle of t is replaced by the cone tangent to it there (axis C'(t), radius
+ * r(t) + r'(t) u); the ray meets that cone at a depth z, whose axial offset dt from the circle's
+ * plane is the step to the next t. When the ray misses the cone, its closest approach (the
+ * "phantom" hit) still gives a step. A sign change of dt is closed in by regula falsi, with a
+ * plain bisection every 4th step; a pass that leaves [0,1] or stalls restarts once from the
+ * other end. End caps are intersected directly. */
+
+/* Most cone steps a pass takes (the published ports use 24 to 40). */
+#ifndef BRT_PHANTOM_ITERS
+#define BRT_PHANTOM_ITERS 32
+#endif
+/* Pieces the segment's parameter range is cut into (the curve itself is not split): each
+ * piece whose hull can meet the ray gets its own passes, so that a loop or a grazing stretch
+ * cannot hide a nearer crossing behind a farther one. */
+#ifndef BRT_PHANTOM_PIECES
+#define BRT_PHANTOM_PIECES 4
+#endif
+#ifndef BRT_PHANTOM_SETTLE
+#define BRT_PHANTOM_SETTLE 1
+#endif
+/* The stop rule: a real (non-phantom) crossing whose step is below this, in units of t. */
+#ifndef BRT_PHANTOM_EPS
+#define BRT_PHANTOM_EPS 5e-5f
+#endif
+
+/* A crossing in ray space: depth z = s |d|, curve parameter t, unit outward normal n. */
+typedef struct brt_surface_x {
+    float z, t;
+    float3 n;
+    uint flags; /* BRT_SURFACE_* */
+} brt_surface_x;
+
+/* The cone of t (ray-space control points c0..c3, w = radius): returns dt, the axial offset of
+ * the ray's crossing of the cone from the plane of t, in units of t; *z is the crossing's
+ * depth: the near one unless it lies before zmin, or the far one with `far`; *real is 0 for a
+ * phantom (the ray misses the
+ * cone and z is its closest approach). Dropping the (dr u)^2 term makes it a quadratic in the
+ * depth offset x = z - C(t).z:  Cq x^2 - 2 B x + A = 0  (ALGORITHM.md 8.1). */
+BRT_INLINE float brt_phantom_cone(float4 c0, float4 c1, float4 c2, float4 c3, float t, float zmin,
+                                  int far, float *z, int *real)
+{
+    const float4 P = brt_bezier4(c0, c1, c2, c3, t);
+    const float u = 1.0f - t;
+    const float4 D = 3.0f * (u * u * (c1 - c0) + 2.0f * u * t * (c2 - c1) + t * t * (c3 - c2));
+    const float r = P.w, dr = D.w;
+    const float Cq = D.x * D.x + D.y * D.y;
+    const float dd = Cq + D.z * D.z;
+    const float p = P.x * D.x + P.y * D.y;  /* (C . C')_xy */
+    const float cz = P.x * D.y - P.y * D.x; /* (C x C')_z */
+    const float B = D.z * (r * dr - p);
+    const float A = 2.0f * r * dr * p + cz * cz + (P.x * P.x + P.y * P.y) * D.z * D.z - dd * r * r;
+    float x;
+    if (Cq > 0.0f) {
+        const float disc = B * B - A * Cq;
+        *real = disc >= 0.0f;
+        const float root = sqrt(fmax(disc, 0.0f));
+        x = (B - root) / Cq;
+        if (far || P.z + x < zmin)
+            x = (B + root) / Cq;
+    } else {
+        /* The ray runs along the axis: the circles face it; linear in x. */
+        *real = B != 0.0f;
+        x = *real ? 0.5f * A / B : 0.0f;
+    }
+    *z = P.z + x;
+    return (x * D.z - p) / dd;
+}
+
+/* The unit outward normal at the crossing of depth z with the circle of t: the ray point minus
+ * C(t), with any component along C'(t) removed. */
+BRT_INLINE float3 brt_phantom_normal(float4 c0, float4 c1, float4 c2, float4 c3, float t, float z)
+{
+    const float4 P = brt_bezier4(c0, c1, c2, c3, t);
+    const float u = 1.0f - t;
+    const float3 D =
+        (u * u * (c1 - c0) + 2.0f * u * t * (c2 - c1) + t * t * (c3 - c2)).xyz;
+    float3 v = (float3)(0.0f, 0.0f, z) - P.xyz;
+    const float dd = dot(D, D);
+    if (dd > 0.0f)
+        v -= (dot(v, D) / dd) * D;
+    return brt_max_abs3(v) > 0.0f ? brt_normalize3(v) : (float3)(0.0f, 0.0f, -1.0f);
+}
+
+/* One pass of cone steps over [lo, hi], from t, on the near crossings (or the far ones, `far`);
+ * on a crossing with depth in [zmin, zmax], *best is set and 1 is returned. */
+BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, float lo, float hi,
+                                float t, int far, float zmin, float zmax, brt_surface_x *best)
+{
+    float tp = t, dp = 0.0f;                    /* the previous step */
+    float ta = 0.0f, da = 0.0f, tb = 0.0f, db = 0.0f; /* a bracket: dt(ta), dt(tb) of opposite sign */
+    int bracket = 0;
+    for (int it = 0; it < BRT_PHANTOM_ITERS; ++it) {
+        float z;
+        int real;
+        const float dt = brt_phantom_cone(c0, c1, c2, c3, t, zmin, far, &z, &real);
+        if (fabs(dt) < BRT_PHANTOM_EPS && (real || BRT_PHANTOM_SETTLE)) {
+            /* A phantom that has settled is the ray's closest approach: a miss here. */
+            if (!real || !(z >= zmin && z <= zmax))
+                return 0;
+            best->z = z;
+            best->t = clamp(t + dt, lo, hi);
+            best->n = brt_phantom_normal(c0, c1, c2, c3, best->t, z);
+            best->flags = BRT_SURFACE_HIT | (best->n.z > 0.0f ? BRT_SURFACE_INSIDE : 0u);
+            return 1;
+        }
+        if (isnan(dt)) {
+            /* C'(t) = 0 (a coincident control point at an end): step inside and go on. */
+            if (bracket)
+                return 0;
+            t += (t < 0.5f) ? 1.0f / 256.0f : -1.0f / 256.0f;
+            if (!(t >= lo && t <= hi))
+                return 0;
+            continue;
+        }
+        if (bracket) {
+            if ((dt < 0.0f) == (da < 0.0f)) {
+                ta = t;
+                da = dt;
+            } else {
+                tb = t;
+                db = dt;
+            }
+        } else if (it > 0 && (dt < 0.0f) != (dp < 0.0f)) {
+            bracket = 1;
+            ta = tp;
+            da = dp;
+            tb = t;
+            db = dt;
+        }
+        tp = t;
+        dp = dt;
+        if (bracket) {
+            /* A sign change that does not close on a crossing is a jump (a phantom branch). */
+            if (fabs(tb - ta) < 4.0f * FLT_EPSILON)
+                return 0;
+            t = ((it & 3) == 3) ? 0.5f * (ta + tb) : (ta * db - tb * da) / (db - da);
+        } else {
+            /* Clamped to half the domain; a step past an end lands on it once, then leaves. */
+            const float tn = t + clamp(dt, -0.5f, 0.5f);
+            if ((tn < lo && t == lo) || (tn > hi && t == hi))
+                return 0;
+            t = clamp(tn, lo, hi);
+        }
+    }
+    return 0;
+}
+
+/* The cap at end e (0 or 1) of the ray-space segment, when it is nearer than best->z: a sphere
+ * (its outer half) or a flat disk about the end point. */
+BRT_INLINE void brt_phantom_cap(float4 c0, float4 c1, float4 c2, float4 c3, int e, uint caps,
+                                float zmin, float zmax, brt_surface_x *best)
+{
+    const float4 P = e ? c3 : c0;
+    /* Outward along the axis: -C'(0) at t = 0, +C'(1) at t = 1; the chord where C' is zero. */
+    float3 T = e ? (c3 - c2).xyz : (c0 - c1).xyz;
+    if (brt_max_abs3(T) == 0.0f)
+        T = e ? (c3 - c0).xyz : (c0 - c3).xyz;
+    const float r = P.w;
+    const float lim = fmin(zmax, best->z);
+    float z = INFINITY;
+    float3 n = (float3)(0.0f);
+    if (caps == BRT_CAPS_SPHERE) {
+        const float disc = r * r - (P.x * P.x + P.y * P.y);
+        if (disc < 0.0f)
+            return;
+        const float root = sqrt(disc);
+        for (int k = 0; k < 2; ++k) {
+            const float zk = P.z + (k ? root : -root);
+            const float3 v = (float3)(-P.x, -P.y, zk - P.z);
+            if (zk >= zmin && zk <= lim && dot(v, T) >= 0.0f) {
+                z = zk;
+                n = v;
+                break;
+            }
+        }
+    } else if (caps == BRT_CAPS_FLAT) {
+        if (T.z == 0.0f)
+            return;
+        const float zk = P.z + (P.x * T.x + P.y * T.y) / T.z;
+        const float3 v = (float3)(-P.x, -P.y, zk - P.z);
+        if (zk >= zmin && zk <= lim && dot(v, v) <= r * r) {
+            z = zk;
+            n = T;
+        }
+    }
+    if (!(z <= lim) || brt_max_abs3(n) == 0.0f)
+        return;
+    best->z = z;
+    best->t = (float)e;
+    best->n = brt_normalize3(n);
+    best->flags = BRT_SURFACE_HIT | BRT_SURFACE_CAP | (best->n.z > 0.0f ? BRT_SURFACE_INSIDE : 0u);
+}
+
+/* brt_surface_miss() : the miss record. */
+BRT_INLINE brt_surface_hit brt_surface_miss(void)
+{
+    brt_surface_hit h;
+    h.s = NAN;
+    h.t = NAN;
+    h.segment = BRT_NO_HIT;
+    h.flags = 0u;
+    h.nx = NAN;
+    h.ny = NAN;
+    h.nz = NAN;
+    h.pad = 0.0f;
+    return h;
+}
+
+/* brt_phantom_intersect() : the first crossing in [tmin, tmax] of the ray o + s d with the
+ * swept surface of segment p0..p3 (w = radius), caps (BRT_CAPS_*) on the ends `ends` allows
+ * (BRT_END_T0 / BRT_END_T1). On a hit: s, t, the world-space unit normal and the flags;
+ * segment is 0. A zero or non-finite direction is a miss. */
+BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                                 float4 p0, float4 p1, float4 p2, float4 p3,
+                                                 uint ends, uint caps)
+{
+    brt_surface_hit out = brt_surface_miss();
+    const float dlen = brt_length3(dir);
+    if (!(dlen > 0.0f) || !isfinite(dlen))
+        return out;
+    const float3 dh = dir / dlen;
+    float3 ex, ey;
+    brt_basis_perp(dh, &ex, &ey);
+    const float4 c0 = brt_to_ray_space(p0, org, ex, ey, dh);
+    const float4 c1 = brt_to_ray_space(p1, org, ex, ey, dh);
+    const float4 c2 = brt_to_ray_space(p2, org, ex, ey, dh);
+    const float4 c3 = brt_to_ray_space(p3, org, ex, ey, dh);
+    const float zmin = tmin * dlen, zmax = tmax * dlen;
+    /* The surface lies within the largest radius of the control points' hull. */
+    if (!brt_ray_space_box_hits(c0, c1, c2, c3, zmin, zmax))
+        return out;
+    brt_surface_x best;
+    best.z = INFINITY;
+    best.t = NAN;
+    best.n = (float3)(0.0f);
+    best.flags = 0u;
+    /* Each piece [a, b]: its Bezier hull from the end points and tangents (exact for a cubic),
+     * culled like the whole; then a pass from its end nearer the ray origin, and one from the
+     * other end if that finds nothing. Every crossing found is nearer than the last. A ray that came in
+     * through an open end, or began inside, meets the wall from inside first, and the cone's
+     * near crossing is then another one (beyond the segment's end, or ahead of the exit): so
+     * where that can happen the far crossings are followed too (for a nearer crossing only). */
+    const float h = 1.0f / (float)BRT_PHANTOM_PIECES;
+    const int open = caps == BRT_CAPS_OPEN;
+    float4 qa = c0, da = 3.0f * (c1 - c0);
+    for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
+        const float a = (float)k * h, b = (k + 1 == BRT_PHANTOM_PIECES) ? 1.0f : (float)(k + 1) * h;
+        const float u = 1.0f - b;
+        const float4 qb = (k + 1 == BRT_PHANTOM_PIECES) ? c3 : brt_bezier4(c0, c1, c2, c3, b);
+        const float4 db = 3.0f * (u * u * (c1 - c0) + 2.0f * u * b * (c2 - c1) + b * b * (c3 - c2));
+        const float w = (b - a) / 3.0f;
+        const float4 q1 = qa + w * da, q2 = qb - w * db;
+        if (brt_ray_space_box_hits(qa, q1, q2, qb, zmin, fmin(zmax, best.z))) {
+            const float t0 = qb.z < qa.z ? b : a, t1 = a + b - t0;
+            /* Far crossings too where the ray may be inside the tube before its first
+             * crossing: anywhere with open caps (it may have come in through an end), in a
+             * piece at an end left open, and in a piece whose hull holds the ray's start. */
+            const float4 lo4 = fmin(fmin(qa, q1), fmin(q2, qb));
+            const float4 hi4 = fmax(fmax(qa, q1), fmax(q2, qb));
+            const int far_too = open || (k == 0 && !(ends & BRT_END_T0)) ||
+                                (k + 1 == BRT_PHANTOM_PIECES && !(ends & BRT_END_T1)) ||
+                                (zmin >= lo4.z - hi4.w && zmin <= hi4.z + hi4.w);
+            for (int far = 0; far <= far_too; ++far)
+                if (!brt_phantom_pass(c0, c1, c2, c3, a, b, t0, far, zmin, fmin(zmax, best.z),
+                                      &best))
+                    brt_phantom_pass(c0, c1, c2, c3, a, b, t1, far, zmin, fmin(zmax, best.z),
+                                     &best);
+        }
+        qa = qb;
+        da = db;
+    }
+    if (caps != BRT_CAPS_OPEN) {
+        if (ends & BRT_END_T0)
+            brt_phantom_cap(c0, c1, c2, c3, 0, caps, zmin, zmax, &best);
+        if (ends & BRT_END_T1)
+            brt_phantom_cap(c0, c1, c2, c3, 1, caps, zmin, zmax, &best);
+    }
+    if (!best.flags)
+        return out;
+    const float3 n = best.n.x * ex + best.n.y * ey + best.n.z * dh;
+    out.s = best.z / dlen;
+    out.t = best.t;
+    out.segment = 0u;
+    out.flags = best.flags;
+    out.nx = n.x;
+    out.ny = n.y;
+    out.nz = n.z;
+    return out;
+}
