@@ -227,9 +227,12 @@ bench: deps
 	$(BUILD)/clbench pairs --sweep --in $(PAIRS) --chart $(BUILD)/pairs_sweep.svg \
 	    --csv $(BUILD)/pairs_sweep.csv
 	@mkdir -p $(BUILD)/images
-	$(BUILD)/clbench scenes --scenes $(SCENES_DIR) --methods all --json $(BUILD)/scenes.json \
+	$(BUILD)/clbench pairs --semantics surface --in $(PAIRS) --json $(BUILD)/pairs_surface.json
+	$(BUILD)/clbench pairs --semantics surface --in $(PAIRS)
+	$(BUILD)/clbench scenes --scenes $(SCENES_DIR) --semantics all --methods all \
+	    --json $(BUILD)/scenes.json \
 	    --csv $(BUILD)/scenes.csv --chart $(BUILD)/scenes.svg --images $(BUILD)/images
-	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_sweep.{svg,csv}," \
+	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_surface.json, $(BUILD)/pairs_sweep.{svg,csv}," \
 	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png"
 
 install: all

@@ -15,6 +15,7 @@
 #include "ref_exact.h"
 #include "scene_io.h"
 #include "score.h"
+#include "score_surface.h"
 #include "trace_ref.h"
 
 #define MAX_SCENES 64
@@ -182,6 +183,29 @@ static double score_pixel(const brt_scene_data *sd, const brt_ray *ray, const br
     return rel;
 }
 
+/* One ray under the surface semantics against the exact closest crossing; returns |s - s*| in
+ * radii where the two agree on the crossing, else -1. The band and the radius are those of the
+ * reference's segment (or the method's, where the reference misses). */
+static double score_surface_ray(const brt_scene_data *sd, const brt_ray *ray,
+                                const brt_surface_hit *h, const brt_ref_surface_scene_hit *r,
+                                unsigned caps, brt_surface_score *sc)
+{
+    const uint32_t seg = r->hit ? r->segment : h->segment;
+    if (seg == BRT_NO_HIT) {
+        ++sc->pairs;
+        return -1;
+    }
+    const size_t scored = sc->scored;
+    const double before = sc->s_err_sum;
+    /* |t - t*| is measured on the same segment only (at a joint, t = 1 of one is t = 0 of the
+     * next). */
+    brt_surface_hit same = *h;
+    if (r->hit && h->segment != BRT_NO_HIT && h->segment != r->segment)
+        same.t = (float)r->h.t;
+    brt_surface_score_add(sc, ray, &sd->curves[seg], caps, sd->ends[seg], &r->h, &same, 0);
+    return sc->scored > scored ? sc->s_err_sum - before : -1;
+}
+
 static void error_map(const brt_scene_data *sd, const brt_ray *rays, const brt_hit *hits,
                       const brt_ref_scene_hit *ref, int w, int h, float *rgb, frame_score *fs)
 {
@@ -217,6 +241,7 @@ typedef struct scene_run {
     brt_camera cam;
     brt_ray *rays;
     brt_ref_scene_hit *ref;
+    brt_ref_surface_scene_hit *sref; /* under the surface semantics, with caps */
     brt_bvh_info bvh;
     size_t nrays;
 } scene_run;
@@ -227,12 +252,16 @@ static void scene_run_free(scene_run *r)
     brt_scene_data_free(&r->sd);
     free(r->rays);
     free(r->ref);
+    free(r->sref);
     memset(r, 0, sizeof *r);
 }
 
-/* Reads, builds, makes the camera rays on the device; with want_ref, the exact closest hits. */
+/* Reads, builds, makes the camera rays on the device; with want_ref, the exact closest hits
+ * (bit 1: distance semantics, bit 2: surface semantics with `caps`). */
+#define WANT_DISTANCE 1
+#define WANT_SURFACE 2
 static int scene_prepare(brt_context *ctx, const char *path, int w, int h, int want_ref,
-                         scene_run *r, int verbose)
+                         unsigned caps, scene_run *r, int verbose)
 {
     char err[512];
     memset(r, 0, sizeof *r);
@@ -272,17 +301,26 @@ static int scene_prepare(brt_context *ctx, const char *path, int w, int h, int w
         fprintf(stderr, "clbench: %s: camera rays: %s\n", path, brt_last_error(ctx));
         return -1;
     }
-    if (want_ref) {
+    const brt_bvh_node *nodes;
+    const uint32_t *order;
+    brt_scene_get_bvh(r->scene, &nodes, &order, NULL);
+    brt_scene_view v = {nodes, order, r->sd.curves, r->sd.ends};
+    if (want_ref & WANT_DISTANCE) {
         if (verbose)
             fprintf(stderr, "clbench: %s: exact reference for %zu rays\n", r->sd.name, r->nrays);
         r->ref = malloc(r->nrays * sizeof *r->ref);
         if (!r->ref)
             return -1;
-        const brt_bvh_node *nodes;
-        const uint32_t *order;
-        brt_scene_get_bvh(r->scene, &nodes, &order, NULL);
-        brt_scene_view v = {nodes, order, r->sd.curves, r->sd.ends};
         brt_ref_trace_many(&v, r->rays, r->nrays, r->ref, host_threads());
+    }
+    if (want_ref & WANT_SURFACE) {
+        if (verbose)
+            fprintf(stderr, "clbench: %s: exact surface reference for %zu rays (caps %s)\n",
+                    r->sd.name, r->nrays, brt_bench_caps_name(caps));
+        r->sref = malloc(r->nrays * sizeof *r->sref);
+        if (!r->sref)
+            return -1;
+        brt_ref_trace_surface_many(&v, r->rays, r->nrays, caps, r->sref, host_threads());
     }
     return 0;
 }
@@ -299,10 +337,83 @@ static int write_image(const char *path, int w, int h, const float *rgb)
 
 /* ---- clbench render ---- */
 
+/* Shading with the true normal (surface semantics): Lambert and Blinn-Phong from the same light
+ * as shade(), the background alike. */
+static void shade_normal(const brt_camera *cam, const brt_ray *rays, const brt_surface_hit *hits,
+                         int w, int h, float *rgb)
+{
+    double L[3] = {-cam->du_x - 2 * cam->dv_x + 0.0, -cam->du_y - 2 * cam->dv_y,
+                   -cam->du_z - 2 * cam->dv_z};
+    normalize3(L);
+    double f[3] = {rays[(size_t)(h / 2) * w + w / 2].dir_x, rays[(size_t)(h / 2) * w + w / 2].dir_y,
+                   rays[(size_t)(h / 2) * w + w / 2].dir_z};
+    normalize3(f);
+    for (int k = 0; k < 3; ++k)
+        L[k] = L[k] - 0.8 * f[k];
+    normalize3(L);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = (size_t)y * w + x;
+            float *px = rgb + 3 * i;
+            if (hits[i].segment == BRT_NO_HIT) {
+                const float g = 0.08f + 0.06f * (float)y / (float)h;
+                px[0] = g, px[1] = g, px[2] = g * 1.2f;
+                continue;
+            }
+            double N[3] = {hits[i].nx, hits[i].ny, hits[i].nz},
+                   V[3] = {-rays[i].dir_x, -rays[i].dir_y, -rays[i].dir_z}, H[3];
+            normalize3(V);
+            /* Seen from inside (a ray that began in a tube): light the inner wall. */
+            if (N[0] * V[0] + N[1] * V[1] + N[2] * V[2] < 0)
+                for (int k = 0; k < 3; ++k)
+                    N[k] = -N[k];
+            for (int k = 0; k < 3; ++k)
+                H[k] = L[k] + V[k];
+            normalize3(H);
+            const double nl = fmax(0, N[0] * L[0] + N[1] * L[1] + N[2] * L[2]);
+            const double spec = pow(fmax(0, N[0] * H[0] + N[1] * H[1] + N[2] * H[2]), 60);
+            const float base[3] = {0.55f, 0.33f, 0.17f};
+            for (int k = 0; k < 3; ++k)
+                px[k] = (float)fmin(1, base[k] * (0.12 + 0.88 * nl) + 0.4 * spec);
+        }
+}
+
+/* The surface error map: log10 |s - s*| in radii where both hit the same crossing; magenta
+ * false hit, white false miss, orange another crossing, grey inside the band. */
+static void error_map_surface(const brt_scene_data *sd, const brt_ray *rays,
+                              const brt_surface_hit *hits, const brt_ref_surface_scene_hit *ref,
+                              unsigned caps, int w, int h, float *rgb, brt_surface_score *sc)
+{
+    memset(sc, 0, sizeof *sc);
+    static const float cls_colour[5][3] = {
+        {0, 0, 0}, {1, 0, 1}, {1, 1, 1}, {1, 0.5f, 0}, {0.4f, 0.4f, 0.4f}};
+    for (size_t i = 0; i < (size_t)w * h; ++i) {
+        const brt_surface_score b = *sc;
+        const double e = score_surface_ray(sd, &rays[i], &hits[i], &ref[i], caps, sc);
+        float *px = rgb + 3 * i;
+        const int cls = sc->false_hits > b.false_hits     ? 1
+                        : sc->false_misses > b.false_misses ? 2
+                        : sc->far > b.far                   ? 3
+                        : sc->band > b.band                 ? 4
+                                                            : 0;
+        if (cls)
+            memcpy(px, cls_colour[cls], sizeof cls_colour[0]);
+        else if (e < 0)
+            px[0] = px[1] = px[2] = 0;
+        else
+            colour_map(e > 0 ? (log10(e) + 9) / 8 : 0, px);
+    }
+    for (int y = h - (h > 40 ? 6 : 0); y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            colour_map((double)x / (w - 1), rgb + 3 * ((size_t)y * w + x));
+}
+
 int brt_bench_cmd_render(int argc, char **argv)
 {
     const char *scene = NULL, *method_name = NULL, *out = NULL, *emap = NULL;
     unsigned long w = 512, h = 512;
+    unsigned caps = BRT_CAPS_SPHERE;
+    int semantics = -1;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (a[0] != '-' && !scene) {
@@ -320,7 +431,20 @@ int brt_bench_cmd_render(int argc, char **argv)
             out = v;
         else if (strcmp(a, "--error-map") == 0)
             emap = v;
-        else if (strcmp(a, "--width") == 0) {
+        else if (strcmp(a, "--caps") == 0) {
+            if (brt_bench_parse_caps(v, &caps))
+                return 2;
+        } else if (strcmp(a, "--semantics") == 0) {
+            if (strcmp(v, "distance") == 0)
+                semantics = BRT_SEMANTICS_DISTANCE;
+            else if (strcmp(v, "surface") == 0)
+                semantics = BRT_SEMANTICS_SURFACE;
+            else {
+                fprintf(stderr, "clbench render: --semantics: '%s' is not distance or surface\n",
+                        v);
+                return 2;
+            }
+        } else if (strcmp(a, "--width") == 0) {
             if (brt_bench_parse_uint(a, v, 1, 16384, &w))
                 return 2;
         } else if (strcmp(a, "--height") == 0) {
@@ -340,33 +464,59 @@ int brt_bench_cmd_render(int argc, char **argv)
         fprintf(stderr, "clbench render: unknown method '%s'\n", method_name);
         return 2;
     }
+    const int msem = brt_method_semantics(method);
+    if (semantics >= 0 && semantics != msem) {
+        fprintf(stderr, "clbench render: method '%s' computes the %s semantics, not the %s one\n",
+                method_name, msem == BRT_SEMANTICS_SURFACE ? "surface" : "distance",
+                semantics == BRT_SEMANTICS_SURFACE ? "surface" : "distance");
+        return 2;
+    }
+    const int surface = msem == BRT_SEMANTICS_SURFACE;
     brt_context *ctx = NULL;
     if (brt_context_create(NULL, &ctx) != BRT_OK) {
         fprintf(stderr, "clbench: %s\n", brt_last_error(NULL));
         return 1;
     }
     scene_run r;
-    int rc = scene_prepare(ctx, scene, (int)w, (int)h, emap != NULL, &r, 0);
+    int rc = scene_prepare(ctx, scene, (int)w, (int)h,
+                           emap ? (surface ? WANT_SURFACE : WANT_DISTANCE) : 0, caps, &r, 0);
     brt_hit *hits = rc ? NULL : malloc(r.nrays * sizeof *hits);
+    brt_surface_hit *shits = rc ? NULL : malloc(r.nrays * sizeof *shits);
     float *rgb = rc ? NULL : malloc(r.nrays * 3 * sizeof *rgb);
     double ns = 0;
-    if (!rc && (!hits || !rgb))
+    if (!rc && (!hits || !shits || !rgb))
         rc = -1;
     if (!rc) {
-        brt_status st = brt_scene_render(r.scene, method, &r.cam, (uint32_t)w, (uint32_t)h, hits, &ns);
+        brt_status st = surface ? brt_scene_render_surface(r.scene, method, caps, &r.cam,
+                                                           (uint32_t)w, (uint32_t)h, shits, &ns)
+                                : brt_scene_render(r.scene, method, &r.cam, (uint32_t)w,
+                                                   (uint32_t)h, hits, &ns);
         if (st != BRT_OK) {
             fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
             rc = -1;
         }
     }
     if (!rc) {
-        shade(&r.sd, &r.cam, r.rays, hits, (int)w, (int)h, rgb);
+        if (surface)
+            shade_normal(&r.cam, r.rays, shits, (int)w, (int)h, rgb);
+        else
+            shade(&r.sd, &r.cam, r.rays, hits, (int)w, (int)h, rgb);
         rc = write_image(out, (int)w, (int)h, rgb);
         if (!rc)
             printf("%s: %s, %lux%lu, %.2f Mrays/s -> %s\n", r.sd.name, method_name, w, h,
                    (double)r.nrays / ns * 1e3, out);
     }
-    if (!rc && emap) {
+    if (!rc && emap && surface) {
+        brt_surface_score sc;
+        error_map_surface(&r.sd, r.rays, shits, r.sref, caps, (int)w, (int)h, rgb, &sc);
+        rc = write_image(emap, (int)w, (int)h, rgb);
+        if (!rc)
+            printf("error map -> %s: colour = log10(|s - s*| / radius) from 1e-9 (blue) to 1e-1 "
+                   "(red), bar at the bottom; magenta false hit, white false miss, orange another "
+                   "crossing, grey inside the float32 band; %zu false hits, %zu false misses, %zu "
+                   "other crossings, max %.3g of the radius\n",
+                   emap, sc.false_hits, sc.false_misses, sc.far, sc.s_err_max);
+    } else if (!rc && emap) {
         frame_score fs;
         error_map(&r.sd, r.rays, hits, r.ref, (int)w, (int)h, rgb, &fs);
         rc = write_image(emap, (int)w, (int)h, rgb);
@@ -378,6 +528,7 @@ int brt_bench_cmd_render(int argc, char **argv)
                    emap, fs.false_hits, fs.false_misses, fs.dist_rel_max);
     }
     free(hits);
+    free(shits);
     free(rgb);
     scene_run_free(&r);
     brt_context_release(ctx);
@@ -402,6 +553,8 @@ typedef struct row {
     size_t segments, rays, tests;
     double ns_per_test, ns_per_ray, mrays_per_s, build_ms;
     frame_score fs;
+    int semantics;               /* BRT_SEMANTICS_SURFACE: scored against the surface reference */
+    brt_surface_score ss;        /* those rows' score */
     size_t disagree;             /* surface: hit/miss disagreements with the reference */
     size_t other_segment;        /* surface: both hit, on different segments */
     double ds_sum, ds_max;       /* surface: |s - s*| |d| / w* over both-hit rays */
@@ -557,9 +710,13 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         brt_bench_json_string(f, r->scene);
         fprintf(f, ", \"method\": ");
         brt_bench_json_string(f, r->method);
+        fprintf(f, ", \"semantics\": \"%s\"",
+                r->semantics == BRT_SEMANTICS_SURFACE ? "surface" : "distance");
         fprintf(f, ", \"definition\": \"%s\", \"segments\": %zu, \"rays\": %zu, \"tests\": %zu",
-                r->surface ? "swept surface (Embree round)" : "distance", r->segments, r->rays,
-                r->tests);
+                r->semantics == BRT_SEMANTICS_SURFACE ? "swept surface (surface semantics)"
+                : r->surface ? "swept surface (Embree round)"
+                             : "distance",
+                r->segments, r->rays, r->tests);
         json_number(f, "ns_per_test", r->ns_per_test);
         json_number(f, "ns_per_ray", r->ns_per_ray);
         json_number(f, "mrays_per_s", r->mrays_per_s);
@@ -568,6 +725,20 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         json_number(f, "bvh_build_ms", r->bvh_build_ms);
         json_number(f, "scene_read_ms", r->read_ms);
         json_number(f, "peak_rss_mb", r->peak_rss_mb);
+        if (r->semantics == BRT_SEMANTICS_SURFACE) {
+            const brt_surface_score *q = &r->ss;
+            fprintf(f, ", \"dist_err_avg\": null, \"dist_err_max\": null");
+            json_number(f, "t_err_max", q->t_err_max);
+            fprintf(f, ", \"false_hits\": %zu, \"false_misses\": %zu, \"other_crossing\": %zu, "
+                       "\"band\": %zu",
+                    q->false_hits, q->false_misses, q->far, q->band);
+            json_number(f, "s_err_avg_radii", q->scored ? q->s_err_sum / (double)q->scored : 0.0);
+            json_number(f, "s_err_max_radii", q->s_err_max);
+            json_number(f, "normal_err_avg_deg", q->scored ? q->n_err_sum / (double)q->scored : 0.0);
+            json_number(f, "normal_err_max_deg", q->n_err_max);
+            fprintf(f, ", \"hits\": %zu, \"ref_hits\": %zu}", q->hits, q->ref_hits);
+            continue;
+        }
         if (r->surface) {
             /* Another definition: no distance error; agreement and |ds| in radii instead. */
             fprintf(f, ", \"dist_err_avg\": null, \"dist_err_max\": null, \"t_err_max\": null");
@@ -595,6 +766,8 @@ int brt_bench_cmd_scenes(int argc, char **argv)
     const char *dir = "build/scenes", *methods_arg = "all", *json = NULL,
                *csv = NULL, *chart = NULL, *images = NULL;
     unsigned long w = 320, h = 320, repeat = 3;
+    unsigned caps = BRT_CAPS_OPEN;
+    const char *semantics = "distance";
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!v) {
@@ -604,6 +777,17 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         ++i;
         if (strcmp(a, "--scenes") == 0)
             dir = v;
+        else if (strcmp(a, "--semantics") == 0) {
+            if (strcmp(v, "distance") != 0 && strcmp(v, "surface") != 0 && strcmp(v, "all") != 0) {
+                fprintf(stderr, "clbench scenes: --semantics: '%s' is not distance, surface or "
+                                "all\n", v);
+                return 2;
+            }
+            semantics = v;
+        } else if (strcmp(a, "--caps") == 0) {
+            if (brt_bench_parse_caps(v, &caps))
+                return 2;
+        }
         else if (strcmp(a, "--methods") == 0)
             methods_arg = v;
         else if (strcmp(a, "--json") == 0)
@@ -631,17 +815,41 @@ int brt_bench_cmd_scenes(int argc, char **argv)
     int methods[MAX_METHODS];
     int nm = 0;
     char list[256];
+    /* embree-round is scored under the surface semantics unless only the distance one runs
+     * (then as "another definition" beside it); phantom always is. */
+    const int sem_distance = strcmp(semantics, "surface") != 0;
+    const int sem_surface = strcmp(semantics, "distance") != 0;
     snprintf(list, sizeof list, "%s",
-             strcmp(methods_arg, "all") == 0 ? "budan,linear,uniform,embree-round,embree-flat"
-                                             : methods_arg);
+             strcmp(methods_arg, "all") != 0 ? methods_arg
+             : !sem_surface ? "budan,linear,uniform,embree-round,embree-flat"
+             : !sem_distance ? "phantom,embree-round"
+                             : "budan,linear,uniform,embree-flat,phantom,embree-round");
     char *save = NULL;
     for (char *tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
         if (nm == MAX_METHODS || method_parse(tok, &methods[nm]) != 0) {
             fprintf(stderr, "clbench scenes: --methods: unknown method '%s'\n", tok);
             return 2;
         }
+        const int m = methods[nm];
+        const int surf = m == METHOD_EMBREE_ROUND
+                             ? sem_surface
+                             : m < METHOD_EMBREE_ROUND &&
+                                   brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
+        if ((surf && !sem_surface) || (!surf && m != METHOD_EMBREE_ROUND && !sem_distance)) {
+            fprintf(stderr, "clbench scenes: --methods: '%s' is not a method of the %s semantics "
+                            "(see --semantics)\n", tok, semantics);
+            return 2;
+        }
         ++nm;
     }
+    int want = 0;
+    for (int m = 0; m < nm; ++m)
+        want |= (methods[m] == METHOD_EMBREE_ROUND ? sem_surface
+                 : methods[m] < METHOD_EMBREE_ROUND
+                     ? brt_method_semantics((brt_method)methods[m]) == BRT_SEMANTICS_SURFACE
+                     : 0)
+                    ? WANT_SURFACE
+                    : WANT_DISTANCE;
     char (*paths)[4096] = malloc(MAX_SCENES * sizeof *paths);
     int ns = paths ? list_scenes(dir, paths, MAX_SCENES) : -1;
     if (ns <= 0) {
@@ -665,7 +873,7 @@ int brt_bench_cmd_scenes(int argc, char **argv)
     options opt = {NULL, NULL, NULL, NULL, NULL, NULL, repeat, 0, 1u << 20, 0, 0};
     for (int si = 0; si < ns && !rc; ++si) {
         scene_run r;
-        if (scene_prepare(ctx, paths[si], (int)w, (int)h, 1, &r, 1) != 0) {
+        if (scene_prepare(ctx, paths[si], (int)w, (int)h, want, caps, &r, 1) != 0) {
             scene_run_free(&r);
             rc = 1;
             break;
@@ -675,9 +883,10 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         size_t tests = 0;
         const size_t np = gather_pairs(&r, 1u << 20, &prays, &pcurves, &tests);
         brt_hit *hits = malloc(r.nrays * sizeof *hits);
-        brt_pair_hit *phits = malloc((np ? np : 1) * sizeof *phits);
+        brt_surface_hit *shits = malloc(r.nrays * sizeof *shits);
+        brt_surface_hit *phits = malloc((np ? np : 1) * sizeof *phits); /* either semantics */
         double *times = malloc((repeat + 1) * sizeof *times);
-        if (!hits || !phits || !times)
+        if (!hits || !shits || !phits || !times)
             rc = 1;
         for (int mi = 0; mi < nm && !rc; ++mi) {
             row *rw = &rows[nrows];
@@ -692,6 +901,12 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             rw->bvh_build_ms = r.bvh.build_ms;
             rw->read_ms = r.read_ms;
             const int embree = methods[mi] >= METHOD_EMBREE_ROUND;
+            rw->semantics = (methods[mi] == METHOD_EMBREE_ROUND && sem_surface) ||
+                                    (!embree && brt_method_semantics((brt_method)methods[mi]) ==
+                                                    BRT_SEMANTICS_SURFACE)
+                                ? BRT_SEMANTICS_SURFACE
+                                : BRT_SEMANTICS_DISTANCE;
+            const int srow = rw->semantics == BRT_SEMANTICS_SURFACE;
             fprintf(stderr, "clbench: %s: %s: %s, whole frames x%lu\n", r.sd.name, rw->method,
                     embree ? "Embree build" : "candidate pairs timed", repeat + 1);
             if (embree) {
@@ -708,18 +923,23 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                     break;
                 }
                 for (unsigned long k = 0; k <= repeat; ++k)
-                    brt_embree_trace(e, r.rays, r.nrays, threads, hits, NULL, &times[k]);
+                    brt_embree_trace(e, r.rays, r.nrays, threads, srow ? NULL : hits,
+                                     srow ? shits : NULL, &times[k]);
                 brt_embree_release(e);
             } else {
                 rw->build_ms = r.bvh.build_ms;
-                if (np && brt_bench_run_pairs(ctx, methods[mi], prays, pcurves, np, &opt, phits,
-                                              &rw->ns_per_test)) {
+                if (np && brt_bench_time_pairs(ctx, (brt_method)methods[mi], caps, prays, pcurves,
+                                               np, &opt, phits, &rw->ns_per_test)) {
                     rc = 1;
                     break;
                 }
                 for (unsigned long k = 0; k <= repeat && !rc; ++k) {
-                    brt_status st = brt_scene_render(r.scene, (brt_method)methods[mi], &r.cam,
-                                                     (uint32_t)w, (uint32_t)h, hits, &times[k]);
+                    brt_status st =
+                        srow ? brt_scene_render_surface(r.scene, (brt_method)methods[mi], caps,
+                                                        &r.cam, (uint32_t)w, (uint32_t)h, shits,
+                                                        &times[k])
+                             : brt_scene_render(r.scene, (brt_method)methods[mi], &r.cam,
+                                                (uint32_t)w, (uint32_t)h, hits, &times[k]);
                     if (st != BRT_OK) {
                         fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st),
                                 brt_last_error(ctx));
@@ -733,7 +953,10 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             rw->ns_per_ray = times[1 + repeat / 2] / (double)r.nrays;
             rw->mrays_per_s = (double)r.nrays / times[1 + repeat / 2] * 1e3;
             rw->peak_rss_mb = peak_rss_mb();
-            if (methods[mi] == METHOD_EMBREE_ROUND) {
+            if (srow) {
+                for (size_t i = 0; i < r.nrays; ++i)
+                    score_surface_ray(&r.sd, &r.rays[i], &shits[i], &r.sref[i], caps, &rw->ss);
+            } else if (methods[mi] == METHOD_EMBREE_ROUND) {
                 rw->surface = 1;
                 score_surface(r.rays, hits, r.ref, r.nrays, rw);
             } else {
@@ -743,17 +966,24 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                 }
             }
             ++nrows;
-            if (images && mi == 0) {
+            /* The first method's image, and the first surface-semantics method's. */
+            int first_of_kind = 1;
+            for (int mj = 0; mj < mi; ++mj)
+                first_of_kind &= rows[nrows - 1 - (mi - mj)].semantics != rw->semantics;
+            if (images && first_of_kind) {
                 float *rgb = malloc(r.nrays * 3 * sizeof *rgb);
                 char path[4600];
                 const char *base = strrchr(paths[si], '/');
-                snprintf(path, sizeof path, "%s/%.*s.png", images,
+                snprintf(path, sizeof path, "%s/%.*s%s.png", images,
                          (int)(strrchr(base ? base + 1 : paths[si], '.') - (base ? base + 1 : paths[si])),
-                         base ? base + 1 : paths[si]);
+                         base ? base + 1 : paths[si], srow ? "-surface" : "");
                 if (!rgb) {
                     rc = 1;
                 } else {
-                    shade(&r.sd, &r.cam, r.rays, hits, (int)w, (int)h, rgb);
+                    if (srow)
+                        shade_normal(&r.cam, r.rays, shits, (int)w, (int)h, rgb);
+                    else
+                        shade(&r.sd, &r.cam, r.rays, hits, (int)w, (int)h, rgb);
                     rc = write_image(path, (int)w, (int)h, rgb) ? 1 : 0;
                     if (!rc)
                         fprintf(stderr, "clbench: %s: image -> %s\n", r.sd.name, path);
@@ -762,6 +992,7 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             }
         }
         free(hits);
+        free(shits);
         free(phits);
         free(times);
         free(prays);
@@ -775,6 +1006,21 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                "dist max", "max/radius", "|t-t*|", "f.hit", "f.mis", "other");
         for (int i = 0; i < nrows; ++i) {
             const row *x = &rows[i];
+            if (x->semantics == BRT_SEMANTICS_SURFACE) {
+                const brt_surface_score *q = &x->ss;
+                char nst[16] = "-";
+                if (isfinite(x->ns_per_test))
+                    snprintf(nst, sizeof nst, "%.1f", x->ns_per_test);
+                printf("%-12s %-13s %8zu %9zu %8s %8.1f %9.3f   surface (caps %s): f.hit %zu "
+                       "f.mis %zu other %zu band %zu; |s - s*| avg %.3g max %.3g radii; normal "
+                       "avg %.3g max %.3g deg; |t - t*| max %.3g\n",
+                       x->scene, x->method, x->segments, x->tests, nst, x->ns_per_ray,
+                       x->mrays_per_s, brt_bench_caps_name(caps), q->false_hits, q->false_misses,
+                       q->far, q->band, q->scored ? q->s_err_sum / (double)q->scored : 0.0,
+                       q->s_err_max, q->scored ? q->n_err_sum / (double)q->scored : 0.0,
+                       q->n_err_max, q->t_err_max);
+                continue;
+            }
             if (x->surface) {
                 printf("%-12s %-13s %8zu %9zu %8s %8.1f %9.3f   another definition: hit/miss "
                        "differs on %zu, another segment on %zu of %zu rays; same segment: "
@@ -823,59 +1069,85 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             fprintf(f, "scene,method,definition,segments,rays,tests,ns_per_test,ns_per_ray,"
                        "mrays_per_s,build_ms,dist_err_avg,dist_err_max,dist_err_max_radii,"
                        "t_err_max,false_hits,false_misses,wrong_segment,band,"
-                       "hit_miss_disagreements,ds_radii_avg,ds_radii_max\n");
+                       "hit_miss_disagreements,ds_radii_avg,ds_radii_max,semantics,caps,"
+                       "other_crossing,s_err_avg_radii,s_err_max_radii,normal_err_avg_deg,"
+                       "normal_err_max_deg\n");
             for (int i = 0; i < nrows; ++i) {
                 const row *x = &rows[i];
                 fprintf(f,
                         "\"%s\",%s,%s,%zu,%zu,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%zu,%zu,"
-                        "%zu,%zu,%zu,%.6g,%.6g\n",
+                        "%zu,%zu,%zu,%.6g,%.6g,",
                         x->scene, x->method, x->surface ? "surface" : "distance", x->segments,
                         x->rays, x->tests, x->ns_per_test, x->ns_per_ray, x->mrays_per_s,
                         x->build_ms, x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0.0,
                         x->fs.dist_max, x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits,
                         x->fs.false_misses, x->fs.wrong_segment, x->fs.band, x->disagree,
                         x->ds_n ? x->ds_sum / (double)x->ds_n : 0.0, x->ds_max);
+                const brt_surface_score *q = &x->ss;
+                const int sr = x->semantics == BRT_SEMANTICS_SURFACE;
+                fprintf(f, "%s,%s,%zu,%.6g,%.6g,%.6g,%.6g\n", sr ? "surface" : "distance",
+                        sr ? brt_bench_caps_name(caps) : "", sr ? q->far : 0,
+                        sr && q->scored ? q->s_err_sum / (double)q->scored : 0.0,
+                        sr ? q->s_err_max : 0.0,
+                        sr && q->scored ? q->n_err_sum / (double)q->scored : 0.0,
+                        sr ? q->n_err_max : 0.0);
             }
             rc = brt_bench_close_atomic(f, tmp, csv) ? 1 : 0;
         }
     }
     if (!rc && chart) {
         brt_chart_point *avg = calloc((size_t)nrows, sizeof *avg), *mx = calloc((size_t)nrows, sizeof *mx);
-        brt_chart_point *fr = calloc((size_t)nrows, sizeof *fr);
+        brt_chart_point *fr = calloc((size_t)nrows, sizeof *fr), *sf = calloc((size_t)nrows, sizeof *sf);
         const char *series[MAX_METHODS];
         for (int m = 0; m < nm; ++m)
-            series[m] = methods[m] == METHOD_EMBREE_ROUND ? "embree-round (|s - s*|, another definition)"
-                                                          : method_label(methods[m]);
-        for (int i = 0; avg && mx && fr && i < nrows; ++i) {
+            series[m] = methods[m] == METHOD_EMBREE_ROUND && !sem_surface
+                            ? "embree-round (|s - s*|, another definition)"
+                            : method_label(methods[m]);
+        int na = 0, nf = 0, nsf = 0;
+        for (int i = 0; avg && mx && fr && sf && i < nrows; ++i) {
             const row *x = &rows[i];
-            int s = 0;
+            int si = 0;
             for (int m = 0; m < nm; ++m)
                 if (strcmp(method_label(methods[m]), x->method) == 0)
-                    s = m;
-            /* Rows without a per-test time (Embree) go only into the whole-frame panel. */
-            avg[i] = (brt_chart_point){isfinite(x->ns_per_test) ? x->ns_per_test : 0,
-                                       x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0,
-                                       s, x->scene};
-            mx[i] = avg[i];
-            mx[i].y = x->fs.dist_max;
-            fr[i] = (brt_chart_point){x->ns_per_ray, x->surface ? x->ds_max : x->fs.dist_rel_max, s,
-                                      x->scene};
+                    si = m;
+            const int sr = x->semantics == BRT_SEMANTICS_SURFACE;
+            /* Rows without a per-test time (Embree) go only into the whole-frame panels. */
+            if (!sr) {
+                avg[na] = (brt_chart_point){isfinite(x->ns_per_test) ? x->ns_per_test : 0,
+                                            x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0,
+                                            si, x->scene};
+                mx[na] = avg[na];
+                mx[na].y = x->fs.dist_max;
+                ++na;
+            } else {
+                sf[nsf++] = (brt_chart_point){x->ns_per_ray, x->ss.s_err_max, si, x->scene};
+            }
+            fr[nf++] = (brt_chart_point){x->ns_per_ray,
+                                         sr ? x->ss.s_err_max
+                                            : x->surface ? x->ds_max : x->fs.dist_rel_max,
+                                         si, x->scene};
         }
         char title[600], err[512];
         snprintf(title, sizeof title, "Scenes: ns per ray-segment test against distance error\n%s, "
                  "%lux%lu camera rays, %d scenes", device, w, h, ns);
-        brt_chart_panel panels[3] = {
-            {"Average distance error", "kernel time per test (ns)", "avg |dist - dist*| (scene units)", avg, nrows},
-            {"Maximum distance error", "kernel time per test (ns)", "max |dist - dist*| (scene units)", mx, nrows},
-            {"Whole frames", "time per ray (ns), traversal included", "max error in radii", fr, nrows}};
-        if (!avg || !mx || !fr ||
-            brt_chart_write_svg(chart, title, series, nm, panels, 3, err, sizeof err)) {
-            fprintf(stderr, "clbench: %s\n", avg && mx && fr ? err : "out of memory");
+        brt_chart_panel panels[4] = {
+            {"Average distance error", "kernel time per test (ns)", "avg |dist - dist*| (scene units)", avg, na},
+            {"Maximum distance error", "kernel time per test (ns)", "max |dist - dist*| (scene units)", mx, na},
+            {"Whole frames", "time per ray (ns), traversal included",
+             "max error in radii (dist, or s for the surface)", fr, nf},
+            {"Surface semantics, whole frames", "time per ray (ns), traversal included",
+             "max |s - s*| in radii", sf, nsf}};
+        const int np_panels = nsf ? (na ? 4 : 2) : 3;
+        const brt_chart_panel *pp = na ? panels : panels + 2;
+        if (!avg || !mx || !fr || !sf ||
+            brt_chart_write_svg(chart, title, series, nm, pp, np_panels, err, sizeof err)) {
+            fprintf(stderr, "clbench: %s\n", avg && mx && fr && sf ? err : "out of memory");
             rc = 1;
         }
         free(avg);
         free(mx);
         free(fr);
+        free(sf);
     }
     free(rows);
     free(paths);

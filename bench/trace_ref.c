@@ -184,3 +184,69 @@ void brt_ref_trace_many(const brt_scene_view *v, const brt_ray *rays, size_t n,
     trace_job j = {v, rays, out};
     brt_bench_parallel(n, threads, trace_share, &j);
 }
+
+/* ---- the surface semantics ---- */
+
+void brt_ref_trace_surface(const brt_scene_view *v, const brt_ray *ray, unsigned caps,
+                           brt_ref_surface_scene_hit *out)
+{
+    memset(out, 0, sizeof *out);
+    out->segment = BRT_NO_HIT;
+    out->h.s = out->h.t = NAN;
+    ray_frame f;
+    make_frame(ray, &f);
+    double best_s = ray->tmax;
+    uint32_t stack[2 * BRT_BVH_STACK];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const brt_bvh_node *n = &v->nodes[stack[--sp]];
+        /* Pruned against the best s plus a margin, so that near ties are still seen. */
+        const double limit = isfinite(best_s) ? best_s * (1 + 1e-5) + 1e-6 : best_s;
+        if (box_enter(n, f.o, f.inv, ray->tmin, limit) == INFINITY)
+            continue;
+        if (n->count == 0) {
+            stack[sp++] = n->first;
+            stack[sp++] = n->first + 1;
+            continue;
+        }
+        for (uint32_t k = n->first; k < n->first + n->count; ++k) {
+            const uint32_t seg = v->order[k];
+            const brt_curve *c = &v->curves[seg];
+            /* The surface lies within the largest radius of the hull too. */
+            if (!can_hit(&f, c, ray->tmin, limit))
+                continue;
+            const unsigned ends = v->ends ? v->ends[seg] : (BRT_END_T0 | BRT_END_T1);
+            brt_ref_surface_hit h;
+            if (brt_ref_surface(ray, c, caps, ends, &h) != 0 || !h.hit)
+                continue;
+            if (!out->hit || h.s < out->h.s) {
+                out->hit = 1;
+                out->segment = seg;
+                out->h = h;
+                best_s = h.s;
+            }
+        }
+    }
+}
+
+typedef struct surface_job {
+    const brt_scene_view *v;
+    const brt_ray *rays;
+    unsigned caps;
+    brt_ref_surface_scene_hit *out;
+} surface_job;
+
+static void surface_share(void *arg, size_t begin, size_t end)
+{
+    const surface_job *j = arg;
+    for (size_t i = begin; i < end; ++i)
+        brt_ref_trace_surface(j->v, &j->rays[i], j->caps, &j->out[i]);
+}
+
+void brt_ref_trace_surface_many(const brt_scene_view *v, const brt_ray *rays, size_t n,
+                                unsigned caps, brt_ref_surface_scene_hit *out, int threads)
+{
+    surface_job j = {v, rays, caps, out};
+    brt_bench_parallel(n, threads, surface_share, &j);
+}

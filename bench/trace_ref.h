@@ -38,4 +38,19 @@ size_t brt_ref_candidates(const brt_scene_view *v, const brt_ray *ray, uint32_t 
 void brt_ref_trace_many(const brt_scene_view *v, const brt_ray *rays, size_t n,
                         brt_ref_scene_hit *out, int threads);
 
+/* The exact closest hit under the surface semantics (docs/surface.md): the crossing of smallest
+ * s over the segments, with caps (BRT_CAPS_*) at the strands' own ends (the view's ends). */
+typedef struct brt_ref_surface_scene_hit {
+    int hit;
+    uint32_t segment; /* BRT_NO_HIT on a miss */
+    brt_ref_surface_hit h;
+} brt_ref_surface_scene_hit;
+
+void brt_ref_trace_surface(const brt_scene_view *v, const brt_ray *ray, unsigned caps,
+                           brt_ref_surface_scene_hit *out);
+
+/* brt_ref_trace_surface over rays[0..n) on `threads` host threads. */
+void brt_ref_trace_surface_many(const brt_scene_view *v, const brt_ray *rays, size_t n,
+                                unsigned caps, brt_ref_surface_scene_hit *out, int threads);
+
 #endif

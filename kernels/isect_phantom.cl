@@ -18,6 +18,10 @@
 #ifndef BRT_PHANTOM_PIECES
 #define BRT_PHANTOM_PIECES 4
 #endif
+/* A last cone step at the converged parameter (1) or not (0). */
+#ifndef BRT_PHANTOM_POLISH
+#define BRT_PHANTOM_POLISH 1
+#endif
 #ifndef BRT_PHANTOM_SETTLE
 #define BRT_PHANTOM_SETTLE 1
 #endif
@@ -95,11 +99,23 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
     for (int it = 0; it < BRT_PHANTOM_ITERS; ++it) {
         float z;
         int real;
-        const float dt = brt_phantom_cone(c0, c1, c2, c3, t, zmin, far, &z, &real);
+        float dt = brt_phantom_cone(c0, c1, c2, c3, t, zmin, far, &z, &real);
         if (fabs(dt) < BRT_PHANTOM_EPS && (real || BRT_PHANTOM_SETTLE)) {
             /* A phantom that has settled is the ray's closest approach: a miss here. */
             if (!real || !(z >= zmin && z <= zmax))
                 return 0;
+            /* One more cone step at the converged t: its crossing is second-order closer. */
+            if (BRT_PHANTOM_POLISH) {
+                const float tp2 = clamp(t + dt, lo, hi);
+                float z2;
+                int real2;
+                const float dt2 = brt_phantom_cone(c0, c1, c2, c3, tp2, zmin, far, &z2, &real2);
+                if (real2 && fabs(dt2) <= fabs(dt) && z2 >= zmin && z2 <= zmax) {
+                    t = tp2;
+                    z = z2;
+                    dt = dt2;
+                }
+            }
             best->z = z;
             best->t = clamp(t + dt, lo, hi);
             best->n = brt_phantom_normal(c0, c1, c2, c3, best->t, z);

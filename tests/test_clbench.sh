@@ -143,5 +143,46 @@ if grep -q "clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [
 "$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 
+# The surface semantics: pairs (phantom against the exact surface reference), a rendered image
+# with true normals and its error map, scene rows with their own keys, and refusals.
+"$CLBENCH" pairs --semantics surface --method phantom --in "$DATA/pairs.txt" --caps sphere --repeat 1 --min-batch 4096 --json "$TMP/sp.json" > /dev/null 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && python3 - "$TMP/sp.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["semantics"] == "surface" and j["caps"] == "sphere"
+r = j["results"][0]
+assert r["method"] == "phantom" and r["pairs"] == 1700 and r["hits"] > 1000, r
+assert r["wrong"] == 0 and r["s_err_max_radii"] < 2 and r["normal_err_mean_deg"] < 1, r
+assert len(r["categories"]) == 17
+PY
+then ok "pairs --semantics surface: phantom, JSON"; else bad "pairs --semantics surface (exit $rc)"; cat "$TMP/stderr"; fi
+"$CLBENCH" pairs --method phantom --in "$DATA/pairs.txt" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "add --semantics surface" "$TMP/stderr"; then ok "pairs: phantom needs --semantics surface"; else bad "phantom without --semantics (exit $rc)"; fi
+"$CLBENCH" pairs --semantics surface --method budan --in "$DATA/pairs.txt" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "'budan' has no surface semantics" "$TMP/stderr"; then ok "pairs: budan refused under --semantics surface"; else bad "budan under surface (exit $rc)"; fi
+"$CLBENCH" pairs --semantics surface --in "$DATA/pairs.txt" --caps round 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "'round' is not open, flat or sphere" "$TMP/stderr"; then ok "pairs: bad --caps"; else bad "bad --caps (exit $rc)"; fi
+"$CLBENCH" render "$TMP/scenes/curls.brs" --method phantom --out "$TMP/p.png" --error-map "$TMP/pe.png" --width 64 --height 48 > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && [ -s "$TMP/p.png" ] && [ -s "$TMP/pe.png" ] && grep -q "0 false hits, 0 false misses, 0 other crossings" "$TMP/stdout"; then ok "render: phantom, true normals and surface error map"; else bad "render phantom (exit $rc)"; cat "$TMP/stderr" "$TMP/stdout"; fi
+"$CLBENCH" render "$TMP/scenes/curls.brs" --method budan --semantics surface --out "$TMP/q.png" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "computes the distance semantics" "$TMP/stderr" && [ ! -e "$TMP/q.png" ]; then ok "render: semantics mismatch refused"; else bad "render semantics mismatch (exit $rc)"; fi
+"$CLBENCH" scenes --scenes "$TMP/scenes" --semantics all --methods budan,phantom,embree-round --caps sphere --width 40 --height 40 --repeat 1 --json "$TMP/ss.json" --chart "$TMP/ss.svg" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && [ -s "$TMP/ss.svg" ] && python3 - "$TMP/ss.json" <<'PY'
+import json, sys
+rows = json.load(open(sys.argv[1]))["rows"]
+ph = [r for r in rows if r["method"] == "phantom"]
+rd = [r for r in rows if r["method"] == "embree-round"]
+assert len(ph) == 2 and len(rd) == 2, rows
+for r in ph + rd:
+    assert r["semantics"] == "surface" and r["s_err_max_radii"] is not None, r
+    assert r["normal_err_max_deg"] is not None and r["ref_hits"] > 0, r
+for r in ph:
+    assert r["false_hits"] == 0 and r["false_misses"] == 0 and r["ns_per_test"] > 0, r
+assert all(r["semantics"] == "distance" for r in rows if r["method"] == "budan")
+PY
+then ok "scenes --semantics all: surface rows beside distance rows"; else bad "scenes --semantics all (exit $rc)"; cat "$TMP/stderr"; fi
+"$CLBENCH" scenes --scenes "$TMP/scenes" --semantics surface --methods budan 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "'budan' is not a method of the surface semantics" "$TMP/stderr"; then ok "scenes: method of the other semantics refused"; else bad "scenes semantics mismatch (exit $rc)"; fi
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
