@@ -158,6 +158,33 @@ int brt_bench_time_pairs(brt_context *ctx, brt_method method, unsigned caps, con
     return rc;
 }
 
+int brt_bench_read_pairs(const char *path, brt_pairs *p)
+{
+    char err[512];
+    if (brt_pairs_read(path, p, err, sizeof err) != 0) {
+        fprintf(stderr, "clbench: %s\n", err);
+        return 1;
+    }
+    if (p->count > (1u << 26)) {
+        fprintf(stderr, "clbench: %s: %zu pairs, at most %u supported\n", path, p->count,
+                1u << 26);
+        brt_pairs_free(p);
+        return 1;
+    }
+    return 0;
+}
+
+size_t brt_bench_category_range(const brt_pairs *p, int c, size_t *first)
+{
+    size_t f = 0, n = 0;
+    while (f < p->count && p->category[f] != c)
+        ++f;
+    while (f + n < p->count && p->category[f + n] == c)
+        ++n;
+    *first = f;
+    return n;
+}
+
 /* Writes to a temporary file beside `path`, then renames: never a partial file. */
 FILE *brt_bench_open_atomic(const char *path, char *tmp, size_t cap)
 {
@@ -486,17 +513,8 @@ static int cmd_pairs(int argc, char **argv)
     }
 
     brt_pairs p;
-    char err[512];
-    if (brt_pairs_read(opt.in, &p, err, sizeof err) != 0) {
-        fprintf(stderr, "clbench: %s\n", err);
+    if (brt_bench_read_pairs(opt.in, &p))
         return 1;
-    }
-    if (p.count > (1u << 26)) {
-        fprintf(stderr, "clbench: %s: %zu pairs, at most %u supported\n", opt.in, p.count,
-                1u << 26);
-        brt_pairs_free(&p);
-        return 1;
-    }
 
     int rc = 0;
     brt_context *ctx = NULL;
@@ -553,11 +571,8 @@ static int cmd_pairs(int argc, char **argv)
         if (summary) {
             /* Time each category on its own batch. */
             for (int c = 0; c < p.ncat && !rc; ++c) {
-                size_t first = 0, n = 0;
-                while (first < p.count && p.category[first] != c)
-                    ++first;
-                while (first + n < p.count && p.category[first + n] == c)
-                    ++n;
+                size_t first;
+                const size_t n = brt_bench_category_range(&p, c, &first);
                 brt_pair_hit *tmp = malloc((n ? n : 1) * sizeof *tmp);
                 if (!tmp || !n ||
                     brt_bench_run_pairs(ctx, m->method, p.rays + first, p.curves + first, n, &opt, tmp,

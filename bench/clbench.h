@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "bezierrt.h"
+#include "pairs_io.h"
 
 #define METHOD_REFERENCE (-1)
 
@@ -31,6 +32,14 @@ int brt_bench_run_pairs(brt_context *ctx, int method, const brt_ray *rays,
 int brt_bench_time_pairs(brt_context *ctx, brt_method method, unsigned caps, const brt_ray *rays,
                          const brt_curve *curves, size_t n, const options *opt, void *hits,
                          double *ns_per_test);
+
+/* Reads a pairs file for clbench pairs: 0, or 1 with the reader's message (or the size limit)
+ * printed and *p empty. */
+int brt_bench_read_pairs(const char *path, brt_pairs *p);
+
+/* The pairs of category c: a run of n pairs from *first (the file keeps a category together;
+ * n is 0 for a category without pairs). */
+size_t brt_bench_category_range(const brt_pairs *p, int c, size_t *first);
 
 /* A file written under a temporary name and renamed when complete. */
 FILE *brt_bench_open_atomic(const char *path, char *tmp, size_t cap);

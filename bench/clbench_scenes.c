@@ -76,28 +76,42 @@ static void tangent(const brt_curve *c, double t, double T[3])
     normalize3(T);
 }
 
+/* The light of both shadings: above-left of the camera, tilted towards it so that the front is
+ * lit. */
+static void scene_light(const brt_camera *cam, const brt_ray *rays, int w, int h, double L[3])
+{
+    L[0] = -cam->du_x - 2 * cam->dv_x;
+    L[1] = -cam->du_y - 2 * cam->dv_y;
+    L[2] = -cam->du_z - 2 * cam->dv_z;
+    normalize3(L);
+    const brt_ray *mid = &rays[(size_t)(h / 2) * w + w / 2];
+    double f[3] = {mid->dir_x, mid->dir_y, mid->dir_z};
+    normalize3(f);
+    for (int k = 0; k < 3; ++k)
+        L[k] = L[k] - 0.8 * f[k];
+    normalize3(L);
+}
+
+/* The background of row y: a dark gradient. */
+static void background(float *px, int y, int h)
+{
+    const float g = 0.08f + 0.06f * (float)y / (float)h;
+    px[0] = g, px[1] = g, px[2] = g * 1.2f;
+}
+
 /* Kajiya-Kay: diffuse sin(T, L), specular (cos(T,L) cos(T,V) + sin(T,L) sin(T,V))^p, with the
  * light above-left of the camera; the background a dark gradient. */
 static void shade(const brt_scene_data *sd, const brt_camera *cam, const brt_ray *rays,
                   const brt_hit *hits, int w, int h, float *rgb)
 {
-    double L[3] = {-cam->du_x - 2 * cam->dv_x + 0.0, -cam->du_y - 2 * cam->dv_y,
-                   -cam->du_z - 2 * cam->dv_z};
-    normalize3(L);
-    /* Tilt the light towards the camera so that the front is lit. */
-    double f[3] = {rays[(size_t)(h / 2) * w + w / 2].dir_x, rays[(size_t)(h / 2) * w + w / 2].dir_y,
-                   rays[(size_t)(h / 2) * w + w / 2].dir_z};
-    normalize3(f);
-    for (int k = 0; k < 3; ++k)
-        L[k] = L[k] - 0.8 * f[k];
-    normalize3(L);
+    double L[3];
+    scene_light(cam, rays, w, h, L);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t i = (size_t)y * w + x;
             float *px = rgb + 3 * i;
             if (hits[i].segment == BRT_NO_HIT) {
-                const float g = 0.08f + 0.06f * (float)y / (float)h;
-                px[0] = g, px[1] = g, px[2] = g * 1.2f;
+                background(px, y, h);
                 continue;
             }
             double T[3], V[3] = {-rays[i].dir_x, -rays[i].dir_y, -rays[i].dir_z};
@@ -206,6 +220,29 @@ static double score_surface_ray(const brt_scene_data *sd, const brt_ray *ray,
     return sc->scored > scored ? sc->s_err_sum - before : -1;
 }
 
+/* One pixel of an error map: a class colour (cls 1 false hit: magenta, 2 false miss: white,
+ * 3 another segment or crossing: orange, 4 in the float32 band: grey), black where nothing is
+ * scored (e < 0), else log10 of the error e in radii, 1e-9 .. 1e-1 across the colour map. */
+static void error_pixel(int cls, double e, float *px)
+{
+    static const float cls_colour[5][3] = {
+        {0, 0, 0}, {1, 0, 1}, {1, 1, 1}, {1, 0.5f, 0}, {0.4f, 0.4f, 0.4f}};
+    if (cls)
+        memcpy(px, cls_colour[cls], sizeof cls_colour[0]);
+    else if (e < 0)
+        px[0] = px[1] = px[2] = 0;
+    else
+        colour_map(e > 0 ? (log10(e) + 9) / 8 : 0, px);
+}
+
+/* A colour bar along the bottom rows of an error map: its scale, left 1e-9 to right 1e-1. */
+static void colour_bar(int w, int h, float *rgb)
+{
+    for (int y = h - (h > 40 ? 6 : 0); y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            colour_map((double)x / (w - 1), rgb + 3 * ((size_t)y * w + x));
+}
+
 static void error_map(const brt_scene_data *sd, const brt_ray *rays, const brt_hit *hits,
                       const brt_ref_scene_hit *ref, int w, int h, float *rgb, frame_score *fs)
 {
@@ -213,23 +250,9 @@ static void error_map(const brt_scene_data *sd, const brt_ray *rays, const brt_h
     for (size_t i = 0; i < (size_t)w * h; ++i) {
         int cls;
         const double rel = score_pixel(sd, &rays[i], &hits[i], &ref[i], fs, &cls);
-        float *px = rgb + 3 * i;
-        static const float cls_colour[5][3] = {
-            {0, 0, 0}, {1, 0, 1}, {1, 1, 1}, {1, 0.5f, 0}, {0.4f, 0.4f, 0.4f}};
-        if (cls) {
-            memcpy(px, cls_colour[cls], sizeof cls_colour[0]);
-        } else if (rel < 0) {
-            px[0] = px[1] = px[2] = 0;
-        } else {
-            /* log10 of the error in radii, 1e-9 .. 1e-1 across the map. */
-            const double v = rel > 0 ? (log10(rel) + 9) / 8 : 0;
-            colour_map(v, px);
-        }
+        error_pixel(cls, rel, rgb + 3 * i);
     }
-    /* A colour bar along the bottom rows: the scale of the map, left 1e-9 to right 1e-1. */
-    for (int y = h - (h > 40 ? 6 : 0); y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            colour_map((double)x / (w - 1), rgb + 3 * ((size_t)y * w + x));
+    colour_bar(w, h, rgb);
 }
 
 /* ---- one scene ---- */
@@ -337,27 +360,19 @@ static int write_image(const char *path, int w, int h, const float *rgb)
 
 /* ---- clbench render ---- */
 
-/* Shading with the true normal (surface semantics): Lambert and Blinn-Phong from the same light
- * as shade(), the background alike. */
+/* Shading with the true normal (surface semantics): Lambert and Blinn-Phong under the light
+ * of shade(). */
 static void shade_normal(const brt_camera *cam, const brt_ray *rays, const brt_surface_hit *hits,
                          int w, int h, float *rgb)
 {
-    double L[3] = {-cam->du_x - 2 * cam->dv_x + 0.0, -cam->du_y - 2 * cam->dv_y,
-                   -cam->du_z - 2 * cam->dv_z};
-    normalize3(L);
-    double f[3] = {rays[(size_t)(h / 2) * w + w / 2].dir_x, rays[(size_t)(h / 2) * w + w / 2].dir_y,
-                   rays[(size_t)(h / 2) * w + w / 2].dir_z};
-    normalize3(f);
-    for (int k = 0; k < 3; ++k)
-        L[k] = L[k] - 0.8 * f[k];
-    normalize3(L);
+    double L[3];
+    scene_light(cam, rays, w, h, L);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t i = (size_t)y * w + x;
             float *px = rgb + 3 * i;
             if (hits[i].segment == BRT_NO_HIT) {
-                const float g = 0.08f + 0.06f * (float)y / (float)h;
-                px[0] = g, px[1] = g, px[2] = g * 1.2f;
+                background(px, y, h);
                 continue;
             }
             double N[3] = {hits[i].nx, hits[i].ny, hits[i].nz},
@@ -385,27 +400,17 @@ static void error_map_surface(const brt_scene_data *sd, const brt_ray *rays,
                               unsigned caps, int w, int h, float *rgb, brt_surface_score *sc)
 {
     memset(sc, 0, sizeof *sc);
-    static const float cls_colour[5][3] = {
-        {0, 0, 0}, {1, 0, 1}, {1, 1, 1}, {1, 0.5f, 0}, {0.4f, 0.4f, 0.4f}};
     for (size_t i = 0; i < (size_t)w * h; ++i) {
         const brt_surface_score b = *sc;
         const double e = score_surface_ray(sd, &rays[i], &hits[i], &ref[i], caps, sc);
-        float *px = rgb + 3 * i;
         const int cls = sc->false_hits > b.false_hits     ? 1
                         : sc->false_misses > b.false_misses ? 2
                         : sc->far > b.far                   ? 3
                         : sc->band > b.band                 ? 4
                                                             : 0;
-        if (cls)
-            memcpy(px, cls_colour[cls], sizeof cls_colour[0]);
-        else if (e < 0)
-            px[0] = px[1] = px[2] = 0;
-        else
-            colour_map(e > 0 ? (log10(e) + 9) / 8 : 0, px);
+        error_pixel(cls, e, rgb + 3 * i);
     }
-    for (int y = h - (h > 40 ? 6 : 0); y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            colour_map((double)x / (w - 1), rgb + 3 * ((size_t)y * w + x));
+    colour_bar(w, h, rgb);
 }
 
 int brt_bench_cmd_render(int argc, char **argv)
@@ -888,6 +893,7 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         double *times = malloc((repeat + 1) * sizeof *times);
         if (!hits || !shits || !phits || !times)
             rc = 1;
+        unsigned imaged = 0; /* bit s: this scene's image of semantics s is written */
         for (int mi = 0; mi < nm && !rc; ++mi) {
             row *rw = &rows[nrows];
             memset(rw, 0, sizeof *rw);
@@ -966,11 +972,9 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                 }
             }
             ++nrows;
-            /* The first method's image, and the first surface-semantics method's. */
-            int first_of_kind = 1;
-            for (int mj = 0; mj < mi; ++mj)
-                first_of_kind &= rows[nrows - 1 - (mi - mj)].semantics != rw->semantics;
-            if (images && first_of_kind) {
+            /* The image of each semantics' first method. */
+            if (images && !(imaged & (1u << rw->semantics))) {
+                imaged |= 1u << rw->semantics;
                 float *rgb = malloc(r.nrays * 3 * sizeof *rgb);
                 char path[4600];
                 const char *base = strrchr(paths[si], '/');

@@ -190,17 +190,8 @@ int brt_bench_cmd_pairs_surface(int argc, char **argv)
         return 2;
     }
     brt_pairs p;
-    char err[512];
-    if (brt_pairs_read(opt.in, &p, err, sizeof err) != 0) {
-        fprintf(stderr, "clbench: %s\n", err);
+    if (brt_bench_read_pairs(opt.in, &p))
         return 1;
-    }
-    if (p.count > (1u << 26)) {
-        fprintf(stderr, "clbench: %s: %zu pairs, at most %u supported\n", opt.in, p.count,
-                1u << 26);
-        brt_pairs_free(&p);
-        return 1;
-    }
     brt_context *ctx = NULL;
     brt_status st = brt_context_create(NULL, &ctx);
     if (st != BRT_OK) {
@@ -238,11 +229,8 @@ int brt_bench_cmd_pairs_surface(int argc, char **argv)
         }
         /* Each category timed on its own batch. */
         for (int c = 0; c < p.ncat && !rc; ++c) {
-            size_t first = 0, n = 0;
-            while (first < p.count && p.category[first] != c)
-                ++first;
-            while (first + n < p.count && p.category[first + n] == c)
-                ++n;
+            size_t first;
+            const size_t n = brt_bench_category_range(&p, c, &first);
             brt_surface_hit *tmp = malloc((n ? n : 1) * sizeof *tmp);
             if (!tmp || !n || run_method(ctx, r->m, caps, &p, first, n, &opt, threads, tmp,
                                          &r->cat_ns[c]))

@@ -46,6 +46,19 @@ static void perp(const brt_ray *r, double a[3], double b[3])
     b[2] = n[0] * a[1] - n[1] * a[0];
 }
 
+/* The float32 band of the pair (BRT_BAND_REL r_max + BRT_BAND_ABS L, score.h), and the distance
+ * along the ray within which two hits are the same crossing: BRT_SURFACE_SAME_CROSSING of the
+ * radius at the reference's t (the largest radius on a miss) plus 4 bands; *r gets that radius. */
+static double same_crossing_tol(const brt_ray *ray, const brt_curve *curve,
+                                const brt_ref_surface_hit *ref, double *delta, double *r)
+{
+    double L, rmax;
+    extent(ray, curve, &L, &rmax);
+    *delta = BRT_BAND_REL * rmax + BRT_BAND_ABS * L;
+    *r = ref->hit ? brt_surface_radius(curve, ref->t) : rmax;
+    return BRT_SURFACE_SAME_CROSSING * *r + 4 * *delta;
+}
+
 /* 1 if `other` is another answer than `ref`: hit or miss, or a crossing farther than the
  * same-crossing tolerance (plus the band) in s. */
 static int differs(const brt_ref_surface_hit *ref, const brt_ref_surface_hit *other, double dl,
@@ -59,13 +72,10 @@ static int differs(const brt_ref_surface_hit *ref, const brt_ref_surface_hit *ot
 int brt_surface_in_band(const brt_ray *ray, const brt_curve *curve, unsigned caps, unsigned ends,
                         const brt_ref_surface_hit *ref)
 {
-    double L, rmax, a[3], b[3];
-    extent(ray, curve, &L, &rmax);
-    const double delta = BRT_BAND_REL * rmax + BRT_BAND_ABS * L, dl = dir_len(ray);
+    double a[3], b[3], delta, r;
+    const double tol = same_crossing_tol(ray, curve, ref, &delta, &r), dl = dir_len(ray);
     if (!(dl > 0))
         return 0;
-    const double r = ref->hit ? brt_surface_radius(curve, ref->t) : rmax;
-    const double tol = BRT_SURFACE_SAME_CROSSING * r + 4 * delta;
     perp(ray, a, b);
     for (int k = 0; k < 6; ++k) {
         brt_ray q = *ray;
@@ -100,12 +110,9 @@ void brt_surface_score_add(brt_surface_score *sc, const brt_ray *ray, const brt_
     sc->hits += h;
     sc->ref_hits += ref->hit != 0;
     const double dl = dir_len(ray);
-    double L, rmax;
-    extent(ray, curve, &L, &rmax);
-    const double r = ref->hit ? brt_surface_radius(curve, ref->t) : rmax;
-    const double delta = BRT_BAND_REL * rmax + BRT_BAND_ABS * L;
-    const int other = h && ref->hit &&
-                      fabs(hit->s - ref->s) * dl > BRT_SURFACE_SAME_CROSSING * r + 4 * delta;
+    double delta, r;
+    const double tol = same_crossing_tol(ray, curve, ref, &delta, &r);
+    const int other = h && ref->hit && fabs(hit->s - ref->s) * dl > tol;
     if (h != !!ref->hit || other) {
         if (brt_surface_in_band(ray, curve, caps, ends, ref)) {
             ++sc->band;

@@ -81,22 +81,23 @@ static int can_hit(const ray_frame *f, const brt_curve *c, double smin, double s
     return 1;
 }
 
-void brt_ref_trace(const brt_scene_view *v, const brt_ray *ray, brt_ref_scene_hit *out)
+/* Calls `visit` on every segment that can hold the ray's closest hit: those in the leaves whose
+ * box the ray enters within [tmin, limit] and whose hull passes can_hit, where limit is *best_s
+ * (which the visits lower) plus a margin, so that near ties are still seen. */
+typedef void (*visit_fn)(void *ctx, const brt_ray *ray, uint32_t seg, const brt_curve *c,
+                         unsigned ends);
+
+static void visit_candidates(const brt_scene_view *v, const brt_ray *ray, const double *best_s,
+                             visit_fn visit, void *ctx)
 {
-    memset(out, 0, sizeof *out);
-    out->segment = BRT_NO_HIT;
-    out->min.s = out->min.t = out->min.dist = out->min.width = NAN;
     ray_frame f;
     make_frame(ray, &f);
-    /* The band in s within which a second accepted minimum ties with the best. */
-    double best_s = ray->tmax, tie_s = INFINITY;
     uint32_t stack[2 * BRT_BVH_STACK];
     int sp = 0;
     stack[sp++] = 0;
     while (sp > 0) {
         const brt_bvh_node *n = &v->nodes[stack[--sp]];
-        /* Pruned against the best s plus a margin, so that near ties are still seen. */
-        const double limit = isfinite(best_s) ? best_s * (1 + 1e-5) + 1e-6 : best_s;
+        const double limit = isfinite(*best_s) ? *best_s * (1 + 1e-5) + 1e-6 : *best_s;
         if (box_enter(n, f.o, f.inv, ray->tmin, limit) == INFINITY)
             continue;
         if (n->count == 0) {
@@ -107,35 +108,56 @@ void brt_ref_trace(const brt_scene_view *v, const brt_ray *ray, brt_ref_scene_hi
         for (uint32_t k = n->first; k < n->first + n->count; ++k) {
             const uint32_t seg = v->order[k];
             const brt_curve *c = &v->curves[seg];
-            if (!can_hit(&f, c, ray->tmin, limit))
-                continue;
-            brt_ref_result r;
-            const unsigned ends = v->ends ? v->ends[seg] : (BRT_END_T0 | BRT_END_T1);
-            brt_ref_intersect(ray, c, ends, &r);
-            if (brt_score_in_band(ray, &r))
-                out->ambiguous = 1;
-            for (int i = 0; i < r.nmin; ++i) {
-                const brt_ref_min *m = &r.mins[i];
-                int end_ok =
-                    !((m->t == 0 && !(ends & BRT_END_T0)) || (m->t == 1 && !(ends & BRT_END_T1)));
-                if (!end_ok || !(m->dist <= m->width) || m->s < ray->tmin || m->s > ray->tmax)
-                    continue;
-                if (!out->hit || m->s < out->min.s) {
-                    if (out->hit)
-                        tie_s = out->min.s;
-                    out->hit = 1;
-                    out->segment = seg;
-                    out->min = *m;
-                    out->L = r.L;
-                    out->dlen = r.dlen;
-                    best_s = m->s;
-                } else if (m->s < tie_s) {
-                    tie_s = m->s;
-                }
-            }
+            if (can_hit(&f, c, ray->tmin, limit))
+                visit(ctx, ray, seg, c, v->ends ? v->ends[seg] : (BRT_END_T0 | BRT_END_T1));
         }
     }
-    if (out->hit && (tie_s - out->min.s) * out->dlen <= BRT_BAND_ABS * out->L + 1e-6 * out->min.width)
+}
+
+/* brt_ref_trace's state: the hit so far, its s, and the next accepted minimum's s (a tie). */
+typedef struct distance_visit {
+    brt_ref_scene_hit *out;
+    double best_s, tie_s;
+} distance_visit;
+
+static void visit_distance(void *ctx, const brt_ray *ray, uint32_t seg, const brt_curve *c,
+                           unsigned ends)
+{
+    distance_visit *d = ctx;
+    brt_ref_scene_hit *out = d->out;
+    brt_ref_result r;
+    brt_ref_intersect(ray, c, ends, &r);
+    if (brt_score_in_band(ray, &r))
+        out->ambiguous = 1;
+    for (int i = 0; i < r.nmin; ++i) {
+        const brt_ref_min *m = &r.mins[i];
+        int end_ok = !((m->t == 0 && !(ends & BRT_END_T0)) || (m->t == 1 && !(ends & BRT_END_T1)));
+        if (!end_ok || !(m->dist <= m->width) || m->s < ray->tmin || m->s > ray->tmax)
+            continue;
+        if (!out->hit || m->s < out->min.s) {
+            if (out->hit)
+                d->tie_s = out->min.s;
+            out->hit = 1;
+            out->segment = seg;
+            out->min = *m;
+            out->L = r.L;
+            out->dlen = r.dlen;
+            d->best_s = m->s;
+        } else if (m->s < d->tie_s) {
+            d->tie_s = m->s;
+        }
+    }
+}
+
+void brt_ref_trace(const brt_scene_view *v, const brt_ray *ray, brt_ref_scene_hit *out)
+{
+    memset(out, 0, sizeof *out);
+    out->segment = BRT_NO_HIT;
+    out->min.s = out->min.t = out->min.dist = out->min.width = NAN;
+    distance_visit d = {out, ray->tmax, INFINITY};
+    visit_candidates(v, ray, &d.best_s, visit_distance, &d);
+    /* A second accepted minimum within the band in s of the best is a tie. */
+    if (out->hit && (d.tie_s - out->min.s) * out->dlen <= BRT_BAND_ABS * out->L + 1e-6 * out->min.width)
         out->ambiguous = 1;
 }
 
@@ -187,47 +209,36 @@ void brt_ref_trace_many(const brt_scene_view *v, const brt_ray *rays, size_t n,
 
 /* ---- the surface semantics ---- */
 
+/* brt_ref_trace_surface's state: the hit so far, its s, the caps. */
+typedef struct surface_visit {
+    brt_ref_surface_scene_hit *out;
+    double best_s;
+    unsigned caps;
+} surface_visit;
+
+static void visit_surface(void *ctx, const brt_ray *ray, uint32_t seg, const brt_curve *c,
+                          unsigned ends)
+{
+    surface_visit *d = ctx;
+    brt_ref_surface_hit h;
+    if (brt_ref_surface(ray, c, d->caps, ends, &h) != 0 || !h.hit)
+        return;
+    if (!d->out->hit || h.s < d->out->h.s) {
+        d->out->hit = 1;
+        d->out->segment = seg;
+        d->out->h = h;
+        d->best_s = h.s;
+    }
+}
+
 void brt_ref_trace_surface(const brt_scene_view *v, const brt_ray *ray, unsigned caps,
                            brt_ref_surface_scene_hit *out)
 {
     memset(out, 0, sizeof *out);
     out->segment = BRT_NO_HIT;
     out->h.s = out->h.t = NAN;
-    ray_frame f;
-    make_frame(ray, &f);
-    double best_s = ray->tmax;
-    uint32_t stack[2 * BRT_BVH_STACK];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp > 0) {
-        const brt_bvh_node *n = &v->nodes[stack[--sp]];
-        /* Pruned against the best s plus a margin, so that near ties are still seen. */
-        const double limit = isfinite(best_s) ? best_s * (1 + 1e-5) + 1e-6 : best_s;
-        if (box_enter(n, f.o, f.inv, ray->tmin, limit) == INFINITY)
-            continue;
-        if (n->count == 0) {
-            stack[sp++] = n->first;
-            stack[sp++] = n->first + 1;
-            continue;
-        }
-        for (uint32_t k = n->first; k < n->first + n->count; ++k) {
-            const uint32_t seg = v->order[k];
-            const brt_curve *c = &v->curves[seg];
-            /* The surface lies within the largest radius of the hull too. */
-            if (!can_hit(&f, c, ray->tmin, limit))
-                continue;
-            const unsigned ends = v->ends ? v->ends[seg] : (BRT_END_T0 | BRT_END_T1);
-            brt_ref_surface_hit h;
-            if (brt_ref_surface(ray, c, caps, ends, &h) != 0 || !h.hit)
-                continue;
-            if (!out->hit || h.s < out->h.s) {
-                out->hit = 1;
-                out->segment = seg;
-                out->h = h;
-                best_s = h.s;
-            }
-        }
-    }
+    surface_visit d = {out, ray->tmax, caps};
+    visit_candidates(v, ray, &d.best_s, visit_surface, &d);
 }
 
 typedef struct surface_job {

@@ -22,9 +22,6 @@
 #ifndef BRT_PHANTOM_POLISH
 #define BRT_PHANTOM_POLISH 1
 #endif
-#ifndef BRT_PHANTOM_SETTLE
-#define BRT_PHANTOM_SETTLE 1
-#endif
 /* The stop rule: a real (non-phantom) crossing whose step is below this, in units of t. */
 #ifndef BRT_PHANTOM_EPS
 #define BRT_PHANTOM_EPS 5e-5f
@@ -47,8 +44,7 @@ BRT_INLINE float brt_phantom_cone(float4 c0, float4 c1, float4 c2, float4 c3, fl
                                   int far, float *z, int *real)
 {
     const float4 P = brt_bezier4(c0, c1, c2, c3, t);
-    const float u = 1.0f - t;
-    const float4 D = 3.0f * (u * u * (c1 - c0) + 2.0f * u * t * (c2 - c1) + t * t * (c3 - c2));
+    const float4 D = brt_bezier4_deriv(c0, c1, c2, c3, t);
     const float r = P.w, dr = D.w;
     const float Cq = D.x * D.x + D.y * D.y;
     const float dd = Cq + D.z * D.z;
@@ -78,9 +74,7 @@ BRT_INLINE float brt_phantom_cone(float4 c0, float4 c1, float4 c2, float4 c3, fl
 BRT_INLINE float3 brt_phantom_normal(float4 c0, float4 c1, float4 c2, float4 c3, float t, float z)
 {
     const float4 P = brt_bezier4(c0, c1, c2, c3, t);
-    const float u = 1.0f - t;
-    const float3 D =
-        (u * u * (c1 - c0) + 2.0f * u * t * (c2 - c1) + t * t * (c3 - c2)).xyz;
+    const float3 D = brt_bezier4_deriv(c0, c1, c2, c3, t).xyz;
     float3 v = (float3)(0.0f, 0.0f, z) - P.xyz;
     const float dd = dot(D, D);
     if (dd > 0.0f)
@@ -100,7 +94,7 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
         float z;
         int real;
         float dt = brt_phantom_cone(c0, c1, c2, c3, t, zmin, far, &z, &real);
-        if (fabs(dt) < BRT_PHANTOM_EPS && (real || BRT_PHANTOM_SETTLE)) {
+        if (fabs(dt) < BRT_PHANTOM_EPS) {
             /* A phantom that has settled is the ray's closest approach: a miss here. */
             if (!real || !(z >= zmin && z <= zmax))
                 return 0;
@@ -255,27 +249,27 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float t
     best.flags = 0u;
     /* Each piece [a, b]: its Bezier hull from the end points and tangents (exact for a cubic),
      * culled like the whole; then a pass from its end nearer the ray origin, and one from the
-     * other end if that finds nothing. Every crossing found is nearer than the last. A ray that came in
-     * through an open end, or began inside, meets the wall from inside first, and the cone's
-     * near crossing is then another one (beyond the segment's end, or ahead of the exit): so
-     * where that can happen the far crossings are followed too (for a nearer crossing only). */
+     * other end if that finds nothing. Every crossing found is nearer than the last. A ray
+     * that came in through an open end, or began inside, meets the wall from inside first, and
+     * the cone's near crossing is then another one (beyond the segment's end, or ahead of the
+     * exit): so where that can happen the far crossings are followed too (for a nearer
+     * crossing only). */
     const float h = 1.0f / (float)BRT_PHANTOM_PIECES;
     const int open = caps == BRT_CAPS_OPEN;
-    float4 qa = c0, da = 3.0f * (c1 - c0);
+    float4 qa = c0, da = brt_bezier4_deriv(c0, c1, c2, c3, 0.0f);
     for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
         const float a = (float)k * h, b = (k + 1 == BRT_PHANTOM_PIECES) ? 1.0f : (float)(k + 1) * h;
-        const float u = 1.0f - b;
         const float4 qb = (k + 1 == BRT_PHANTOM_PIECES) ? c3 : brt_bezier4(c0, c1, c2, c3, b);
-        const float4 db = 3.0f * (u * u * (c1 - c0) + 2.0f * u * b * (c2 - c1) + b * b * (c3 - c2));
+        const float4 db = brt_bezier4_deriv(c0, c1, c2, c3, b);
         const float w = (b - a) / 3.0f;
         const float4 q1 = qa + w * da, q2 = qb - w * db;
-        if (brt_ray_space_box_hits(qa, q1, q2, qb, zmin, fmin(zmax, best.z))) {
+        const float4 lo4 = fmin(fmin(qa, q1), fmin(q2, qb));
+        const float4 hi4 = fmax(fmax(qa, q1), fmax(q2, qb));
+        if (brt_ray_space_bounds_hit(lo4, hi4, zmin, fmin(zmax, best.z))) {
             const float t0 = qb.z < qa.z ? b : a, t1 = a + b - t0;
             /* Far crossings too where the ray may be inside the tube before its first
              * crossing: anywhere with open caps (it may have come in through an end), in a
              * piece at an end left open, and in a piece whose hull holds the ray's start. */
-            const float4 lo4 = fmin(fmin(qa, q1), fmin(q2, qb));
-            const float4 hi4 = fmax(fmax(qa, q1), fmax(q2, qb));
             const int far_too = open || (k == 0 && !(ends & BRT_END_T0)) ||
                                 (k + 1 == BRT_PHANTOM_PIECES && !(ends & BRT_END_T1)) ||
                                 (zmin >= lo4.z - hi4.w && zmin <= hi4.z + hi4.w);
@@ -288,7 +282,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float t
         qa = qb;
         da = db;
     }
-    if (caps != BRT_CAPS_OPEN) {
+    if (!open) {
         if (ends & BRT_END_T0)
             brt_phantom_cap(c0, c1, c2, c3, 0, caps, zmin, zmax, &best);
         if (ends & BRT_END_T1)

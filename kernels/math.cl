@@ -100,6 +100,13 @@ BRT_INLINE float4 brt_bezier4(float4 c0, float4 c1, float4 c2, float4 c3, float 
     return s * s * (s * c0 + 3.0f * u * c1) + u * u * (3.0f * s * c2 + u * c3);
 }
 
+/* The derivative of that cubic at u (position and radius alike). */
+BRT_INLINE float4 brt_bezier4_deriv(float4 c0, float4 c1, float4 c2, float4 c3, float u)
+{
+    const float s = 1.0f - u;
+    return 3.0f * (s * s * (c1 - c0) + 2.0f * s * u * (c2 - c1) + u * u * (c3 - c2));
+}
+
 /* |d| computed without overflow or underflow of its square; 0 for a zero vector. */
 BRT_INLINE float brt_length3(float3 v)
 {
@@ -107,16 +114,21 @@ BRT_INLINE float brt_length3(float3 v)
     return (m > 0.0f) ? m * length(v / m) : 0.0f;
 }
 
-/* The box of the four (ray-space) control points grown by their largest radius must contain
+/* A ray-space box (lo, hi: x, y, z; hi.w the largest radius) grown by that radius must contain
  * the ray's segment: x and y contain 0, z overlaps [zlo, zhi]. */
-BRT_INLINE int brt_ray_space_box_hits(float4 c0, float4 c1, float4 c2, float4 c3, float zlo,
-                                      float zhi)
+BRT_INLINE int brt_ray_space_bounds_hit(float4 lo, float4 hi, float zlo, float zhi)
 {
-    const float4 lo = fmin(fmin(c0, c1), fmin(c2, c3));
-    const float4 hi = fmax(fmax(c0, c1), fmax(c2, c3));
     const float r = hi.w;
     return !(lo.x - r > 0.0f || hi.x + r < 0.0f || lo.y - r > 0.0f || hi.y + r < 0.0f ||
              lo.z - r > zhi || hi.z + r < zlo);
+}
+
+/* The same for the box of four (ray-space) control points. */
+BRT_INLINE int brt_ray_space_box_hits(float4 c0, float4 c1, float4 c2, float4 c3, float zlo,
+                                      float zhi)
+{
+    return brt_ray_space_bounds_hit(fmin(fmin(c0, c1), fmin(c2, c3)),
+                                    fmax(fmax(c0, c1), fmax(c2, c3)), zlo, zhi);
 }
 
 /* The miss record of the pair kernels. */

@@ -324,11 +324,12 @@ static void surf_point(const surf *S, real t, real c[3], real T[3], real *r)
     *r = ((S->R[3] * t + S->R[2]) * t + S->R[1]) * t + S->R[0];
 }
 
-/* The ray's crossings of the sphere of t on branch `br` (-1 or +1): s, and h = (X - C).T.
- * Only called inside a domain interval, where the ray meets every sphere: a discriminant below
- * zero there is rounding at the interval's ends (its roots), where the branches meet, and is
- * taken as zero, so that a crossing right beside an end is still bracketed. */
-static int surf_branch(const surf *S, real t, int br, real *s, real *h)
+/* The ray's crossing of the sphere of t on branch `br` (-1 or +1): s, h = (X - C).T, and
+ * (if v is not NULL) v = X - C. Only called inside a domain interval, where the ray meets every
+ * sphere: a discriminant below zero there is rounding at the interval's ends (its roots), where
+ * the branches meet, and is taken as zero, so that a crossing right beside an end is still
+ * bracketed. */
+static void surf_branch(const surf *S, real t, int br, real *s, real *h, real v[3])
 {
     real c[3], T[3], r;
     surf_point(S, t, c, T, &r);
@@ -339,9 +340,12 @@ static int surf_branch(const surf *S, real t, int br, real *s, real *h)
         disc = 0;
     *s = (dc + br * sqrtl(disc)) / S->dd;
     *h = 0;
-    for (int k = 0; k < 3; ++k)
-        *h += (*s * S->d[k] - c[k]) * T[k];
-    return 1;
+    for (int k = 0; k < 3; ++k) {
+        const real x = *s * S->d[k] - c[k];
+        *h += x * T[k];
+        if (v)
+            v[k] = x;
+    }
 }
 
 typedef struct crossing {
@@ -363,12 +367,9 @@ static void add_crossing(crossing *x, int *n, real s, real t, const real nrm[3],
 
 static void tube_crossing(const surf *S, real t, int br, crossing *x, int *n)
 {
-    real s, h, c[3], T[3], r;
-    if (!surf_branch(S, t, br, &s, &h))
-        return;
-    surf_point(S, t, c, T, &r);
-    real X[3] = {s * S->d[0] - c[0], s * S->d[1] - c[1], s * S->d[2] - c[2]};
-    add_crossing(x, n, s, t, X, 0);
+    real s, h, v[3];
+    surf_branch(S, t, br, &s, &h, v);
+    add_crossing(x, n, s, t, v, 0);
 }
 
 /* Roots of h on one branch over [a, b] (inside a domain interval), by sampling and bisection.
@@ -379,19 +380,18 @@ static void branch_roots(const surf *S, real a, real b, int br, crossing *x, int
 {
     enum { SAMPLES = 512 };
     const real pi = 3.141592653589793238462643383279503L;
-    real prev_t = a, prev_h = 0, s;
-    int have = surf_branch(S, a, br, &s, &prev_h);
+    real prev_t = a, prev_h, s;
+    surf_branch(S, a, br, &s, &prev_h, NULL);
     for (int i = 1; i <= SAMPLES; ++i) {
         const real t = i == SAMPLES ? b : a + (b - a) * 0.5L * (1 - cosl(pi * i / SAMPLES));
         real h;
-        const int ok = surf_branch(S, t, br, &s, &h);
-        if (ok && have && ((prev_h < 0) != (h < 0) || h == 0)) {
+        surf_branch(S, t, br, &s, &h, NULL);
+        if ((prev_h < 0) != (h < 0) || h == 0) {
             real lo = prev_t, hi = t, hlo = prev_h;
             for (int k = 0; k < 80; ++k) {
                 const real m = 0.5L * (lo + hi);
                 real hm;
-                if (!surf_branch(S, m, br, &s, &hm))
-                    break;
+                surf_branch(S, m, br, &s, &hm, NULL);
                 if ((hm < 0) == (hlo < 0) && hm != 0) {
                     lo = m;
                     hlo = hm;
@@ -403,7 +403,6 @@ static void branch_roots(const surf *S, real a, real b, int br, crossing *x, int
         }
         prev_t = t;
         prev_h = h;
-        have = ok;
     }
 }
 
