@@ -28,15 +28,21 @@ void brt_bench_usage(FILE *f)
             "usage: clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE]\n"
             "                     [--repeat N] [--budan-k K] [--min-batch N]\n"
             "       clbench pairs --sweep --in FILE --chart FILE.svg [--csv FILE] [--repeat N]\n"
+            "       clbench pairs --semantics surface --in FILE [--method phantom|embree-round|\n"
+            "                     reference|all] [--caps open|flat|sphere] [--json FILE]\n"
+            "                     [--repeat N] [--min-batch N]\n"
             "  methods: reference (exact, host)");
     for (unsigned m = 0; m < BRT_METHOD_COUNT; ++m)
-        fprintf(f, ", %s", brt_method_name((brt_method)m));
+        if (brt_method_semantics((brt_method)m) == BRT_SEMANTICS_DISTANCE)
+            fprintf(f, ", %s", brt_method_name((brt_method)m));
     fprintf(f, "\n"
                "       clbench scenes [--scenes DIR] [--methods LIST] [--json FILE] [--csv FILE]\n"
                "                      [--chart FILE.svg] [--images DIR] [--width W] [--height H]\n"
-               "                      [--repeat N]\n"
+               "                      [--repeat N] [--semantics distance|surface|all]\n"
+               "                      [--caps open|flat|sphere]\n"
                "       clbench render SCENE --method M --out FILE.png|.exr [--width W]\n"
                "                      [--height H] [--error-map FILE.png]\n"
+               "                      [--semantics distance|surface] [--caps open|flat|sphere]\n"
                "  --out FILE    one line per pair: hit t s dist (one method only)\n"
                "  --json FILE   {method, pairs, hits, ns_per_test, device, ...}\n"
                "  --repeat N    timed runs (median reported) after one warm-up; default 5\n"
