@@ -93,6 +93,21 @@ BRT_INLINE float4 brt_to_ray_space(float4 p, float3 org, float3 ex, float3 ey, f
     return (float4)(dot(ex, v), dot(ey, v), dot(dh, v), p.w);
 }
 
+/* The point o + s d as a rounded point plus its error: returns a = fl(o + fl(s d)) and sets
+ * *err so that o + s d = a + *err up to the rounding of *err itself (Dekker's two-product by
+ * fma, Knuth's two-sum). Contraction is off here: it would break the error terms (so would
+ * -cl-fast-relaxed-math or -cl-unsafe-math-optimizations, which reassociate). */
+BRT_INLINE float3 brt_anchor(float3 o, float3 d, float s, float3 *err)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    const float3 sd = s * d;
+    const float3 pe = fma((float3)(s), d, -sd);
+    const float3 a = o + sd;
+    const float3 b = a - o;
+    *err = ((o - (a - b)) + (sd - b)) + pe;
+    return a;
+}
+
 /* The cubic with control points c0..c3 (4D: position and radius) at u, by Bernstein weights. */
 BRT_INLINE float4 brt_bezier4(float4 c0, float4 c1, float4 c2, float4 c3, float u)
 {

@@ -492,14 +492,18 @@ static void run_case(void **state, const char *name, case_fn gen, unsigned long 
 /* Phantom under the surface semantics: at most 1 in 200 answers wrong outside the band (each
  * printed above: so far one ray starting inside a tube whose surface folds, which settles on an
  * exit 0.025 radii beyond the nearest), and outside the thin case (radii near float32's
- * resolution of the distance) s within 2% of a radius and the normal within 2 degrees. */
+ * resolution of the distance) |s - s*| at most 4e-5 radii on average and 0.004 at worst, the
+ * normal within 0.25 degrees. (Measured: mean <= 1.8e-5, max <= 0.0015, normal <= 0.081; ray
+ * space about the ray's origin rather than an anchor beside the segment gave a mean of 1.5e-4
+ * and a max of 0.0086.) */
 static void assert_phantom(const case_result *r, int thin)
 {
     const brt_surface_score *s = &r->surface;
     assert_true(brt_surface_score_wrong(s) <= N_PAIRS / 200);
     if (!thin) {
-        assert_true(s->s_err_max <= 0.02);
-        assert_true(s->n_err_max <= 2.0);
+        assert_true(s->scored == 0 || s->s_err_sum / (double)s->scored <= 4e-5);
+        assert_true(s->s_err_max <= 0.004);
+        assert_true(s->n_err_max <= 0.25);
     }
 }
 
