@@ -158,16 +158,28 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
     return 0;
 }
 
+/* The tube's axis at end e (0 or 1), pointing out of the segment: -C'(0) or +C'(1), and where
+ * that is zero (a coincident control point) the limit direction of C'(t) there, which is along
+ * the next control point that differs: P0 - P2 (or P0 - P3) at t = 0, P3 - P1 (or P3 - P0) at
+ * t = 1. */
+BRT_INLINE float3 brt_phantom_end_axis(float4 c0, float4 c1, float4 c2, float4 c3, int e)
+{
+    const float4 P = e ? c3 : c0;
+    float3 T = P.xyz - (e ? c2 : c1).xyz;
+    if (brt_max_abs3(T) == 0.0f)
+        T = P.xyz - (e ? c1 : c2).xyz;
+    if (brt_max_abs3(T) == 0.0f)
+        T = P.xyz - (e ? c0 : c3).xyz;
+    return T;
+}
+
 /* The cap at end e (0 or 1) of the ray-space segment, when it is nearer than best->z: a sphere
  * (its outer half) or a flat disk about the end point. */
 BRT_INLINE void brt_phantom_cap(float4 c0, float4 c1, float4 c2, float4 c3, int e, uint caps,
                                 float zmin, float zmax, brt_surface_x *best)
 {
     const float4 P = e ? c3 : c0;
-    /* Outward along the axis: -C'(0) at t = 0, +C'(1) at t = 1; the chord where C' is zero. */
-    float3 T = e ? (c3 - c2).xyz : (c0 - c1).xyz;
-    if (brt_max_abs3(T) == 0.0f)
-        T = e ? (c3 - c0).xyz : (c0 - c3).xyz;
+    const float3 T = brt_phantom_end_axis(c0, c1, c2, c3, e);
     const float r = P.w;
     const float lim = fmin(zmax, best->z);
     float z = INFINITY;
@@ -202,6 +214,23 @@ BRT_INLINE void brt_phantom_cap(float4 c0, float4 c1, float4 c2, float4 c3, int 
     best->t = (float)e;
     best->n = brt_normalize3(n);
     best->flags = BRT_SURFACE_HIT | BRT_SURFACE_CAP | (best->n.z > 0.0f ? BRT_SURFACE_INSIDE : 0u);
+}
+
+/* Whether the ray, at a depth in [zmin, zmax], passes through the disk that closes the tube at
+ * end e (radius r about the end point, in the plane normal to brt_phantom_end_axis). Generous
+ * by 0.1% of the radius and the rounding of the end point. */
+BRT_INLINE int brt_phantom_through_end(float4 c0, float4 c1, float4 c2, float4 c3, int e,
+                                       float zmin, float zmax)
+{
+    const float4 P = e ? c3 : c0;
+    const float3 T = brt_phantom_end_axis(c0, c1, c2, c3, e);
+    if (T.z == 0.0f)
+        return 1; /* the ray runs in the disk's plane, or the segment is a point */
+    const float zk = P.z + (P.x * T.x + P.y * T.y) / T.z;
+    const float3 v = (float3)(-P.x, -P.y, zk - P.z);
+    const float tol = 8.0f * FLT_EPSILON * brt_max_abs3(P.xyz);
+    const float r = 1.001f * P.w + tol;
+    return zk >= zmin - tol && zk <= zmax + tol && dot(v, v) <= r * r;
 }
 
 /* brt_surface_miss() : the miss record. */
@@ -262,10 +291,24 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float t
      * other end if that finds nothing. Every crossing found is nearer than the last. A ray
      * that came in through an open end, or began inside, meets the wall from inside first, and
      * the cone's near crossing is then another one (beyond the segment's end, or ahead of the
-     * exit): so where that can happen the far crossings are followed too (for a nearer
-     * crossing only). */
+     * exit): so where that can happen (far_all) the far crossings are followed too (for a
+     * nearer crossing only). */
     const float h = 1.0f / (float)BRT_PHANTOM_PIECES;
     const int open = caps == BRT_CAPS_OPEN;
+    /* The ray can be inside this segment's tube before its first crossing with it only if it
+     * starts inside (its start within the hull's depth range: the cull above has the rest) or
+     * comes in through an end's disk: a joint's (the tube goes on; had the ray come into the
+     * strand through a wall, that crossing is nearer) or an open strand end's. Only then are
+     * the cone's far crossings followed, in every piece (the ray may run inside from one piece
+     * into the next). */
+    const float zlo4 = fmin(fmin(c0.z, c1.z), fmin(c2.z, c3.z));
+    const float zhi4 = fmax(fmax(c0.z, c1.z), fmax(c2.z, c3.z));
+    const float rmax = fmax(fmax(c0.w, c1.w), fmax(c2.w, c3.w));
+    const int far_all = (zmin >= zlo4 - rmax && zmin <= zhi4 + rmax) ||
+                        ((open || !(ends & BRT_END_T0)) &&
+                         brt_phantom_through_end(c0, c1, c2, c3, 0, zmin, zmax)) ||
+                        ((open || !(ends & BRT_END_T1)) &&
+                         brt_phantom_through_end(c0, c1, c2, c3, 1, zmin, zmax));
     float4 qa = c0, da = brt_bezier4_deriv(c0, c1, c2, c3, 0.0f);
     for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
         const float a = (float)k * h, b = (k + 1 == BRT_PHANTOM_PIECES) ? 1.0f : (float)(k + 1) * h;
@@ -277,13 +320,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float t
         const float4 hi4 = fmax(fmax(qa, q1), fmax(q2, qb));
         if (brt_ray_space_bounds_hit(lo4, hi4, zmin, fmin(zmax, best.z))) {
             const float t0 = qb.z < qa.z ? b : a, t1 = a + b - t0;
-            /* Far crossings too where the ray may be inside the tube before its first
-             * crossing: anywhere with open caps (it may have come in through an end), in a
-             * piece at an end left open, and in a piece whose hull holds the ray's start. */
-            const int far_too = open || (k == 0 && !(ends & BRT_END_T0)) ||
-                                (k + 1 == BRT_PHANTOM_PIECES && !(ends & BRT_END_T1)) ||
-                                (zmin >= lo4.z - hi4.w && zmin <= hi4.z + hi4.w);
-            for (int far = 0; far <= far_too; ++far)
+            for (int far = 0; far <= far_all; ++far)
                 if (!brt_phantom_pass(c0, c1, c2, c3, a, b, t0, far, zmin, fmin(zmax, best.z),
                                       &best))
                     brt_phantom_pass(c0, c1, c2, c3, a, b, t1, far, zmin, fmin(zmax, best.z),

@@ -306,6 +306,109 @@ static void test_strand_joints_no_gap_no_double(void **state)
     brt_scene_data_free(&sd);
 }
 
+/* Surface semantics, rays that run inside a strand across its joints: in through the open end
+ * of a strand (caps open) or from a start inside the tube (sphere caps), along the axis at a
+ * small angle, out through the wall of a later segment. Phantom follows the cone's far
+ * crossings only where the ray can be inside a segment's tube (its start is within the hull, or
+ * it passes an end's disk); this checks that no such exit is lost, against the exact reference
+ * over the whole scene. */
+static void test_surface_rays_inside_strands(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(1618) | 1;
+    brt_scene_data sd;
+    brt_scene_data_init(&sd, "inside");
+    enum { STRANDS = 12, PTS = 13 };
+    for (int s = 0; s < STRANDS; ++s) {
+        float p[PTS][4];
+        for (int i = 0; i < PTS; ++i) {
+            /* a gentle arc along +y, strands 1 apart in x; radius 0.05 tapering to 0.03 */
+            const float u = (float)i / (float)(PTS - 1);
+            p[i][0] = (float)s + 0.3f * sinf(1.5f * u + (float)s);
+            p[i][1] = 2.0f * u;
+            p[i][2] = 0.3f * cosf(1.1f * u + 0.5f * (float)s);
+            p[i][3] = 0.05f - 0.02f * u;
+        }
+        assert_int_equal(brt_scene_add_strand(&sd, (const float (*)[4])p, PTS), 0);
+    }
+    brt_scene_data_finish(&sd);
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, sd.curves, sd.ends, (uint32_t)sd.nseg, &sc), BRT_OK);
+    const brt_bvh_node *nodes;
+    const uint32_t *order;
+    brt_scene_get_bvh(sc, &nodes, &order, NULL);
+    const brt_scene_view v = {nodes, order, sd.curves, sd.ends};
+    enum { NRAY = 400 };
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    brt_surface_hit *hits = calloc(NRAY, sizeof *hits);
+    for (int pass = 0; pass < 2; ++pass) {
+        const unsigned caps = pass ? BRT_CAPS_SPHERE : BRT_CAPS_OPEN;
+        for (int i = 0; i < NRAY; ++i) {
+            const size_t k = (size_t)i % sd.nstrands;
+            const brt_curve *first = &sd.curves[sd.strand_first[k]];
+            /* the axis at the strand's start, and a target point a little off it */
+            float a[3], len = 0, tgt[3], o[3], d[3];
+            for (int j = 0; j < 3; ++j) {
+                a[j] = first->cp[1][j] - first->cp[0][j];
+                len += a[j] * a[j];
+            }
+            len = sqrtf(len);
+            const size_t mid = sd.strand_first[k] + (size_t)(i / (int)sd.nstrands) % 3;
+            for (int j = 0; j < 3; ++j) {
+                a[j] /= len;
+                tgt[j] = sd.curves[mid].cp[3][j] + frand(-0.02f, 0.02f);
+            }
+            if (pass == 0) {
+                /* from outside, through the open end's disk (off the axis by < r/2) */
+                for (int j = 0; j < 3; ++j)
+                    o[j] = first->cp[0][j] - 0.3f * a[j] + frand(-0.015f, 0.015f);
+            } else {
+                /* from a start inside the first segment's tube */
+                for (int j = 0; j < 3; ++j)
+                    o[j] = 0.5f * (first->cp[1][j] + first->cp[2][j]) + frand(-0.01f, 0.01f);
+            }
+            for (int j = 0; j < 3; ++j)
+                d[j] = tgt[j] - o[j];
+            rays[i] = (brt_ray){o[0], o[1], o[2], 0, d[0], d[1], d[2], INFINITY};
+        }
+        assert_int_equal(brt_scene_intersect_surface(sc, BRT_METHOD_PHANTOM, caps,
+                                                     BRT_QUERY_CLOSEST, rays, hits, NRAY, NULL),
+                         BRT_OK);
+        int ref_hits = 0, past_first = 0, wrong = 0;
+        for (int i = 0; i < NRAY; ++i) {
+            brt_ref_surface_scene_hit ref;
+            brt_ref_trace_surface(&v, &rays[i], caps, &ref);
+            if (!ref.hit) {
+                wrong += hits[i].segment != BRT_NO_HIT;
+                continue;
+            }
+            ++ref_hits;
+            const size_t k = (size_t)i % sd.nstrands;
+            past_first += ref.segment > sd.strand_first[k];
+            const double dl = sqrt((double)rays[i].dir_x * rays[i].dir_x +
+                                   (double)rays[i].dir_y * rays[i].dir_y +
+                                   (double)rays[i].dir_z * rays[i].dir_z);
+            /* the same crossing: s within 1% of the radius there */
+            if (hits[i].segment == BRT_NO_HIT || fabs(hits[i].s - ref.h.s) * dl > 5e-4) {
+                ++wrong;
+                print_error("inside strands (caps %u) ray %d: phantom segment %u s %.9g, "
+                            "reference segment %u s %.9g\n",
+                            caps, i, hits[i].segment, (double)hits[i].s, ref.segment, ref.h.s);
+            }
+        }
+        print_message("inside strands (caps %s): %d of %d rays exit, %d of them past the first "
+                      "segment; phantom wrong on %d\n",
+                      pass ? "sphere" : "open", ref_hits, NRAY, past_first, wrong);
+        assert_true(ref_hits > NRAY / 2);
+        assert_true(past_first > NRAY / 4); /* the case runs across joints */
+        assert_int_equal(wrong, 0);
+    }
+    free(rays);
+    free(hits);
+    brt_scene_release(sc);
+    brt_scene_data_free(&sd);
+}
+
 static void test_scene_argument_errors(void **state)
 {
     brt_context *ctx = *state;
@@ -380,6 +483,7 @@ int main(void)
         cmocka_unit_test(test_bvh_invariants),
         cmocka_unit_test(test_traversal_matches_brute_force),
         cmocka_unit_test(test_strand_joints_no_gap_no_double),
+        cmocka_unit_test(test_surface_rays_inside_strands),
         cmocka_unit_test(test_scene_argument_errors),
         cmocka_unit_test(test_camera),
     };
