@@ -56,9 +56,10 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, float3 org, float3 dir,
 
 /* brt_bvh_trace() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of the
  * ray o + s d, s in [tmin, tmax], among the scene's segments, with `method` (and `caps` for the
- * surface semantics). A node's box is tested when it is taken from the stack, against the
- * closest hit so far; an inner node pushes its farther child first. The host builder keeps the
- * depth below BRT_BVH_STACK. */
+ * surface semantics). Each node's box is tested once, by its parent, and the stack keeps the
+ * child's (first, count) with its entry distance: a popped entry farther than the closest hit
+ * so far is dropped without touching the node. An inner node pushes its farther child first.
+ * The host builder keeps the depth below BRT_BVH_STACK. */
 BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
                                       __global const uint *ids,
                                       __global const brt_bvh_node *nodes, float3 org, float3 dir,
@@ -73,30 +74,46 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     best.n = (float3)(NAN);
     float best_s = tmax;
     const float3 inv = 1.0f / dir;
-    uint stack[BRT_BVH_STACK];
+    uint st_first[BRT_BVH_STACK], st_count[BRT_BVH_STACK];
+    float st_enter[BRT_BVH_STACK];
     int sp = 0;
-    stack[sp++] = 0u;
-    while (sp > 0) {
-        const uint node = stack[--sp];
-        __global const float *nf = (__global const float *)&nodes[node];
+    {
+        __global const float *nf = (__global const float *)&nodes[0];
         const float4 lo = vload4(0, nf), hi = vload4(1, nf);
-        if (brt_box_enter(org, inv, tmin, best_s, lo, hi) == INFINITY)
+        const float e = brt_box_enter(org, inv, tmin, best_s, lo, hi);
+        if (e != INFINITY) {
+            st_first[0] = as_uint(lo.w);
+            st_count[0] = as_uint(hi.w);
+            st_enter[0] = e;
+            sp = 1;
+        }
+    }
+    while (sp > 0) {
+        --sp;
+        if (st_enter[sp] > best_s)
             continue;
-        const uint first = as_uint(lo.w), count = as_uint(hi.w);
+        const uint first = st_first[sp], count = st_count[sp];
         if (count == 0u) {
             __global const float *a = (__global const float *)&nodes[first];
             __global const float *b = (__global const float *)&nodes[first + 1u];
-            const float ea = brt_box_enter(org, inv, tmin, best_s, vload4(0, a), vload4(1, a));
-            const float eb = brt_box_enter(org, inv, tmin, best_s, vload4(0, b), vload4(1, b));
-            if (ea <= eb) {
-                if (eb != INFINITY)
-                    stack[sp++] = first + 1u;
-                if (ea != INFINITY)
-                    stack[sp++] = first;
-            } else {
-                if (ea != INFINITY)
-                    stack[sp++] = first;
-                stack[sp++] = first + 1u;
+            const float4 alo = vload4(0, a), ahi = vload4(1, a);
+            const float4 blo = vload4(0, b), bhi = vload4(1, b);
+            const float ea = brt_box_enter(org, inv, tmin, best_s, alo, ahi);
+            const float eb = brt_box_enter(org, inv, tmin, best_s, blo, bhi);
+            /* The nearer child goes on top; a missed child (INFINITY) not at all. */
+            const int a_near = ea <= eb;
+            const float en = a_near ? ea : eb, ef = a_near ? eb : ea;
+            if (ef != INFINITY) {
+                st_first[sp] = as_uint(a_near ? blo.w : alo.w);
+                st_count[sp] = as_uint(a_near ? bhi.w : ahi.w);
+                st_enter[sp] = ef;
+                ++sp;
+            }
+            if (en != INFINITY) {
+                st_first[sp] = as_uint(a_near ? alo.w : blo.w);
+                st_count[sp] = as_uint(a_near ? ahi.w : bhi.w);
+                st_enter[sp] = en;
+                ++sp;
             }
             continue;
         }
