@@ -338,7 +338,8 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float t
     if (!best.flags)
         return out;
     const float3 n = best.n.x * ex + best.n.y * ey + best.n.z * dh;
-    out.s = s0 + best.z / dlen;
+    /* Back from the anchor; the rounding of that step must not take s out of [tmin, tmax]. */
+    out.s = clamp(s0 + best.z / dlen, tmin, tmax);
     out.t = best.t;
     out.segment = 0u;
     out.flags = best.flags;

@@ -423,6 +423,8 @@ static void run_case(void **state, const char *name, case_fn gen, unsigned long 
         assert_int_equal(brt_ref_surface(&rays[i], &curves[i], BRT_CAPS_OPEN,
                                          BRT_END_T0 | BRT_END_T1, &rs),
                          0);
+        if (sh[i].flags & BRT_SURFACE_HIT) /* s is in the ray's interval, rounding included */
+            assert_true(sh[i].s >= rays[i].tmin && sh[i].s <= rays[i].tmax);
         const size_t wrong = brt_surface_score_wrong(&res->surface);
         brt_surface_score_add(&res->surface, &rays[i], &curves[i], BRT_CAPS_OPEN,
                               BRT_END_T0 | BRT_END_T1, &rs, &sh[i], (size_t)i);
