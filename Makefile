@@ -46,7 +46,7 @@ DEPS_PKGS := pocl-opencl-icd ocl-icd-opencl-dev opencl-c-headers libcmocka-dev \
              libclang-rt-14-dev
 
 .PHONY: all test bench install uninstall clean deps run-tests check-exports test-install \
-        asan valgrind lib tests format scenes fuzz fuzz-regress
+        asan valgrind lib tests format scenes fuzz fuzz-regress check-kernels
 all: $(LIB) $(BUILD)/clbench $(BUILD)/gen_scenes
 
 lib: $(LIB)
@@ -122,7 +122,7 @@ tests: $(TEST_BIN)
 # cached under $(BUILD)/cache, away from the user's cache.
 TEST_ENV := BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache BRT_BUILD_OPTIONS=-Werror \
             BRT_TESTDATA=$(CURDIR)/tests/data
-run-tests: $(TEST_BIN) check-exports $(BUILD)/clbench $(BUILD)/gen_scenes
+run-tests: $(TEST_BIN) check-exports check-kernels $(BUILD)/clbench $(BUILD)/gen_scenes
 	@rm -f $(BUILD)/test-output.log
 	@for t in $(TESTS); do echo "== $$t"; \
 	  $(TEST_ENV) $(BUILD)/tests/$$t > $(BUILD)/test-one.log 2>&1; rc=$$?; \
@@ -132,6 +132,19 @@ run-tests: $(TEST_BIN) check-exports $(BUILD)/clbench $(BUILD)/gen_scenes
 	@$(TEST_ENV) sh tests/test_clbench.sh $(BUILD)/clbench $(BUILD)/gen_scenes > $(BUILD)/test-one.log 2>&1; \
 	  rc=$$?; cat $(BUILD)/test-one.log; cat $(BUILD)/test-one.log >> $(BUILD)/test-output.log; \
 	  test $$rc -eq 0
+
+# The kernels as OpenCL C 1.2 for other devices than PoCL's CPU: clang's front end for 32-bit
+# SPIR and for NVIDIA's OpenCL target (nvptx64-nvidia-nvcl), -Wall -Wextra -Werror. This checks
+# the language, not a driver: what a GPU's compiler refuses for OpenCL 1.2 reasons fails here.
+KERNEL_TARGETS := spir nvptx64-nvidia-nvcl
+check-kernels: $(KERNEL_SRC)
+	@mkdir -p $(BUILD)
+	@for f in $(KERNEL_SRC); do printf '#line 1 "%s"\n' "$$f"; cat "$$f"; done > $(BUILD)/kernels_all.cl
+	@for t in $(KERNEL_TARGETS); do \
+	  $(FUZZ_CC) -x cl -cl-std=CL1.2 -D__OPENCL_VERSION__=120 -target $$t -nogpulib \
+	    -Xclang -finclude-default-header -Wall -Wextra -Werror -c -emit-llvm \
+	    -o $(BUILD)/kernels_all.$$t.bc $(BUILD)/kernels_all.cl || exit 1; done
+	@echo "check-kernels: OpenCL C 1.2 for $(KERNEL_TARGETS): ok"
 
 check-exports: $(LIB)
 	@bad=$$(nm -D --defined-only $(LIB) | awk '$$2 ~ /[TDBR]/ {print $$3}' | grep -v '^brt_' ; \
