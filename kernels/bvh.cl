@@ -26,7 +26,7 @@ typedef struct brt_leaf_hit {
 
 /* The intersector of a method (BRT_METHOD_* values). Called with a constant, so each entry point
  * compiles to one intersector with no branch left and no unused output computed. */
-BRT_INLINE brt_leaf_hit brt_intersect_method(int method, float3 org, float3 dir, float tmin,
+BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f, float tmin,
                                              float tmax, float4 p0, float4 p1, float4 p2,
                                              float4 p3, uint ends, uint caps)
 {
@@ -34,7 +34,7 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, float3 org, float3 dir,
     out.segment = BRT_NO_HIT;
     if (method == 3) {
         const brt_surface_hit h =
-            brt_phantom_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends, caps);
+            brt_phantom_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends, caps);
         out.s = h.s;
         out.t = h.t;
         out.dist = NAN;
@@ -43,9 +43,9 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, float3 org, float3 dir,
         return out;
     }
     const brt_pair_hit h =
-        method == 1   ? brt_linear_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends)
-        : method == 2 ? brt_uniform_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends)
-                      : brt_budan_intersect(org, dir, tmin, tmax, p0, p1, p2, p3, ends);
+        method == 1   ? brt_linear_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends)
+        : method == 2 ? brt_uniform_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends)
+                      : brt_budan_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends);
     out.s = h.s;
     out.t = h.t;
     out.dist = h.dist;
@@ -74,6 +74,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     best.n = (float3)(NAN);
     float best_s = tmax;
     const float3 inv = 1.0f / dir;
+    const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
     uint st_first[BRT_BVH_STACK], st_count[BRT_BVH_STACK];
     float st_enter[BRT_BVH_STACK];
     int sp = 0;
@@ -120,7 +121,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
         for (uint k = first; k < first + count; ++k) {
             __global const float *cp = (__global const float *)&curves[k];
             const brt_leaf_hit h =
-                brt_intersect_method(method, org, dir, tmin, best_s, vload4(0, cp), vload4(1, cp),
+                brt_intersect_method(method, &f, tmin, best_s, vload4(0, cp), vload4(1, cp),
                                      vload4(2, cp), vload4(3, cp), ends[k], caps);
             if (h.flags && h.s <= best_s) {
                 best_s = h.s;

@@ -73,18 +73,17 @@ BRT_INLINE void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
 
 /* The part of the setup that the slab test needs: translate (before projecting, so that curves
  * far from the world origin keep their digits), build the frame, project the quadratic q, and
- * the culling width. `dlen` is |d| > 0. The power-basis vectors A0..A3 are returned for
+ * the culling width. `dlen` is |d| > 0, dh = d / |d|. The power-basis vectors A0..A3 are returned for
  * brt_budan_setup_rest(), which runs only when the slab leaves something to search. */
-BRT_INLINE void brt_budan_setup_q(float3 org, float3 dir, float dlen, float4 p0, float4 p1,
-                                  float4 p2, float4 p3, brt_budan_seg *g, float3 *dh,
-                                  float3 *ex, float3 *ey, float3 A[4])
+BRT_INLINE void brt_budan_setup_q(float3 org, float3 dh, float dlen, float4 p0, float4 p1,
+                                  float4 p2, float4 p3, brt_budan_seg *g, float3 *ex, float3 *ey,
+                                  float3 A[4])
 {
-    *dh = dir / dlen;
     A[0] = p0.xyz - org;
     A[1] = 3.0f * (p1.xyz - p0.xyz);
     A[2] = 3.0f * ((p2.xyz - p1.xyz) - (p1.xyz - p0.xyz));
     A[3] = (p3.xyz - p0.xyz) + 3.0f * (p1.xyz - p2.xyz);
-    brt_budan_frame(*dh, A[3], ex, ey);
+    brt_budan_frame(dh, A[3], ex, ey);
     g->q[0] = dot(*ex, A[0]);
     g->q[1] = dot(*ex, A[1]);
     g->q[2] = dot(*ex, A[2]);
@@ -129,8 +128,9 @@ BRT_INLINE brt_budan_seg brt_budan_setup(float3 org, float3 dir, float dlen, flo
                                          float4 p2, float4 p3)
 {
     brt_budan_seg g;
-    float3 dh, ex, ey, A[4];
-    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, A);
+    float3 ex, ey, A[4];
+    const float3 dh = dir / dlen;
+    brt_budan_setup_q(org, dh, dlen, p0, p1, p2, p3, &g, &ex, &ey, A);
     brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, A, &g);
     return g;
 }
@@ -355,21 +355,23 @@ BRT_INLINE float2 brt_cubic_bound(float v0, float d0, float v1, float d1, float 
     return (float2)(fmin(fmin(v0, v1), fmin(b1, b2)), fmax(fmax(v0, v1), fmax(b1, b2)));
 }
 
-/* brt_budan_intersect() : the distance-semantics hit of ray o + s d, s in [tmin, tmax], with the
- * segment P0..P3 (xyz = point, w = radius): the local minimum of the distance from C(t) to the
- * ray's line with the smallest s among those within the radius. `ends` (BRT_END_T0 | BRT_END_T1)
- * says which curve ends may count as end-point minima. A zero or non-finite d never hits. */
-BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, float tmax,
-                                        float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+/* brt_budan_intersect_frame() : the distance-semantics hit of the ray of frame f (o + s d, s in
+ * [tmin, tmax]) with the segment P0..P3 (xyz = point, w = radius): the local minimum of the
+ * distance from C(t) to the ray's line with the smallest s among those within the radius.
+ * `ends` (BRT_END_T0 | BRT_END_T1) says which curve ends may count as end-point minima. A zero
+ * or non-finite d never hits. */
+BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float tmin, float tmax,
+                                              float4 p0, float4 p1, float4 p2, float4 p3,
+                                              uint ends)
 {
     brt_pair_hit best;
     best.t = NAN;
     best.s = INFINITY;
     best.dist = NAN;
     best.hit = 0u;
-    const float dm = brt_max_abs3(dir);
-    const float dlen = dm * length(dir / dm);
-    if (!(dlen > 0.0f) || !isfinite(dlen)) {
+    const float3 org = f->org, dh = f->dh;
+    const float dlen = f->dlen;
+    if (!(dlen > 0.0f)) {
         best.s = NAN;
         return best;
     }
@@ -378,13 +380,11 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
      * of half-side w_max around the ray, or its depth range misses [tmin, tmax], nothing can
      * hit. Most candidate segments a BVH yields end here. */
     if (BRT_BUDAN_EARLY_CULL) {
-        float3 bx, by;
-        const float3 dn = dir / dlen;
-        brt_basis_perp(dn, &bx, &by);
+        const float3 bx = f->bx, by = f->by;
         const float3 v0 = p0.xyz - org, v1 = p1.xyz - org, v2 = p2.xyz - org, v3 = p3.xyz - org;
         const float4 px = (float4)(dot(bx, v0), dot(bx, v1), dot(bx, v2), dot(bx, v3));
         const float4 py = (float4)(dot(by, v0), dot(by, v1), dot(by, v2), dot(by, v3));
-        const float4 pz = (float4)(dot(dn, v0), dot(dn, v1), dot(dn, v2), dot(dn, v3));
+        const float4 pz = (float4)(dot(dh, v0), dot(dh, v1), dot(dh, v2), dot(dh, v3));
         const float m = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w)) +
                         4.0f * FLT_EPSILON * (brt_max_abs3(v0) + brt_max_abs3(v1) +
                                               brt_max_abs3(v2) + brt_max_abs3(v3));
@@ -401,8 +401,8 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
         }
     }
     brt_budan_seg g;
-    float3 dh, ex, ey, A[4];
-    brt_budan_setup_q(org, dir, dlen, p0, p1, p2, p3, &g, &dh, &ex, &ey, A);
+    float3 ex, ey, A[4];
+    brt_budan_setup_q(org, dh, dlen, p0, p1, p2, p3, &g, &ex, &ey, A);
     const float W = g.wmax + g.pad;
 
     /* The q slab first: most candidate segments of a ray end here. */
@@ -485,4 +485,12 @@ BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, 
     if (!best.hit)
         best.s = NAN;
     return best;
+}
+
+/* brt_budan_intersect() : brt_budan_intersect_frame() for one ray o + s d and one segment. */
+BRT_INLINE brt_pair_hit brt_budan_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                        float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+{
+    const brt_ray_frame f = brt_ray_frame_make(org, dir);
+    return brt_budan_intersect_frame(&f, tmin, tmax, p0, p1, p2, p3, ends);
 }

@@ -65,15 +65,14 @@ BRT_INLINE void brt_linear_leaf(float4 c0, float4 c1, float4 c2, float4 c3, floa
     best->hit = 1u;
 }
 
-/* The four control points in pbrt's ray frame (brt_chord_frame), and |d|. Returns 0 for a zero
- * or non-finite direction, which never hits. */
-BRT_INLINE int brt_chord_space(float3 org, float3 dir, float4 p0, float4 p1, float4 p2, float4 p3,
-                               float4 c[4], float *dlen)
+/* The four control points in pbrt's ray frame (brt_chord_frame). Returns 0 for a zero or
+ * non-finite direction, which never hits. */
+BRT_INLINE int brt_chord_space(const brt_ray_frame *f, float4 p0, float4 p1, float4 p2, float4 p3,
+                               float4 c[4])
 {
-    *dlen = brt_length3(dir);
-    if (!(*dlen > 0.0f) || !isfinite(*dlen))
+    if (!(f->dlen > 0.0f))
         return 0;
-    const float3 dh = dir / *dlen;
+    const float3 org = f->org, dh = f->dh;
     float3 ex, ey;
     brt_chord_frame(dh, p3.xyz - p0.xyz, &ex, &ey);
     c[0] = brt_to_ray_space(p0, org, ex, ey, dh);
@@ -83,19 +82,20 @@ BRT_INLINE int brt_chord_space(float3 org, float3 dir, float4 p0, float4 p1, flo
     return 1;
 }
 
-/* brt_linear_intersect() : adaptive linearization (pbrt). Same arguments and outputs as
- * brt_budan_intersect(); `ends` is not used: this method has pbrt's flat end planes. */
-BRT_INLINE brt_pair_hit brt_linear_intersect(float3 org, float3 dir, float tmin, float tmax,
-                                         float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+/* brt_linear_intersect_frame() : adaptive linearization (pbrt). Same arguments and outputs as
+ * brt_budan_intersect_frame(); `ends` is not used: this method has pbrt's flat end planes. */
+BRT_INLINE brt_pair_hit brt_linear_intersect_frame(const brt_ray_frame *f, float tmin, float tmax,
+                                               float4 p0, float4 p1, float4 p2, float4 p3,
+                                               uint ends)
 {
     (void)ends;
     brt_pair_hit best = brt_pair_miss();
     float4 cs[BRT_LINEAR_STACK][4];
     float us[BRT_LINEAR_STACK][2];
     int ds[BRT_LINEAR_STACK];
-    float dlen;
-    if (!brt_chord_space(org, dir, p0, p1, p2, p3, cs[0], &dlen))
+    if (!brt_chord_space(f, p0, p1, p2, p3, cs[0]))
         return best;
+    const float dlen = f->dlen;
     best.s = INFINITY;
     const float zlo = tmin * dlen, zhi = tmax * dlen, inv_dlen = 1.0f / dlen;
     const float rmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
@@ -141,18 +141,20 @@ BRT_INLINE brt_pair_hit brt_linear_intersect(float3 org, float3 dir, float tmin,
     return best;
 }
 
-/* brt_uniform_intersect() : BRT_UNIFORM_N linear pieces between uniformly spaced curve points,
- * each tested at the closest point of its 2D projection with the radius interpolated along it
- * (Embree's flat curves). Same arguments and outputs as brt_budan_intersect(); `ends` unused. */
-BRT_INLINE brt_pair_hit brt_uniform_intersect(float3 org, float3 dir, float tmin, float tmax,
-                                          float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+/* brt_uniform_intersect_frame() : BRT_UNIFORM_N linear pieces between uniformly spaced curve
+ * points, each tested at the closest point of its 2D projection with the radius interpolated
+ * along it (Embree's flat curves). Same arguments and outputs as brt_budan_intersect_frame();
+ * `ends` unused. */
+BRT_INLINE brt_pair_hit brt_uniform_intersect_frame(const brt_ray_frame *f, float tmin,
+                                                float tmax, float4 p0, float4 p1, float4 p2,
+                                                float4 p3, uint ends)
 {
     (void)ends;
     brt_pair_hit best = brt_pair_miss();
     float4 c[4];
-    float dlen;
-    if (!brt_chord_space(org, dir, p0, p1, p2, p3, c, &dlen))
+    if (!brt_chord_space(f, p0, p1, p2, p3, c))
         return best;
+    const float dlen = f->dlen;
     best.s = INFINITY;
     const float4 c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
     const float inv_dlen = 1.0f / dlen;
@@ -178,4 +180,20 @@ BRT_INLINE brt_pair_hit brt_uniform_intersect(float3 org, float3 dir, float tmin
     if (!best.hit)
         best.s = NAN;
     return best;
+}
+
+/* brt_linear_intersect(), brt_uniform_intersect() : the _frame forms for one ray o + s d and
+ * one segment; the arguments of brt_budan_intersect(). */
+BRT_INLINE brt_pair_hit brt_linear_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                         float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+{
+    const brt_ray_frame f = brt_ray_frame_make(org, dir);
+    return brt_linear_intersect_frame(&f, tmin, tmax, p0, p1, p2, p3, ends);
+}
+
+BRT_INLINE brt_pair_hit brt_uniform_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                          float4 p0, float4 p1, float4 p2, float4 p3, uint ends)
+{
+    const brt_ray_frame f = brt_ray_frame_make(org, dir);
+    return brt_uniform_intersect_frame(&f, tmin, tmax, p0, p1, p2, p3, ends);
 }

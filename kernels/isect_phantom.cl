@@ -248,21 +248,20 @@ BRT_INLINE brt_surface_hit brt_surface_miss(void)
     return h;
 }
 
-/* brt_phantom_intersect() : the first crossing in [tmin, tmax] of the ray o + s d with the
- * swept surface of segment p0..p3 (w = radius), caps (BRT_CAPS_*) on the ends `ends` allows
- * (BRT_END_T0 / BRT_END_T1). On a hit: s, t, the world-space unit normal and the flags;
- * segment is 0. A zero or non-finite direction is a miss. */
-BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float tmin, float tmax,
-                                                 float4 p0, float4 p1, float4 p2, float4 p3,
-                                                 uint ends, uint caps)
+/* brt_phantom_intersect_frame() : the first crossing in [tmin, tmax] of the ray of frame f
+ * (o + s d) with the swept surface of segment p0..p3 (w = radius), caps (BRT_CAPS_*) on the
+ * ends `ends` allows (BRT_END_T0 / BRT_END_T1). On a hit: s, t, the world-space unit normal
+ * and the flags; segment is 0. A zero or non-finite direction is a miss. */
+BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, float tmin,
+                                                       float tmax, float4 p0, float4 p1,
+                                                       float4 p2, float4 p3, uint ends,
+                                                       uint caps)
 {
     brt_surface_hit out = brt_surface_miss();
-    const float dlen = brt_length3(dir);
-    if (!(dlen > 0.0f) || !isfinite(dlen))
+    const float dlen = f->dlen;
+    if (!(dlen > 0.0f))
         return out;
-    const float3 dh = dir / dlen;
-    float3 ex, ey;
-    brt_basis_perp(dh, &ex, &ey);
+    const float3 org = f->org, dir = f->dir, dh = f->dh, ex = f->bx, ey = f->by;
     /* Ray space about an anchor on the ray beside the segment, o + s0 d, rather than about o:
      * coordinates of the size of the segment rather than of its distance keep the depth of
      * the crossing to a few ulps of that size (|s - s*| 4x lower, normals 10x closer, at the
@@ -347,4 +346,13 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float t
     out.ny = n.y;
     out.nz = n.z;
     return out;
+}
+
+/* brt_phantom_intersect() : brt_phantom_intersect_frame() for one ray o + s d and one segment. */
+BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float tmin, float tmax,
+                                                 float4 p0, float4 p1, float4 p2, float4 p3,
+                                                 uint ends, uint caps)
+{
+    const brt_ray_frame f = brt_ray_frame_make(org, dir);
+    return brt_phantom_intersect_frame(&f, tmin, tmax, p0, p1, p2, p3, ends, caps);
 }

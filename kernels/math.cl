@@ -86,6 +86,38 @@ BRT_INLINE void brt_chord_frame(float3 dh, float3 chord, float3 *ex, float3 *ey)
     *ex = cross(y, dh);
 }
 
+/* |d| computed without overflow or underflow of its square; 0 for a zero vector. */
+BRT_INLINE float brt_length3(float3 v)
+{
+    const float m = brt_max_abs3(v);
+    return (m > 0.0f) ? m * length(v / m) : 0.0f;
+}
+
+/* What the intersectors need of a ray, once per ray rather than once per segment: |d| (0 for a
+ * zero or non-finite direction, which never hits), the unit direction dh and the orthonormal
+ * pair (bx, by) of brt_basis_perp(dh). Make it with brt_ray_frame_make() and pass it to the
+ * *_intersect_frame() forms when one ray meets many segments (a BVH leaf, a candidate list). */
+typedef struct brt_ray_frame {
+    float3 org, dir, dh, bx, by;
+    float dlen;
+} brt_ray_frame;
+
+BRT_INLINE brt_ray_frame brt_ray_frame_make(float3 org, float3 dir)
+{
+    brt_ray_frame f;
+    f.org = org;
+    f.dir = dir;
+    f.dlen = brt_length3(dir);
+    if (!(f.dlen > 0.0f) || !isfinite(f.dlen)) {
+        f.dlen = 0.0f;
+        f.dh = f.bx = f.by = (float3)(0.0f);
+        return f;
+    }
+    f.dh = dir / f.dlen;
+    brt_basis_perp(f.dh, &f.bx, &f.by);
+    return f;
+}
+
 /* A control point in ray space: (x, y, z) relative to the origin, w = radius. */
 BRT_INLINE float4 brt_to_ray_space(float4 p, float3 org, float3 ex, float3 ey, float3 dh)
 {
@@ -122,12 +154,6 @@ BRT_INLINE float4 brt_bezier4_deriv(float4 c0, float4 c1, float4 c2, float4 c3, 
     return 3.0f * (s * s * (c1 - c0) + 2.0f * s * u * (c2 - c1) + u * u * (c3 - c2));
 }
 
-/* |d| computed without overflow or underflow of its square; 0 for a zero vector. */
-BRT_INLINE float brt_length3(float3 v)
-{
-    const float m = brt_max_abs3(v);
-    return (m > 0.0f) ? m * length(v / m) : 0.0f;
-}
 
 /* A ray-space box (lo, hi: x, y, z; hi.w the largest radius) grown by that radius must contain
  * the ray's segment: x and y contain 0, z overlaps [zlo, zhi]. */
