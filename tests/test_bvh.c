@@ -388,7 +388,7 @@ static void test_surface_rays_inside_strands(void **state)
             const double dl = sqrt((double)rays[i].dir_x * rays[i].dir_x +
                                    (double)rays[i].dir_y * rays[i].dir_y +
                                    (double)rays[i].dir_z * rays[i].dir_z);
-            /* the same crossing: s within 1% of the radius there */
+            /* the same crossing: within 5e-4 along the ray (1-2% of the radius there) */
             if (hits[i].segment == BRT_NO_HIT || fabs(hits[i].s - ref.h.s) * dl > 5e-4) {
                 ++wrong;
                 print_error("inside strands (caps %u) ray %d: phantom segment %u s %.9g, "
