@@ -173,6 +173,17 @@ BRT_INLINE float3 brt_phantom_end_axis(float4 c0, float4 c1, float4 c2, float4 c
     return T;
 }
 
+/* The depth at which the ray (the +z axis) crosses the plane through P normal to T (T.z != 0),
+ * and in *d2 the squared distance of that crossing from P: the flat cap's and the end disk's
+ * test. */
+BRT_INLINE float brt_phantom_plane_depth(float4 P, float3 T, float *d2)
+{
+    const float zk = P.z + (P.x * T.x + P.y * T.y) / T.z;
+    const float3 v = (float3)(-P.x, -P.y, zk - P.z);
+    *d2 = dot(v, v);
+    return zk;
+}
+
 /* The cap at end e (0 or 1) of the ray-space segment, when it is nearer than best->z: a sphere
  * (its outer half) or a flat disk about the end point. */
 BRT_INLINE void brt_phantom_cap(float4 c0, float4 c1, float4 c2, float4 c3, int e, uint caps,
@@ -201,9 +212,9 @@ BRT_INLINE void brt_phantom_cap(float4 c0, float4 c1, float4 c2, float4 c3, int 
     } else if (caps == BRT_CAPS_FLAT) {
         if (T.z == 0.0f)
             return;
-        const float zk = P.z + (P.x * T.x + P.y * T.y) / T.z;
-        const float3 v = (float3)(-P.x, -P.y, zk - P.z);
-        if (zk >= zmin && zk <= lim && dot(v, v) <= r * r) {
+        float d2;
+        const float zk = brt_phantom_plane_depth(P, T, &d2);
+        if (zk >= zmin && zk <= lim && d2 <= r * r) {
             z = zk;
             n = T;
         }
@@ -226,11 +237,11 @@ BRT_INLINE int brt_phantom_through_end(float4 c0, float4 c1, float4 c2, float4 c
     const float3 T = brt_phantom_end_axis(c0, c1, c2, c3, e);
     if (T.z == 0.0f)
         return 1; /* the ray runs in the disk's plane, or the segment is a point */
-    const float zk = P.z + (P.x * T.x + P.y * T.y) / T.z;
-    const float3 v = (float3)(-P.x, -P.y, zk - P.z);
+    float d2;
+    const float zk = brt_phantom_plane_depth(P, T, &d2);
     const float tol = 8.0f * FLT_EPSILON * brt_max_abs3(P.xyz);
     const float r = 1.001f * P.w + tol;
-    return zk >= zmin - tol && zk <= zmax + tol && dot(v, v) <= r * r;
+    return zk >= zmin - tol && zk <= zmax + tol && d2 <= r * r;
 }
 
 /* brt_surface_miss() : the miss record. */
