@@ -311,7 +311,8 @@ static void test_strand_joints_no_gap_no_double(void **state)
  * small angle, out through the wall of a later segment. Phantom follows the cone's far
  * crossings only where the ray can be inside a segment's tube (its start is within the hull, or
  * it passes an end's disk); this checks that no such exit is lost, against the exact reference
- * over the whole scene. */
+ * over the whole scene. The rays from outside are also traced with flat caps, where they meet
+ * the cap closing the strand's end instead. */
 static void test_surface_rays_inside_strands(void **state)
 {
     brt_context *ctx = *state;
@@ -341,8 +342,8 @@ static void test_surface_rays_inside_strands(void **state)
     enum { NRAY = 400 };
     brt_ray *rays = calloc(NRAY, sizeof *rays);
     brt_surface_hit *hits = calloc(NRAY, sizeof *hits);
-    for (int pass = 0; pass < 2; ++pass) {
-        const unsigned caps = pass ? BRT_CAPS_SPHERE : BRT_CAPS_OPEN;
+    for (int pass = 0; pass < 3; ++pass) {
+        const unsigned caps = pass == 0 ? BRT_CAPS_OPEN : pass == 1 ? BRT_CAPS_SPHERE : BRT_CAPS_FLAT;
         for (int i = 0; i < NRAY; ++i) {
             const size_t k = (size_t)i % sd.nstrands;
             const brt_curve *first = &sd.curves[sd.strand_first[k]];
@@ -358,8 +359,8 @@ static void test_surface_rays_inside_strands(void **state)
                 a[j] /= len;
                 tgt[j] = sd.curves[mid].cp[3][j] + frand(-0.02f, 0.02f);
             }
-            if (pass == 0) {
-                /* from outside, through the open end's disk (off the axis by < r/2) */
+            if (pass != 1) {
+                /* from outside, through the end's disk (off the axis by < r/2) */
                 for (int j = 0; j < 3; ++j)
                     o[j] = first->cp[0][j] - 0.3f * a[j] + frand(-0.015f, 0.015f);
             } else {
@@ -374,7 +375,7 @@ static void test_surface_rays_inside_strands(void **state)
         assert_int_equal(brt_scene_intersect_surface(sc, BRT_METHOD_PHANTOM, caps,
                                                      BRT_QUERY_CLOSEST, rays, hits, NRAY, NULL),
                          BRT_OK);
-        int ref_hits = 0, past_first = 0, wrong = 0;
+        int ref_hits = 0, past_first = 0, wrong = 0, caps_hit = 0;
         for (int i = 0; i < NRAY; ++i) {
             brt_ref_surface_scene_hit ref;
             brt_ref_trace_surface(&v, &rays[i], caps, &ref);
@@ -383,6 +384,7 @@ static void test_surface_rays_inside_strands(void **state)
                 continue;
             }
             ++ref_hits;
+            caps_hit += (hits[i].flags & BRT_SURFACE_CAP) != 0;
             const size_t k = (size_t)i % sd.nstrands;
             past_first += ref.segment > sd.strand_first[k];
             const double dl = sqrt((double)rays[i].dir_x * rays[i].dir_x +
@@ -396,11 +398,15 @@ static void test_surface_rays_inside_strands(void **state)
                             caps, i, hits[i].segment, (double)hits[i].s, ref.segment, ref.h.s);
             }
         }
-        print_message("inside strands (caps %s): %d of %d rays exit, %d of them past the first "
-                      "segment; phantom wrong on %d\n",
-                      pass ? "sphere" : "open", ref_hits, NRAY, past_first, wrong);
+        print_message("inside strands (caps %s): %d of %d rays hit, %d of them past the first "
+                      "segment, %d on a cap; phantom wrong on %d\n",
+                      pass == 0 ? "open" : pass == 1 ? "sphere" : "flat", ref_hits, NRAY,
+                      past_first, caps_hit, wrong);
         assert_true(ref_hits > NRAY / 2);
-        assert_true(past_first > NRAY / 4); /* the case runs across joints */
+        if (pass < 2)
+            assert_true(past_first > NRAY / 4); /* the case runs across joints */
+        else
+            assert_true(caps_hit > NRAY / 2); /* the case meets the flat caps */
         assert_int_equal(wrong, 0);
     }
     free(rays);
