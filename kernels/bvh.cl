@@ -54,6 +54,16 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
     return out;
 }
 
+/* Pushes the node whose rows are lo, hi (first and count in their .w) with its entry distance. */
+BRT_INLINE void brt_bvh_push(uint *st_first, uint *st_count, float *st_enter, int *sp, float4 lo,
+                             float4 hi, float enter)
+{
+    st_first[*sp] = as_uint(lo.w);
+    st_count[*sp] = as_uint(hi.w);
+    st_enter[*sp] = enter;
+    ++*sp;
+}
+
 /* brt_bvh_trace() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of the
  * ray o + s d, s in [tmin, tmax], among the scene's segments, with `method` (and `caps` for the
  * surface semantics). Each node's box is tested once, by its parent, and the stack keeps the
@@ -82,12 +92,8 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
         __global const float *nf = (__global const float *)&nodes[0];
         const float4 lo = vload4(0, nf), hi = vload4(1, nf);
         const float e = brt_box_enter(org, inv, tmin, best_s, lo, hi);
-        if (e != INFINITY) {
-            st_first[0] = as_uint(lo.w);
-            st_count[0] = as_uint(hi.w);
-            st_enter[0] = e;
-            sp = 1;
-        }
+        if (e != INFINITY)
+            brt_bvh_push(st_first, st_count, st_enter, &sp, lo, hi, e);
     }
     while (sp > 0) {
         --sp;
@@ -104,18 +110,12 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             /* The nearer child goes on top; a missed child (INFINITY) not at all. */
             const int a_near = ea <= eb;
             const float en = a_near ? ea : eb, ef = a_near ? eb : ea;
-            if (ef != INFINITY) {
-                st_first[sp] = as_uint(a_near ? blo.w : alo.w);
-                st_count[sp] = as_uint(a_near ? bhi.w : ahi.w);
-                st_enter[sp] = ef;
-                ++sp;
-            }
-            if (en != INFINITY) {
-                st_first[sp] = as_uint(a_near ? alo.w : blo.w);
-                st_count[sp] = as_uint(a_near ? ahi.w : bhi.w);
-                st_enter[sp] = en;
-                ++sp;
-            }
+            if (ef != INFINITY)
+                brt_bvh_push(st_first, st_count, st_enter, &sp, a_near ? blo : alo,
+                             a_near ? bhi : ahi, ef);
+            if (en != INFINITY)
+                brt_bvh_push(st_first, st_count, st_enter, &sp, a_near ? alo : blo,
+                             a_near ? ahi : bhi, en);
             continue;
         }
         for (uint k = first; k < first + count; ++k) {
