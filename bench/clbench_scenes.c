@@ -551,7 +551,7 @@ static double peak_rss_mb(void)
 
 typedef struct row {
     char scene[128];
-    double bvh_bytes_per_segment, bvh_build_ms, peak_rss_mb;
+    double bvh_bytes_per_segment, bvh_refs_per_segment, bvh_build_ms, peak_rss_mb;
     double read_ms;
     const char *method;
     int surface; /* embree-round: the swept-surface definition, scored by agreement and |ds| */
@@ -727,6 +727,7 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         json_number(f, "mrays_per_s", r->mrays_per_s);
         json_number(f, "build_ms", r->build_ms);
         json_number(f, "bvh_bytes_per_segment", r->bvh_bytes_per_segment);
+        json_number(f, "bvh_refs_per_segment", r->bvh_refs_per_segment);
         json_number(f, "bvh_build_ms", r->bvh_build_ms);
         json_number(f, "scene_read_ms", r->read_ms);
         json_number(f, "peak_rss_mb", r->peak_rss_mb);
@@ -904,6 +905,7 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             rw->tests = tests;
             rw->ns_per_test = NAN;
             rw->bvh_bytes_per_segment = (double)r.bvh.bytes / (double)r.sd.nseg;
+            rw->bvh_refs_per_segment = (double)r.bvh.references / (double)r.sd.nseg;
             rw->bvh_build_ms = r.bvh.build_ms;
             rw->read_ms = r.read_ms;
             const int embree = methods[mi] >= METHOD_EMBREE_ROUND;
@@ -1043,11 +1045,12 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                    x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits, x->fs.false_misses,
                    x->fs.wrong_segment);
         }
-        printf("\n%-12s %10s %12s %12s %12s %14s\n", "scene", "segments", "read ms", "BVH build ms",
-               "BVH B/segment", "peak RSS MiB");
+        printf("\n%-12s %10s %12s %12s %12s %12s %14s\n", "scene", "segments", "read ms",
+               "BVH build ms", "BVH refs/seg", "BVH B/segment", "peak RSS MiB");
         for (int i = 0; i < nrows; i += nm)
-            printf("%-12s %10zu %12.0f %12.0f %12.1f %14.0f\n", rows[i].scene, rows[i].segments,
-                   rows[i].read_ms, rows[i].bvh_build_ms, rows[i].bvh_bytes_per_segment,
+            printf("%-12s %10zu %12.0f %12.0f %12.2f %12.1f %14.0f\n", rows[i].scene,
+                   rows[i].segments, rows[i].read_ms, rows[i].bvh_build_ms,
+                   rows[i].bvh_refs_per_segment, rows[i].bvh_bytes_per_segment,
                    rows[i + nm - 1].peak_rss_mb);
         printf("ns/test: the intersection kernel alone on traversal's candidate pairs (Embree "
                "exposes no such time); ns/ray and Mrays/s: whole frames; Embree %s on %u host "

@@ -1,5 +1,6 @@
 /* trace_ref.c - see trace_ref.h. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -81,9 +82,38 @@ static int can_hit(const ray_frame *f, const brt_curve *c, double smin, double s
     return 1;
 }
 
-/* Calls `visit` on every segment that can hold the ray's closest hit: those in the leaves whose
- * box the ray enters within [tmin, limit] and whose hull passes can_hit, where limit is *best_s
- * (which the visits lower) plus a margin, so that near ties are still seen. */
+/* The segments a ray has visited: a segment can be referenced from several leaves. */
+typedef struct seen_set {
+    uint32_t local[256], *ids;
+    size_t n, cap;
+} seen_set;
+
+/* Adds seg; returns 0 when it was there already. */
+static int seen_add(seen_set *s, uint32_t seg)
+{
+    for (size_t i = 0; i < s->n; ++i)
+        if (s->ids[i] == seg)
+            return 0;
+    if (s->n == s->cap) {
+        const size_t cap = 2 * s->cap;
+        uint32_t *grown = s->ids == s->local ? malloc(cap * sizeof *grown)
+                                             : realloc(s->ids, cap * sizeof *grown);
+        if (!grown) {
+            fprintf(stderr, "trace_ref: out of memory for %zu candidate segments of a ray\n", cap);
+            exit(1);
+        }
+        if (s->ids == s->local)
+            memcpy(grown, s->local, sizeof s->local);
+        s->ids = grown;
+        s->cap = cap;
+    }
+    s->ids[s->n++] = seg;
+    return 1;
+}
+
+/* Calls `visit` once on every segment that can hold the ray's closest hit: those in the leaves
+ * whose box the ray enters within [tmin, limit] and whose hull passes can_hit, where limit is
+ * *best_s (which the visits lower) plus a margin, so that near ties are still seen. */
 typedef void (*visit_fn)(void *ctx, const brt_ray *ray, uint32_t seg, const brt_curve *c,
                          unsigned ends);
 
@@ -92,6 +122,10 @@ static void visit_candidates(const brt_scene_view *v, const brt_ray *ray, const 
 {
     ray_frame f;
     make_frame(ray, &f);
+    seen_set seen;
+    seen.ids = seen.local;
+    seen.n = 0;
+    seen.cap = sizeof seen.local / sizeof seen.local[0];
     uint32_t stack[2 * BRT_BVH_STACK];
     int sp = 0;
     stack[sp++] = 0;
@@ -108,10 +142,12 @@ static void visit_candidates(const brt_scene_view *v, const brt_ray *ray, const 
         for (uint32_t k = n->first; k < n->first + n->count; ++k) {
             const uint32_t seg = v->order[k];
             const brt_curve *c = &v->curves[seg];
-            if (can_hit(&f, c, ray->tmin, limit))
+            if (can_hit(&f, c, ray->tmin, limit) && seen_add(&seen, seg))
                 visit(ctx, ray, seg, c, v->ends ? v->ends[seg] : (BRT_END_T0 | BRT_END_T1));
         }
     }
+    if (seen.ids != seen.local)
+        free(seen.ids);
 }
 
 /* brt_ref_trace's state: the hit so far, its s, and the next accepted minimum's s (a tie). */

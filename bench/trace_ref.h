@@ -12,7 +12,8 @@
 
 typedef struct brt_scene_view {
     const brt_bvh_node *nodes; /* the scene's BVH (brt_scene_get_bvh) */
-    const uint32_t *order;     /* BVH order -> the caller's segment index */
+    const uint32_t *order;     /* BVH order -> the caller's segment index (a segment may come
+                                  more than once: brt_scene_get_bvh) */
     const brt_curve *curves;   /* the caller's segments */
     const uint8_t *ends;       /* per segment, BRT_END_* (NULL: both) */
 } brt_scene_view;
@@ -29,8 +30,9 @@ typedef struct brt_ref_scene_hit {
 /* The exact closest hit. */
 void brt_ref_trace(const brt_scene_view *v, const brt_ray *ray, brt_ref_scene_hit *out);
 
-/* The candidates: every segment of every leaf whose box the ray crosses within [tmin, tmax], no
- * closest-hit pruning (a method-independent set). Writes up to `cap` segment indices (the
+/* The candidates: every reference of every leaf whose box the ray crosses within [tmin, tmax],
+ * no closest-hit pruning (a method-independent set; what the device tests, so a segment
+ * referenced from two such leaves comes twice). Writes up to `cap` segment indices (the
  * caller's) and returns how many there are in all. */
 size_t brt_ref_candidates(const brt_scene_view *v, const brt_ray *ray, uint32_t *out, size_t cap);
 

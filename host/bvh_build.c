@@ -1,5 +1,10 @@
-/* bvh_build.c - binned SAH BVH over segment boxes, flattened into brt_bvh_node rows with the
- * two children of an inner node adjacent (first, first + 1). Built on the host, iteratively. */
+/* bvh_build.c - binned SAH BVH over segment references, flattened into brt_bvh_node rows with
+ * the two children of an inner node adjacent (first, first + 1). Built on the host,
+ * iteratively. A long or diagonal segment is referenced by up to MAX_PIECES boxes, one per
+ * stretch [a, b] of its parameter range, each bounding that stretch alone: a ray then meets
+ * far fewer leaves than with one box about the whole segment. Every reference stands for the
+ * whole segment (the intersectors test all of it), so a hit is the same whichever reference
+ * found it; the leaves keep a segment once. */
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
@@ -12,6 +17,11 @@
 /* Deeper than this, a node becomes a leaf whatever its size: the device stack holds
  * BRT_BVH_STACK entries and traversal needs at most depth + 1. */
 #define MAX_DEPTH (BRT_BVH_STACK - 8)
+/* Most references a segment gets (1, 2 or 4 stretches of its parameter range), and the
+ * surface-area gain a finer cut must bring: its boxes' total area below SPLIT_GAIN times the
+ * coarser cut's. */
+#define MAX_PIECES 4
+#define SPLIT_GAIN 0.7
 
 typedef struct box {
     float lo[3], hi[3];
@@ -64,6 +74,81 @@ static void segment_box(const brt_curve *c, box *b)
     }
 }
 
+/* The box of the stretch [a, b] of the segment: the hull of its own Bezier control points
+ * (from the end points and tangents, exact for a cubic; in double) grown by their largest
+ * radius, which bounds the radius over the stretch. */
+static void piece_box(const brt_curve *c, double a, double b, box *out)
+{
+    double q[4][4];
+    const double ts[2] = {a, b};
+    for (int e = 0; e < 2; ++e) {
+        const double t = ts[e], u = 1.0 - t;
+        for (int k = 0; k < 4; ++k) {
+            const double p0 = c->cp[0][k], p1 = c->cp[1][k], p2 = c->cp[2][k], p3 = c->cp[3][k];
+            const double p = u * u * u * p0 + 3 * u * u * t * p1 + 3 * u * t * t * p2 + t * t * t * p3;
+            const double d = 3 * (u * u * (p1 - p0) + 2 * u * t * (p2 - p1) + t * t * (p3 - p2));
+            q[3 * e][k] = p;
+            q[e ? 2 : 1][k] = p + (e ? -1 : 1) * (b - a) / 3 * d;
+        }
+    }
+    const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3]));
+    for (int k = 0; k < 3; ++k) {
+        const double lo = fmin(fmin(q[0][k], q[1][k]), fmin(q[2][k], q[3][k]));
+        const double hi = fmax(fmax(q[0][k], q[1][k]), fmax(q[2][k], q[3][k]));
+        out->lo[k] = widen((float)(lo - r), 0);
+        out->hi[k] = widen((float)(hi + r), 1);
+    }
+}
+
+/* How many references the segment gets: the finest cut (1, 2, 4 .. MAX_PIECES equal stretches)
+ * whose boxes' total area is below SPLIT_GAIN times that of the coarser cut kept before it. */
+static uint32_t segment_pieces(const brt_curve *c)
+{
+    box b;
+    segment_box(c, &b);
+    double kept = box_area(&b);
+    uint32_t pieces = 1;
+    for (uint32_t k = 2; k <= MAX_PIECES; k *= 2) {
+        double sum = 0.0;
+        for (uint32_t j = 0; j < k; ++j) {
+            piece_box(c, (double)j / k, (double)(j + 1) / k, &b);
+            sum += box_area(&b);
+        }
+        if (sum < SPLIT_GAIN * kept) {
+            kept = sum;
+            pieces = k;
+        }
+    }
+    return pieces;
+}
+
+/* Leaves hold each segment once: references of one segment that met in a leaf are merged (the
+ * leaf's box already bounds them all). order[k] holds segment indices; copy has room for as
+ * many. Compacts order leaf by leaf, rewriting the leaves' (first, count); returns its new
+ * length. */
+static uint32_t merge_leaf_duplicates(brt_bvh_node *nodes, uint32_t nnodes, uint32_t *order,
+                                      uint32_t n, uint32_t *copy)
+{
+    memcpy(copy, order, (size_t)n * sizeof *copy);
+    uint32_t w = 0;
+    for (uint32_t i = 0; i < nnodes; ++i) {
+        brt_bvh_node *nd = &nodes[i];
+        if (!nd->count)
+            continue;
+        const uint32_t first = w;
+        for (uint32_t k = nd->first; k < nd->first + nd->count; ++k) {
+            uint32_t j = first;
+            while (j < w && order[j] != copy[k])
+                ++j;
+            if (j == w)
+                order[w++] = copy[k];
+        }
+        nd->first = first;
+        nd->count = w - first;
+    }
+    return w;
+}
+
 typedef struct task {
     uint32_t node, begin, end, depth;
 } task;
@@ -72,29 +157,58 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
 {
     memset(out, 0, sizeof *out);
     const double t0 = brt__now_ms();
-    box *boxes = malloc((size_t)n * sizeof *boxes);
-    float (*cent)[3] = malloc((size_t)n * sizeof *cent);
-    uint32_t *order = malloc((size_t)n * sizeof *order);
-    uint32_t *tmp = malloc((size_t)n * sizeof *tmp);
-    brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)n) * sizeof *nodes);
+    /* The references: pieces[i] stretches of segment i. */
+    uint8_t *pieces = malloc((size_t)n);
+    if (!pieces)
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u segments", n);
+    uint64_t m64 = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        pieces[i] = (uint8_t)segment_pieces(&curves[i]);
+        m64 += pieces[i];
+    }
+    if (m64 > UINT32_MAX / 2) {
+        free(pieces);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments: %llu references, more than "
+                         "32-bit node indices hold",
+                         n, (unsigned long long)m64);
+    }
+    const uint32_t m = (uint32_t)m64;
+    box *boxes = malloc((size_t)m * sizeof *boxes);
+    float (*cent)[3] = malloc((size_t)m * sizeof *cent);
+    uint32_t *order = malloc((size_t)m * sizeof *order);
+    uint32_t *tmp = malloc((size_t)m * sizeof *tmp);
+    uint32_t *ref_seg = malloc((size_t)m * sizeof *ref_seg);
+    brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)m) * sizeof *nodes);
     task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
-    if (!boxes || !cent || !order || !tmp || !nodes || !stack) {
+    if (!boxes || !cent || !order || !tmp || !ref_seg || !nodes || !stack) {
+        free(pieces);
         free(boxes);
         free(cent);
         free(order);
         free(tmp);
+        free(ref_seg);
         free(nodes);
         free(stack);
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u segments", n);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
     }
-    for (uint32_t i = 0; i < n; ++i) {
-        segment_box(&curves[i], &boxes[i]);
-        for (int k = 0; k < 3; ++k)
-            cent[i][k] = 0.5f * (boxes[i].lo[k] + boxes[i].hi[k]);
-        order[i] = i;
+    for (uint32_t i = 0, j = 0; i < n; ++i) {
+        for (uint32_t p = 0; p < pieces[i]; ++p, ++j) {
+            if (pieces[i] == 1)
+                segment_box(&curves[i], &boxes[j]);
+            else
+                piece_box(&curves[i], (double)p / pieces[i], (double)(p + 1) / pieces[i],
+                          &boxes[j]);
+            for (int k = 0; k < 3; ++k)
+                cent[j][k] = 0.5f * (boxes[j].lo[k] + boxes[j].hi[k]);
+            ref_seg[j] = i;
+            order[j] = j;
+        }
     }
+    free(pieces);
     uint32_t nnodes = 1, sp = 0, leaves = 0, depth_max = 0, leaf_max = 0;
-    stack[sp++] = (task){0, 0, n, 0};
+    stack[sp++] = (task){0, 0, m, 0};
     while (sp > 0) {
         const task t = stack[--sp];
         const uint32_t count = t.end - t.begin;
@@ -192,8 +306,6 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
             nd->first = t.begin;
             nd->count = count;
             ++leaves;
-            if (count > leaf_max)
-                leaf_max = count;
             continue;
         }
         nd->first = nnodes;
@@ -202,12 +314,20 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         stack[sp++] = (task){nnodes, t.begin, mid, t.depth + 1};
         nnodes += 2;
     }
+    for (uint32_t k = 0; k < m; ++k)
+        order[k] = ref_seg[order[k]];
+    const uint32_t refs = merge_leaf_duplicates(nodes, nnodes, order, m, tmp);
+    for (uint32_t i = 0; i < nnodes; ++i)
+        if (nodes[i].count > leaf_max)
+            leaf_max = nodes[i].count;
     free(boxes);
     free(cent);
     free(tmp);
+    free(ref_seg);
     free(stack);
     out->nodes = nodes;
     out->order = order;
+    out->info.references = refs;
     out->info.nodes = nnodes;
     out->info.leaves = leaves;
     out->info.depth = depth_max;
@@ -216,9 +336,126 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     return BRT_OK;
 }
 
+static double node_area(const brt_bvh_node *n)
+{
+    const box b = {{n->min_x, n->min_y, n->min_z}, {n->max_x, n->max_y, n->max_z}};
+    return box_area(&b);
+}
+
+/* Inner node i's children pulled up to `width` (2..4) of them: while there is room, the inner
+ * child of largest box area gives way to its two children. Returns how many. */
+static int gather_children(const brt_bvh_node *n2, uint32_t i, int width, uint32_t kids[4])
+{
+    int k = 2;
+    kids[0] = n2[i].first;
+    kids[1] = n2[i].first + 1;
+    while (k < width) {
+        int pick = -1;
+        for (int j = 0; j < k; ++j)
+            if (n2[kids[j]].count == 0 &&
+                (pick < 0 || node_area(&n2[kids[j]]) > node_area(&n2[kids[pick]])))
+                pick = j;
+        if (pick < 0)
+            break;
+        const uint32_t c = kids[pick];
+        kids[pick] = n2[c].first;
+        kids[k++] = n2[c].first + 1;
+    }
+    return k;
+}
+
+typedef struct wide_task {
+    uint32_t n2, n4, below; /* below: traversal stack entries under this node's children */
+} wide_task;
+
+/* The device tree: nodes of `width` children at most, from the binary one. *need is the most
+ * stack entries traversal holds at once: a node with `below` entries under it pushes its k
+ * children, and each child then has below + k - 1 under it. */
+static int make_wide(const brt_bvh_node *n2, uint32_t nn2, int width, brt_bvh4_node *out,
+                     uint32_t *nout, uint32_t *need, wide_task *stack)
+{
+    uint32_t n4 = 1, sp = 0, most = 1;
+    stack[sp++] = (wide_task){0, 0, 0};
+    while (sp > 0) {
+        const wide_task t = stack[--sp];
+        uint32_t kids[4];
+        int k = 1;
+        if (n2[t.n2].count == 0)
+            k = gather_children(n2, t.n2, width, kids);
+        else
+            kids[0] = t.n2; /* the root is a leaf: one slot */
+        brt_bvh4_node *w = &out[t.n4];
+        if (t.below + (uint32_t)k > most)
+            most = t.below + (uint32_t)k;
+        for (int j = 0; j < 4; ++j) {
+            if (j >= k) {
+                w->lo_x[j] = w->lo_y[j] = w->lo_z[j] = 0.0f;
+                w->hi_x[j] = w->hi_y[j] = w->hi_z[j] = 0.0f;
+                w->first[j] = BRT_NO_HIT;
+                w->count[j] = 0;
+                continue;
+            }
+            const brt_bvh_node *c = &n2[kids[j]];
+            w->lo_x[j] = c->min_x;
+            w->lo_y[j] = c->min_y;
+            w->lo_z[j] = c->min_z;
+            w->hi_x[j] = c->max_x;
+            w->hi_y[j] = c->max_y;
+            w->hi_z[j] = c->max_z;
+            w->count[j] = c->count;
+            if (c->count) {
+                w->first[j] = c->first;
+                continue;
+            }
+            if (n4 >= nn2)
+                return -1; /* cannot happen: one wide node per binary inner node at most */
+            w->first[j] = n4;
+            stack[sp++] = (wide_task){kids[j], n4++, t.below + (uint32_t)k - 1};
+        }
+    }
+    *nout = n4;
+    *need = most;
+    return 0;
+}
+
+brt_status brt__bvh_widen(brt__bvh *b)
+{
+    const double t0 = brt__now_ms();
+    const uint32_t nn2 = b->info.nodes;
+    b->wide = malloc((size_t)nn2 * sizeof *b->wide);
+    wide_task *stack = malloc((size_t)(3 * nn2 + 1) * sizeof *stack);
+    if (!b->wide || !stack) {
+        free(stack);
+        free(b->wide);
+        b->wide = NULL;
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u nodes",
+                         nn2);
+    }
+    uint32_t n4 = 0, need = 0;
+    /* Four children a node; where a degenerate tree would then need more stack than the
+     * device has, two (the need is then the binary tree's depth + 1 at most). */
+    int rc = make_wide(b->nodes, nn2, 4, b->wide, &n4, &need, stack);
+    if (rc == 0 && need > BRT_BVH_STACK)
+        rc = make_wide(b->nodes, nn2, 2, b->wide, &n4, &need, stack);
+    free(stack);
+    if (rc != 0 || need > BRT_BVH_STACK) {
+        free(b->wide);
+        b->wide = NULL;
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG,
+                         "brt_scene_create: the BVH needs %u traversal stack entries, more "
+                         "than BRT_BVH_STACK (%d)",
+                         need, BRT_BVH_STACK);
+    }
+    b->wide_nodes = n4;
+    b->stack_need = need;
+    b->info.build_ms += brt__now_ms() - t0;
+    return BRT_OK;
+}
+
 void brt__bvh_free(brt__bvh *b)
 {
     free(b->nodes);
+    free(b->wide);
     free(b->order);
     memset(b, 0, sizeof *b);
 }

@@ -55,9 +55,9 @@ void brt_scene_release(brt_scene *scene)
 static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uint8_t *ends)
 {
     brt_context *ctx = sc->ctx;
-    const uint32_t n = sc->count;
+    const uint32_t n = sc->bvh.info.references;
     const size_t cbytes = (size_t)n * sizeof(brt_curve);
-    const size_t nbytes = (size_t)sc->bvh.info.nodes * sizeof(brt_bvh_node);
+    const size_t nbytes = (size_t)sc->bvh.wide_nodes * sizeof(brt_bvh4_node);
     const size_t total = cbytes + nbytes + 2 * (size_t)n * sizeof(uint32_t);
     brt_status st = brt__check_alloc(ctx, "brt_scene_create: the segments", cbytes, total);
     if (st == BRT_OK)
@@ -69,7 +69,8 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
     if (!oc || !oe) {
         free(oc);
         free(oe);
-        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: %u segments", n);
+        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: %u segment references",
+                         n);
     }
     for (uint32_t k = 0; k < n; ++k) {
         const uint32_t i = sc->bvh.order[k];
@@ -80,14 +81,13 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
     sc->curves = upload(ctx, oc, (size_t)n * sizeof *oc, &err);
     sc->ends = upload(ctx, oe, (size_t)n * sizeof *oe, &e2);
     sc->ids = upload(ctx, sc->bvh.order, (size_t)n * sizeof(uint32_t), &e3);
-    sc->nodes = upload(ctx, sc->bvh.nodes, (size_t)sc->bvh.info.nodes * sizeof(brt_bvh_node), &e4);
+    sc->nodes = upload(ctx, sc->bvh.wide, nbytes, &e4);
     free(oc);
     free(oe);
     if (err == CL_SUCCESS)
         err = e2 != CL_SUCCESS ? e2 : e3 != CL_SUCCESS ? e3 : e4;
     BRT_TRY_CL(ctx, err);
-    sc->bvh.info.bytes = (uint64_t)n * (sizeof(brt_curve) + 2 * sizeof(uint32_t)) +
-                         (uint64_t)sc->bvh.info.nodes * sizeof(brt_bvh_node);
+    sc->bvh.info.bytes = (uint64_t)n * (sizeof(brt_curve) + 2 * sizeof(uint32_t)) + nbytes;
     return BRT_OK;
 }
 
@@ -112,6 +112,8 @@ brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uin
     sc->ctx = ctx;
     sc->count = count;
     st = brt__bvh_build(curves, count, &sc->bvh);
+    if (st == BRT_OK)
+        st = brt__bvh_widen(&sc->bvh);
     if (st != BRT_OK) {
         brt__fail(ctx, st, "%s", brt_last_error(NULL));
         brt_scene_release(sc);

@@ -78,7 +78,11 @@ typedef enum brt_query {
 /* The flat BVH a scene holds, and what building it cost. */
 typedef struct brt_bvh_info {
     uint32_t nodes, leaves, depth, max_leaf_size;
-    uint64_t bytes;  /* nodes + segments + per-segment ends and ids on the device */
+    /* Entries of the BVH's segment order: a long or diagonal segment is referenced from up to
+     * 4 leaves (one box per stretch of its parameter range), so this is at least the segment
+     * count. Each entry is the whole segment on the device. */
+    uint32_t references;
+    uint64_t bytes;  /* nodes + references (segment, ends and id each) on the device */
     double build_ms; /* host build and flattening */
 } brt_bvh_info;
 
@@ -162,8 +166,9 @@ BRT_API brt_status brt_intersect_pairs_surface(brt_context *ctx,
                                                double *kernel_ns);
 
 /* brt_scene_create() :
- * Builds a flat BVH over `count` segments on the host (binned SAH over each segment's box: the
- * control points' hull grown by its largest radius) and uploads the segments, the nodes and the
+ * Builds a flat BVH over `count` segments on the host (binned SAH over segment references: a
+ * segment's box is the control points' hull grown by its largest radius, or, for a long or
+ * diagonal segment, 2 or 4 boxes, one per stretch of its parameter range) and uploads the segments, the nodes and the
  * per-segment `ends` once. ends[i] holds BRT_END_T0 / BRT_END_T1 for the curve ends of segment
  * i that may count as end-point minima: the strand's own ends, so that a joint shared by two
  * segments of a (C1) strand never gives a double hit or a gap. ends == NULL: every segment is a
@@ -181,8 +186,10 @@ BRT_API brt_status brt_scene_create(brt_context *ctx,
 BRT_API void brt_scene_release(brt_scene *scene);
 
 /* brt_scene_get_bvh() : the scene's BVH as built (host copies, valid while the scene lives):
- * nodes (node 0 is the root) and order (order[k] = the caller's index of the k-th segment in
- * BVH order, which leaves refer to). Any pointer may be NULL. */
+ * nodes (node 0 is the root) and order (order[k] = the caller's index of the segment of the
+ * k-th reference in BVH order, k < info.references, which leaves refer to; every segment
+ * appears at least once, in at most 4 leaves, and at most once in a leaf). Any pointer may be
+ * NULL. */
 BRT_API brt_status brt_scene_get_bvh(const brt_scene *scene,
                                      const brt_bvh_node **nodes,
                                      const uint32_t **order,

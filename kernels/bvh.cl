@@ -1,19 +1,6 @@
-/* bvh.cl - flat BVH2 traversal with a fixed stack, closest-hit and any-hit, over any of the
- * intersectors. Nodes as in bezierrt_types.h: a row of min.xyz | first and a row of
- * max.xyz | count, read as float4 with the .w lanes bit-cast. */
-
-/* Entry distance of the ray into the box within [tmin, tmax], or INFINITY when it misses.
- * A zero direction component gives an infinite reciprocal; the NaN of 0 * inf that follows is
- * ignored by fmin/fmax, which leaves that axis unconstrained (conservative). */
-BRT_INLINE float brt_box_enter(float3 org, float3 inv_dir, float tmin, float tmax, float4 lo,
-                               float4 hi)
-{
-    const float3 t0 = (lo.xyz - org) * inv_dir, t1 = (hi.xyz - org) * inv_dir;
-    const float3 tn = fmin(t0, t1), tf = fmax(t0, t1);
-    const float enter = fmax(fmax(tn.x, tn.y), fmax(tn.z, tmin));
-    const float leave = fmin(fmin(tf.x, tf.y), fmin(tf.z, tmax));
-    return enter <= leave ? enter : INFINITY;
-}
+/* bvh.cl - traversal of the 4-wide BVH with a fixed stack, closest-hit and any-hit, over any
+ * of the intersectors. Nodes as in bezierrt_types.h (brt_bvh4_node): six rows of the four
+ * children's bounds, one slab each, then their first and count rows. */
 
 /* What a leaf test yields under either semantics: s, t and dist (distance semantics), or the
  * ray-space-free outputs of the surface semantics (world normal, flags); flags != 0 on a hit.
@@ -54,26 +41,49 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
     return out;
 }
 
-/* Pushes the node whose rows are lo, hi (first and count in their .w) with its entry distance. */
-BRT_INLINE void brt_bvh_push(uint *st_first, uint *st_count, float *st_enter, int *sp, float4 lo,
-                             float4 hi, float enter)
+/* Entry distances of the ray into the four boxes of wide node nd within [tmin, tmax] (one
+ * float4 per slab); INFINITY for a box missed and an empty slot. A zero direction component
+ * gives an infinite reciprocal; the NaN of 0 * inf that follows is ignored by fmin/fmax, which
+ * leaves that axis unconstrained (conservative). */
+BRT_INLINE float4 brt_box4_enter(float3 org, float3 inv, float tmin, float tmax,
+                                 __global const brt_bvh4_node *nd, uint4 first, uint4 count)
 {
-    st_first[*sp] = as_uint(lo.w);
-    st_count[*sp] = as_uint(hi.w);
+    __global const float *f = (__global const float *)nd;
+    const float4 ax = (vload4(0, f) - org.x) * inv.x, bx = (vload4(1, f) - org.x) * inv.x;
+    const float4 ay = (vload4(2, f) - org.y) * inv.y, by = (vload4(3, f) - org.y) * inv.y;
+    const float4 az = (vload4(4, f) - org.z) * inv.z, bz = (vload4(5, f) - org.z) * inv.z;
+    const float4 enter =
+        fmax(fmax(fmin(ax, bx), fmin(ay, by)), fmax(fmin(az, bz), (float4)(tmin)));
+    const float4 leave =
+        fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmin(fmax(az, bz), (float4)(tmax)));
+    const int4 used = (first != (uint4)(BRT_NO_HIT)) | (count != (uint4)(0u));
+    return select((float4)(INFINITY), enter, (enter <= leave) & used);
+}
+
+/* Pushes a child (first, count) with its entry distance when the ray enters its box. */
+BRT_INLINE void brt_bvh_push(uint *st_first, uint *st_count, float *st_enter, int *sp,
+                             uint first, uint count, float enter)
+{
+    if (enter == INFINITY)
+        return;
+    st_first[*sp] = first;
+    st_count[*sp] = count;
     st_enter[*sp] = enter;
     ++*sp;
 }
 
 /* brt_bvh_trace() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of the
  * ray o + s d, s in [tmin, tmax], among the scene's segments, with `method` (and `caps` for the
- * surface semantics). Each node's box is tested once, by its parent, and the stack keeps the
- * child's (first, count) with its entry distance: a popped entry farther than the closest hit
- * so far is dropped without touching the node. An inner node pushes its farther child first.
- * The host builder keeps the depth below BRT_BVH_STACK. */
+ * surface semantics). nodes: the 4-wide tree (brt_bvh4_node). Each node's box is tested by its
+ * parent, the four together, and the stack keeps a child's (first, count) with its entry
+ * distance: a popped entry farther than the closest hit so far is dropped without touching
+ * the node. The children entered are pushed nearest on top. The host keeps the stack's need
+ * within BRT_BVH_STACK. */
 BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
                                       __global const uint *ids,
-                                      __global const brt_bvh_node *nodes, float3 org, float3 dir,
-                                      float tmin, float tmax, int any_hit, int method, uint caps)
+                                      __global const brt_bvh4_node *nodes, float3 org,
+                                      float3 dir, float tmin, float tmax, int any_hit,
+                                      int method, uint caps)
 {
     brt_leaf_hit best;
     best.s = NAN;
@@ -88,37 +98,45 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     uint st_first[BRT_BVH_STACK], st_count[BRT_BVH_STACK];
     float st_enter[BRT_BVH_STACK];
     int sp = 0;
-    {
-        __global const float *nf = (__global const float *)&nodes[0];
-        const float4 lo = vload4(0, nf), hi = vload4(1, nf);
-        const float e = brt_box_enter(org, inv, tmin, best_s, lo, hi);
-        if (e != INFINITY)
-            brt_bvh_push(st_first, st_count, st_enter, &sp, lo, hi, e);
-    }
+    brt_bvh_push(st_first, st_count, st_enter, &sp, 0u, 0u, tmin); /* the root, inner */
     while (sp > 0) {
         --sp;
         if (st_enter[sp] > best_s)
             continue;
         const uint first = st_first[sp], count = st_count[sp];
         if (count == 0u) {
-            __global const float *a = (__global const float *)&nodes[first];
-            __global const float *b = (__global const float *)&nodes[first + 1u];
-            const float4 alo = vload4(0, a), ahi = vload4(1, a);
-            const float4 blo = vload4(0, b), bhi = vload4(1, b);
-            const float ea = brt_box_enter(org, inv, tmin, best_s, alo, ahi);
-            const float eb = brt_box_enter(org, inv, tmin, best_s, blo, bhi);
-            /* The nearer child goes on top; a missed child (INFINITY) not at all. */
-            const int a_near = ea <= eb;
-            const float en = a_near ? ea : eb, ef = a_near ? eb : ea;
-            if (ef != INFINITY)
-                brt_bvh_push(st_first, st_count, st_enter, &sp, a_near ? blo : alo,
-                             a_near ? bhi : ahi, ef);
-            if (en != INFINITY)
-                brt_bvh_push(st_first, st_count, st_enter, &sp, a_near ? alo : blo,
-                             a_near ? ahi : bhi, en);
+            __global const brt_bvh4_node *nd = &nodes[first];
+            __global const uint *nu = (__global const uint *)nd;
+            const uint4 cf = vload4(6, nu), cc = vload4(7, nu);
+            const float4 e = brt_box4_enter(org, inv, tmin, best_s, nd, cf, cc);
+            const int base = sp;
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s0, cc.s0, e.s0);
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s1, cc.s1, e.s1);
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s2, cc.s2, e.s2);
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s3, cc.s3, e.s3);
+            /* Farthest at the bottom, nearest on top: an insertion sort of at most four. */
+            for (int i = base + 1; i < sp; ++i) {
+                const uint kf = st_first[i], kc = st_count[i];
+                const float ke = st_enter[i];
+                int j = i - 1;
+                while (j >= base && st_enter[j] < ke) {
+                    st_first[j + 1] = st_first[j];
+                    st_count[j + 1] = st_count[j];
+                    st_enter[j + 1] = st_enter[j];
+                    --j;
+                }
+                st_first[j + 1] = kf;
+                st_count[j + 1] = kc;
+                st_enter[j + 1] = ke;
+            }
             continue;
         }
         for (uint k = first; k < first + count; ++k) {
+            /* A segment referenced from several leaves: the closest hit's own is not retested
+             * (a retest bounded by its own s could land a rounding away from it). */
+            const uint id = ids[k];
+            if (id == best.segment)
+                continue;
             __global const float *cp = (__global const float *)&curves[k];
             const brt_leaf_hit h =
                 brt_intersect_method(method, &f, tmin, best_s, vload4(0, cp), vload4(1, cp),
@@ -126,7 +144,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             if (h.flags && h.s <= best_s) {
                 best_s = h.s;
                 best = h;
-                best.segment = ids[k];
+                best.segment = id;
                 if (any_hit)
                     return best;
             }

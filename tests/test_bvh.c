@@ -37,7 +37,17 @@ static int box_inside(const brt_bvh_node *in, const brt_bvh_node *out)
            in->max_x <= out->max_x && in->max_y <= out->max_y && in->max_z <= out->max_z;
 }
 
-static void check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
+static int point_inside(const brt_bvh_node *nd, double x, double y, double z)
+{
+    return x >= nd->min_x && x <= nd->max_x && y >= nd->min_y && y <= nd->max_y &&
+           z >= nd->min_z && z <= nd->max_z;
+}
+
+/* Most leaves a segment may be referenced from (MAX_PIECES in host/bvh_build.c). */
+#define MAX_REFS 4
+
+/* Checks the builder's invariants on the n segments c and returns the number of references. */
+static uint32_t check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
 {
     brt_scene *sc = NULL;
     assert_int_equal(brt_scene_create(ctx, c, NULL, n, &sc), BRT_OK);
@@ -45,26 +55,24 @@ static void check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
     const uint32_t *order;
     brt_bvh_info info;
     assert_int_equal(brt_scene_get_bvh(sc, &nodes, &order, &info), BRT_OK);
-    print_message("bvh: %u segments, %u nodes, %u leaves, depth %u, largest leaf %u, %.1f ms, "
-                  "%.1f bytes per segment on the device\n",
-                  n, info.nodes, info.leaves, info.depth, info.max_leaf_size, info.build_ms,
-                  (double)info.bytes / n);
+    print_message("bvh: %u segments, %u references, %u nodes, %u leaves, depth %u, largest "
+                  "leaf %u, %.1f ms, %.1f bytes per segment on the device\n",
+                  n, info.references, info.nodes, info.leaves, info.depth, info.max_leaf_size,
+                  info.build_ms, (double)info.bytes / n);
     assert_int_equal(info.nodes, 2 * info.leaves - 1);
     assert_true(info.depth < BRT_BVH_STACK);
-    /* order is a permutation: every segment appears once. */
-    unsigned char *seen = calloc(n, 1);
-    for (uint32_t k = 0; k < n; ++k) {
-        assert_true(order[k] < n);
-        assert_int_equal(seen[order[k]], 0);
-        seen[order[k]] = 1;
-    }
-    /* Leaves cover [0, n) exactly once; children lie inside their parent; a leaf's box holds
-     * its segments' control points grown by their radius. */
-    memset(seen, 0, n);
+    assert_true(info.references >= n && info.references <= MAX_REFS * (uint64_t)n);
+    /* Leaves cover [0, references) exactly once; children lie inside their parent; a leaf
+     * holds a segment at most once. The leaves of each segment are noted. */
+    const uint32_t m = info.references;
+    unsigned char *seen = calloc(m, 1);
+    uint32_t *nrefs = calloc(n, sizeof *nrefs);
+    uint32_t(*leaf_of)[MAX_REFS] = calloc(n, sizeof *leaf_of);
     uint32_t stack[2 * BRT_BVH_STACK], sp = 0, leaves = 0;
     stack[sp++] = 0;
     while (sp) {
-        const brt_bvh_node *nd = &nodes[stack[--sp]];
+        const uint32_t ni = stack[--sp];
+        const brt_bvh_node *nd = &nodes[ni];
         if (nd->count == 0) {
             assert_true(nd->first + 1 < info.nodes);
             assert_true(box_inside(&nodes[nd->first], nd));
@@ -75,24 +83,47 @@ static void check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
             continue;
         }
         ++leaves;
-        assert_true(nd->first + nd->count <= n);
+        assert_true(nd->first + nd->count <= m);
         for (uint32_t k = nd->first; k < nd->first + nd->count; ++k) {
             assert_int_equal(seen[k], 0);
             seen[k] = 1;
-            const brt_curve *s = &c[order[k]];
-            for (int p = 0; p < 4; ++p) {
-                const float r = s->cp[p][3];
-                assert_true(s->cp[p][0] - r >= nd->min_x && s->cp[p][0] + r <= nd->max_x);
-                assert_true(s->cp[p][1] - r >= nd->min_y && s->cp[p][1] + r <= nd->max_y);
-                assert_true(s->cp[p][2] - r >= nd->min_z && s->cp[p][2] + r <= nd->max_z);
+            assert_true(order[k] < n);
+            for (uint32_t j = nd->first; j < k; ++j)
+                assert_int_not_equal(order[j], order[k]);
+            assert_true(nrefs[order[k]] < MAX_REFS);
+            leaf_of[order[k]][nrefs[order[k]]++] = ni;
+        }
+    }
+    for (uint32_t k = 0; k < m; ++k)
+        assert_int_equal(seen[k], 1);
+    assert_int_equal(leaves, info.leaves);
+    /* Every segment is referenced, and its leaves' boxes together hold its whole tube: the
+     * sphere of radius r(t) about C(t) (its six extreme points) at 65 values of t. */
+    for (uint32_t i = 0; i < n; ++i) {
+        assert_true(nrefs[i] >= 1);
+        for (int j = 0; j <= 64; ++j) {
+            const double t = j / 64.0, u = 1 - t;
+            const double w[4] = {u * u * u, 3 * u * u * t, 3 * u * t * t, t * t * t};
+            double p[4] = {0, 0, 0, 0};
+            for (int q = 0; q < 4; ++q)
+                for (int k = 0; k < 4; ++k)
+                    p[k] += w[q] * c[i].cp[q][k];
+            for (int e = 0; e < 6; ++e) {
+                double x[3] = {p[0], p[1], p[2]};
+                x[e / 2] += (e & 1 ? 1 : -1) * p[3] * (1 - 1e-6);
+                int inside = 0;
+                for (uint32_t l = 0; l < nrefs[i] && !inside; ++l)
+                    inside = point_inside(&nodes[leaf_of[i][l]], x[0], x[1], x[2]);
+                if (!inside)
+                    fail_msg("segment %u: C(%g) +- r on axis %d outside its leaves", i, t, e / 2);
             }
         }
     }
-    for (uint32_t k = 0; k < n; ++k)
-        assert_int_equal(seen[k], 1);
-    assert_int_equal(leaves, info.leaves);
     free(seen);
+    free(nrefs);
+    free(leaf_of);
     brt_scene_release(sc);
+    return m;
 }
 
 static void test_bvh_invariants(void **state)
@@ -105,12 +136,20 @@ static void test_bvh_invariants(void **state)
         c[i] = c[0];
     check_bvh(*state, c, 300);
     check_bvh(*state, c, 1);
+    /* A long diagonal segment gets four boxes, one per quarter of its parameter range (its
+     * whole box has 4 times their total area); a compact one keeps one. */
+    brt_curve d;
+    for (int p = 0; p < 4; ++p)
+        for (int k = 0; k < 4; ++k)
+            d.cp[p][k] = k < 3 ? (float)p / 3.0f : 0.001f;
+    assert_int_equal(check_bvh(*state, &d, 1), 4);
+    for (int p = 0; p < 4; ++p)
+        for (int k = 0; k < 3; ++k)
+            d.cp[p][k] = (p == 1 || p == 2) && k == p - 1 ? 0.001f : 0.0f;
+    assert_int_equal(check_bvh(*state, &d, 1), 1);
     free(c);
 }
 
-/* For rays aimed at the soup (and some not), the scene's closest hit equals the closest of the
- * per-segment results over every segment, for every method; any-hit finds a hit exactly when
- * there is one, and what it finds is a hit of that segment. */
 static void test_traversal_matches_brute_force(void **state)
 {
     brt_context *ctx = *state;
