@@ -171,12 +171,24 @@ static brt_status set_scene_args(brt_scene *sc, cl_kernel k)
     return BRT_OK;
 }
 
-/* Runs k over `global` items and reads `bytes` of hits into out (only on success). */
-static brt_status run_and_read(brt_context *ctx, cl_kernel k, size_t global, cl_mem hits,
-                               void *out, size_t bytes, double *kernel_ns)
+/* Runs k over `global` items and reads `bytes` of hits into out (only on success). The scene
+ * kernels run in work-groups of BRT_GROUP_SIZE where the device allows (global rounded up;
+ * the kernels skip the items past the end): small groups of neighbouring rays keep a CPU
+ * device's per-group private memory in cache (PoCL chose 4096-item groups, whose traversal
+ * stacks alone are 3 MB) and a GPU's warps coherent. group == 0: the device's choice. */
+static brt_status run_and_read(brt_context *ctx, cl_kernel k, size_t global, size_t group,
+                               cl_mem hits, void *out, size_t bytes, double *kernel_ns)
 {
+    size_t most = 0;
+    if (group && (clGetKernelWorkGroupInfo(k, ctx->device, CL_KERNEL_WORK_GROUP_SIZE,
+                                           sizeof most, &most, NULL) != CL_SUCCESS ||
+                  most < group))
+        group = 0;
+    if (group)
+        global = (global + group - 1) / group * group;
     cl_event ev = NULL;
-    BRT_TRY_CL(ctx, clEnqueueNDRangeKernel(ctx->queue, k, 1, NULL, &global, NULL, 0, NULL, &ev));
+    BRT_TRY_CL(ctx, clEnqueueNDRangeKernel(ctx->queue, k, 1, NULL, &global, group ? &group : NULL,
+                                           0, NULL, &ev));
     void *staging = malloc(bytes);
     cl_int err = staging ? clEnqueueReadBuffer(ctx->queue, hits, CL_TRUE, 0, bytes, staging, 0,
                                                NULL, NULL)
@@ -238,7 +250,8 @@ static brt_status trace(brt_scene *scene, const char *fn, cl_kernel k, brt_query
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof n, &n));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof any, &any));
-    return run_and_read(ctx, k, count, scene->hits, hits, (size_t)count * hit_bytes, kernel_ns);
+    return run_and_read(ctx, k, count, BRT_GROUP_SIZE, scene->hits, hits,
+                        (size_t)count * hit_bytes, kernel_ns);
 }
 
 brt_status brt_scene_intersect(brt_scene *scene, brt_method method, brt_query query,
@@ -348,7 +361,7 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
         clReleaseMemObject(out);
         BRT_TRY_CL(ctx, err);
     }
-    brt_status st = run_and_read(ctx, k, n, out, rays, n * sizeof(brt_ray), NULL);
+    brt_status st = run_and_read(ctx, k, n, 0, out, rays, n * sizeof(brt_ray), NULL);
     clReleaseMemObject(out);
     return st;
 }
@@ -359,7 +372,8 @@ static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, const br
                          double *kernel_ns)
 {
     brt_context *ctx = scene->ctx;
-    if (!cam || !hits || width == 0 || height == 0 || (uint64_t)width * height > UINT32_MAX)
+    if (!cam || !hits || width == 0 || height == 0 ||
+        (uint64_t)(width + BRT_RENDER_TILE) * (height + BRT_RENDER_TILE) > UINT32_MAX)
         return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s", fn,
                          !cam || !hits ? "NULL argument" : "bad image size");
     const size_t n = (size_t)width * height;
@@ -374,7 +388,11 @@ static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, const br
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof w, &w));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof h, &h));
-    return run_and_read(ctx, k, n, scene->hits, hits, n * hit_bytes, kernel_ns);
+    /* One item per pixel of whole BRT_RENDER_TILE tiles (brt_tile_pixel). */
+    const size_t tiles = (size_t)((width + BRT_RENDER_TILE - 1) / BRT_RENDER_TILE) *
+                         ((height + BRT_RENDER_TILE - 1) / BRT_RENDER_TILE);
+    return run_and_read(ctx, k, tiles * BRT_RENDER_TILE * BRT_RENDER_TILE, BRT_GROUP_SIZE,
+                        scene->hits, hits, n * hit_bytes, kernel_ns);
 }
 
 brt_status brt_scene_render(brt_scene *scene, brt_method method, const brt_camera *cam,

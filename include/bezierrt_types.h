@@ -134,6 +134,12 @@ enum brt_scene_arg {
                                  are brt_surface_hit) */
 };
 
+/* The render kernels take the image in square tiles of BRT_RENDER_TILE pixels a side, tile
+ * after tile in row-major order, so that neighbouring work-items trace neighbouring rays; the
+ * scene kernels run in work-groups of BRT_GROUP_SIZE items (one tile) where the device allows. */
+#define BRT_RENDER_TILE 8
+#define BRT_GROUP_SIZE 64
+
 /* Depth of the traversal stack: the host builder keeps every path's need below it. */
 #define BRT_BVH_STACK 64
 

@@ -15,3 +15,14 @@ BRT_INLINE brt_ray brt_camera_ray(brt_camera cam, uint x, uint y)
     r.tmax = cam.tmax;
     return r;
 }
+
+/* The pixel of render work-item g: the image in tiles of BRT_RENDER_TILE x BRT_RENDER_TILE,
+ * row-major within a tile and tile by tile; 0 for an item of a partial tile past the image. */
+BRT_INLINE int brt_tile_pixel(uint g, uint width, uint height, uint *x, uint *y)
+{
+    const uint ts = BRT_RENDER_TILE, tiles_x = (width + ts - 1) / ts;
+    const uint tile = g / (ts * ts), j = g % (ts * ts);
+    *x = (tile % tiles_x) * ts + j % ts;
+    *y = (tile / tiles_x) * ts + j / ts;
+    return *x < width && *y < height;
+}

@@ -86,10 +86,11 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
                                     const brt_camera cam, __global brt_hit *hits,                  \
                                     const uint width, const uint height)                           \
     {                                                                                              \
-        const uint i = get_global_id(0);                                                           \
-        if (i >= width * height)                                                                   \
+        uint x, y;                                                                                 \
+        if (!brt_tile_pixel(get_global_id(0), width, height, &x, &y))                              \
             return;                                                                                \
-        const brt_ray r = brt_camera_ray(cam, i % width, i / width);                               \
+        const uint i = y * width + x;                                                              \
+        const brt_ray r = brt_camera_ray(cam, x, y);                                               \
         hits[i] = brt_distance_hit(brt_bvh_trace(curves, ends, ids, nodes,                        \
                                                  (float3)(r.org_x, r.org_y, r.org_z),              \
                                                  (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin,      \
@@ -123,10 +124,11 @@ __kernel void brt_render_phantom(__global const brt_curve *curves, __global cons
                                  const brt_camera cam, __global brt_surface_hit *hits,
                                  const uint width, const uint height, const uint caps)
 {
-    const uint i = get_global_id(0);
-    if (i >= width * height)
+    uint x, y;
+    if (!brt_tile_pixel(get_global_id(0), width, height, &x, &y))
         return;
-    const brt_ray r = brt_camera_ray(cam, i % width, i / width);
+    const uint i = y * width + x;
+    const brt_ray r = brt_camera_ray(cam, x, y);
     hits[i] = brt_surface_hit_of(brt_bvh_trace(curves, ends, ids, nodes,
                                                (float3)(r.org_x, r.org_y, r.org_z),
                                                (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin,

@@ -522,6 +522,69 @@ static void test_camera(void **state)
     free(rays);
 }
 
+/* The render kernels take the image tile by tile (8x8): every pixel of an image whose sides are
+ * not multiples of the tile gets the same hit, bit for bit, as its camera ray traced alone. */
+static void test_render_matches_trace(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(2024) | 1;
+    enum { W = 101, H = 51, NSEG = 3000 };
+    brt_curve *c = random_soup(NSEG, 1.0f, 0.2f, 0.01f);
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    brt_camera cam;
+    const float eye[3] = {0.3f, 0.2f, 4}, look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
+    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 40, W, H), BRT_OK);
+    brt_ray *rays = calloc(W * H, sizeof *rays);
+    assert_int_equal(brt_camera_rays(ctx, &cam, W, H, rays), BRT_OK);
+    brt_hit *rh = malloc(W * H * sizeof *rh), *th = malloc(W * H * sizeof *th);
+    brt_surface_hit *rs = malloc(W * H * sizeof *rs), *ts = malloc(W * H * sizeof *ts);
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        const int surface = brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
+        int hits = 0;
+        /* A pattern that no pixel keeps unless the kernel writes it. */
+        memset(rh, 0xA5, W * H * sizeof *rh);
+        memset(rs, 0xA5, W * H * sizeof *rs);
+        if (surface) {
+            assert_int_equal(brt_scene_render_surface(sc, (brt_method)m, BRT_CAPS_SPHERE, &cam, W,
+                                                      H, rs, NULL),
+                             BRT_OK);
+            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                         BRT_QUERY_CLOSEST, rays, ts, W * H, NULL),
+                             BRT_OK);
+            for (int i = 0; i < W * H; ++i) {
+                if (memcmp(&rs[i], &ts[i], sizeof rs[i]) != 0)
+                    fail_msg("%s pixel (%d, %d): render segment %u s %.9g, trace %u s %.9g",
+                             brt_method_name((brt_method)m), i % W, i / W, rs[i].segment,
+                             (double)rs[i].s, ts[i].segment, (double)ts[i].s);
+                hits += ts[i].segment != BRT_NO_HIT;
+            }
+        } else {
+            assert_int_equal(brt_scene_render(sc, (brt_method)m, &cam, W, H, rh, NULL), BRT_OK);
+            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays, th,
+                                                 W * H, NULL),
+                             BRT_OK);
+            for (int i = 0; i < W * H; ++i) {
+                if (memcmp(&rh[i], &th[i], sizeof rh[i]) != 0)
+                    fail_msg("%s pixel (%d, %d): render segment %u s %.9g, trace %u s %.9g",
+                             brt_method_name((brt_method)m), i % W, i / W, rh[i].segment,
+                             (double)rh[i].s, th[i].segment, (double)th[i].s);
+                hits += th[i].segment != BRT_NO_HIT;
+            }
+        }
+        print_message("render %s: %d of %d pixels hit, all as traced\n",
+                      brt_method_name((brt_method)m), hits, W * H);
+        assert_true(hits > W * H / 10);
+    }
+    free(rh);
+    free(th);
+    free(rs);
+    free(ts);
+    free(rays);
+    brt_scene_release(sc);
+    free(c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -531,6 +594,7 @@ int main(void)
         cmocka_unit_test(test_surface_rays_inside_strands),
         cmocka_unit_test(test_scene_argument_errors),
         cmocka_unit_test(test_camera),
+        cmocka_unit_test(test_render_matches_trace),
     };
     return cmocka_run_group_tests_name("bvh", tests, test_context_setup, test_context_teardown);
 }
