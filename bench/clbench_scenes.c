@@ -199,24 +199,35 @@ static double score_pixel(const brt_scene_data *sd, const brt_ray *ray, const br
 
 /* One ray under the surface semantics against the exact closest crossing; returns |s - s*| in
  * radii where the two agree on the crossing, else -1. The band and the radius are those of the
- * reference's segment (or the method's, where the reference misses). */
+ * reference's segment (or the method's, where the reference misses). A hit on another segment
+ * than the reference's, whose own exact crossing is the same crossing (the next segment at a
+ * joint, or strands that touch or cross there: a tie in s), is scored against that segment's
+ * crossing: its normal and t are the ones the method had to find. */
 static double score_surface_ray(const brt_scene_data *sd, const brt_ray *ray,
                                 const brt_surface_hit *h, const brt_ref_surface_scene_hit *r,
                                 unsigned caps, brt_surface_score *sc)
 {
-    const uint32_t seg = r->hit ? r->segment : h->segment;
+    uint32_t seg = r->hit ? r->segment : h->segment;
     if (seg == BRT_NO_HIT) {
         ++sc->pairs;
         return -1;
     }
+    const brt_ref_surface_hit *ref = &r->h;
+    brt_ref_surface_hit own;
+    if (r->hit && h->segment != BRT_NO_HIT && h->segment != r->segment &&
+        brt_ref_surface(ray, &sd->curves[h->segment], caps, sd->ends[h->segment], &own) == 0 &&
+        own.hit && brt_surface_same_crossing(ray, &sd->curves[seg], &r->h, &own)) {
+        seg = h->segment;
+        ref = &own;
+    }
+    /* Otherwise |t - t*| is measured on the same segment only (at a joint, t = 1 of one is
+     * t = 0 of the next, and a crossing just past the joint belongs to the next). */
+    brt_surface_hit same = *h;
+    if (ref == &r->h && r->hit && h->segment != BRT_NO_HIT && h->segment != r->segment)
+        same.t = (float)r->h.t;
     const size_t scored = sc->scored;
     const double before = sc->s_err_sum;
-    /* |t - t*| is measured on the same segment only (at a joint, t = 1 of one is t = 0 of the
-     * next). */
-    brt_surface_hit same = *h;
-    if (r->hit && h->segment != BRT_NO_HIT && h->segment != r->segment)
-        same.t = (float)r->h.t;
-    brt_surface_score_add(sc, ray, &sd->curves[seg], caps, sd->ends[seg], &r->h, &same, 0);
+    brt_surface_score_add(sc, ray, &sd->curves[seg], caps, sd->ends[seg], ref, &same, 0);
     return sc->scored > scored ? sc->s_err_sum - before : -1;
 }
 

@@ -101,6 +101,14 @@ int brt_surface_in_band(const brt_ray *ray, const brt_curve *curve, unsigned cap
     return 0;
 }
 
+int brt_surface_same_crossing(const brt_ray *ray, const brt_curve *curve,
+                              const brt_ref_surface_hit *ref, const brt_ref_surface_hit *other)
+{
+    double delta, r;
+    const double tol = same_crossing_tol(ray, curve, ref, &delta, &r);
+    return !differs(ref, other, dir_len(ray), tol);
+}
+
 void brt_surface_score_add(brt_surface_score *sc, const brt_ray *ray, const brt_curve *curve,
                            unsigned caps, unsigned ends, const brt_ref_surface_hit *ref,
                            const brt_surface_hit *hit, size_t index)

@@ -37,6 +37,11 @@ void brt_surface_score_add(brt_surface_score *sc, const brt_ray *ray, const brt_
                            unsigned caps, unsigned ends, const brt_ref_surface_hit *ref,
                            const brt_surface_hit *hit, size_t index);
 
+/* 1 if `other` is the same answer as `ref` (of `curve`): both miss, or both hit within the
+ * same-crossing tolerance in s. */
+int brt_surface_same_crossing(const brt_ray *ray, const brt_curve *curve,
+                              const brt_ref_surface_hit *ref, const brt_ref_surface_hit *other);
+
 /* Wrong answers outside the band: false hits + false misses + far. */
 size_t brt_surface_score_wrong(const brt_surface_score *sc);
 
