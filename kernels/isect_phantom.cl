@@ -12,11 +12,16 @@
 #ifndef BRT_PHANTOM_ITERS
 #define BRT_PHANTOM_ITERS 32
 #endif
-/* Pieces the segment's parameter range is cut into (the curve itself is not split): each
+/* Pieces the segment's parameter range is cut into, a power of two (the curve is not split;
+ * the pieces' hulls are made by halving its control points, de Casteljau): each
  * piece whose hull can meet the ray gets its own passes, so that a loop or a grazing stretch
  * cannot hide a nearer crossing behind a farther one. */
 #ifndef BRT_PHANTOM_PIECES
 #define BRT_PHANTOM_PIECES 4
+#endif
+#if BRT_PHANTOM_PIECES != 1 && BRT_PHANTOM_PIECES != 2 && BRT_PHANTOM_PIECES != 4 && \
+    BRT_PHANTOM_PIECES != 8 && BRT_PHANTOM_PIECES != 16
+#error "BRT_PHANTOM_PIECES must be 1, 2, 4, 8 or 16 (the pieces are made by halving)"
 #endif
 /* A last cone step at the converged parameter (1) or not (0). */
 #ifndef BRT_PHANTOM_POLISH
@@ -244,6 +249,21 @@ BRT_INLINE int brt_phantom_through_end(float4 c0, float4 c1, float4 c2, float4 c
     return zk >= zmin - tol && zk <= zmax + tol && d2 <= r * r;
 }
 
+/* De Casteljau at t = 1/2: the control points of the two halves of the cubic c0..c3 into
+ * q[0..6] (q[3] the midpoint, shared); q may alias the inputs' storage. */
+BRT_INLINE void brt_phantom_halve(float4 c0, float4 c1, float4 c2, float4 c3, float4 *q)
+{
+    const float4 m01 = 0.5f * (c0 + c1), m12 = 0.5f * (c1 + c2), m23 = 0.5f * (c2 + c3);
+    const float4 m012 = 0.5f * (m01 + m12), m123 = 0.5f * (m12 + m23);
+    q[0] = c0;
+    q[1] = m01;
+    q[2] = m012;
+    q[3] = 0.5f * (m012 + m123);
+    q[4] = m123;
+    q[5] = m23;
+    q[6] = c3;
+}
+
 /* brt_surface_miss() : the miss record. */
 BRT_INLINE brt_surface_hit brt_surface_miss(void)
 {
@@ -319,25 +339,37 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
                          brt_phantom_through_end(c0, c1, c2, c3, 0, zmin, zmax)) ||
                         ((open || !(ends & BRT_END_T1)) &&
                          brt_phantom_through_end(c0, c1, c2, c3, 1, zmin, zmax));
-    float4 qa = c0, da = brt_bezier4_deriv(c0, c1, c2, c3, 0.0f);
+    /* The pieces' own control points, by halving (de Casteljau), and which of their hulls the
+     * ray can meet within [zmin, zmax]: a bit each, and the hull's nearest depth, against the
+     * closer bound that the hits found on the way give. */
+    float4 q[3 * BRT_PHANTOM_PIECES + 1];
+    q[0] = c0;
+    q[1] = c1;
+    q[2] = c2;
+    q[3] = c3;
+    for (int n = 1; n < BRT_PHANTOM_PIECES; n *= 2) /* n pieces at q[3i .. 3i + 3] */
+        for (int i = n - 1; i >= 0; --i)              /* the last first: in place */
+            brt_phantom_halve(q[3 * i], q[3 * i + 1], q[3 * i + 2], q[3 * i + 3], &q[6 * i]);
+    uint live = 0u;
+    float pz_lo[BRT_PHANTOM_PIECES];
     for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
+        const float4 lo4 =
+            brt_min4(brt_min4(q[3 * k], q[3 * k + 1]), brt_min4(q[3 * k + 2], q[3 * k + 3]));
+        const float4 hi4 =
+            brt_max4(brt_max4(q[3 * k], q[3 * k + 1]), brt_max4(q[3 * k + 2], q[3 * k + 3]));
+        pz_lo[k] = lo4.z - hi4.w;
+        live |= (uint)brt_ray_space_bounds_hit(lo4, hi4, zmin, zmax) << k;
+    }
+    for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
+        if (!((live >> k) & 1u) || pz_lo[k] > best.z)
+            continue;
         const float a = (float)k * h, b = (k + 1 == BRT_PHANTOM_PIECES) ? 1.0f : (float)(k + 1) * h;
-        const float4 qb = (k + 1 == BRT_PHANTOM_PIECES) ? c3 : brt_bezier4(c0, c1, c2, c3, b);
-        const float4 db = brt_bezier4_deriv(c0, c1, c2, c3, b);
-        const float w = (b - a) / 3.0f;
-        const float4 q1 = qa + w * da, q2 = qb - w * db;
-        const float4 lo4 = fmin(fmin(qa, q1), fmin(q2, qb));
-        const float4 hi4 = fmax(fmax(qa, q1), fmax(q2, qb));
-        if (brt_ray_space_bounds_hit(lo4, hi4, zmin, fmin(zmax, best.z))) {
-            const float t0 = qb.z < qa.z ? b : a, t1 = a + b - t0;
-            for (int far = 0; far <= far_all; ++far)
-                if (!brt_phantom_pass(c0, c1, c2, c3, a, b, t0, far, zmin, fmin(zmax, best.z),
-                                      &best))
-                    brt_phantom_pass(c0, c1, c2, c3, a, b, t1, far, zmin, fmin(zmax, best.z),
-                                     &best);
-        }
-        qa = qb;
-        da = db;
+        const float t0 = q[3 * k + 3].z < q[3 * k].z ? b : a, t1 = a + b - t0;
+        for (int far = 0; far <= far_all; ++far)
+            if (!brt_phantom_pass(c0, c1, c2, c3, a, b, t0, far, zmin, fmin(zmax, best.z),
+                                  &best))
+                brt_phantom_pass(c0, c1, c2, c3, a, b, t1, far, zmin, fmin(zmax, best.z),
+                                 &best);
     }
     if (!open) {
         if (ends & BRT_END_T0)

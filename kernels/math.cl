@@ -154,6 +154,16 @@ BRT_INLINE float4 brt_bezier4_deriv(float4 c0, float4 c1, float4 c2, float4 c3, 
     return 3.0f * (s * s * (c1 - c0) + 2.0f * s * u * (c2 - c1) + u * u * (c3 - c2));
 }
 
+/* Componentwise min and max of values that are never NaN (ray-space coordinates of finite
+ * input): one instruction each on x86, where fmin/fmax's NaN rule costs three. */
+BRT_INLINE float4 brt_min4(float4 a, float4 b)
+{
+    return a < b ? a : b;
+}
+BRT_INLINE float4 brt_max4(float4 a, float4 b)
+{
+    return a > b ? a : b;
+}
 
 /* A ray-space box (lo, hi: x, y, z; hi.w the largest radius) grown by that radius must contain
  * the ray's segment: x and y contain 0, z overlaps [zlo, zhi]. */
@@ -168,8 +178,8 @@ BRT_INLINE int brt_ray_space_bounds_hit(float4 lo, float4 hi, float zlo, float z
 BRT_INLINE int brt_ray_space_box_hits(float4 c0, float4 c1, float4 c2, float4 c3, float zlo,
                                       float zhi)
 {
-    return brt_ray_space_bounds_hit(fmin(fmin(c0, c1), fmin(c2, c3)),
-                                    fmax(fmax(c0, c1), fmax(c2, c3)), zlo, zhi);
+    return brt_ray_space_bounds_hit(brt_min4(brt_min4(c0, c1), brt_min4(c2, c3)),
+                                    brt_max4(brt_max4(c0, c1), brt_max4(c2, c3)), zlo, zhi);
 }
 
 /* The miss record of the pair kernels. */
