@@ -43,8 +43,12 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
 
 /* Entry distances of the ray into the four boxes of wide node nd within [tmin, tmax] (one
  * float4 per slab); INFINITY for a box missed and an empty slot. A zero direction component
- * gives an infinite reciprocal; the NaN of 0 * inf that follows is ignored by fmin/fmax, which
- * leaves that axis unconstrained (conservative). */
+ * gives an infinite reciprocal: a ray strictly between that axis's planes gets (-inf, inf), one
+ * outside them an empty interval, and one exactly in a plane the NaN of 0 * inf, which the
+ * compare-selects turn into an empty interval: a miss, harmless, because every box is widened
+ * by a few ulps past what it bounds (host/bvh_build.c), so nothing in it touches its faces. A
+ * NaN ray misses. Plain compare-selects are one instruction each on x86 (fmin's NaN rule costs
+ * three): 5% of a frame on fur. */
 BRT_INLINE float4 brt_box4_enter(float3 org, float3 inv, float tmin, float tmax,
                                  __global const brt_bvh4_node *nd, uint4 first, uint4 count)
 {
@@ -52,10 +56,10 @@ BRT_INLINE float4 brt_box4_enter(float3 org, float3 inv, float tmin, float tmax,
     const float4 ax = (vload4(0, f) - org.x) * inv.x, bx = (vload4(1, f) - org.x) * inv.x;
     const float4 ay = (vload4(2, f) - org.y) * inv.y, by = (vload4(3, f) - org.y) * inv.y;
     const float4 az = (vload4(4, f) - org.z) * inv.z, bz = (vload4(5, f) - org.z) * inv.z;
-    const float4 enter =
-        fmax(fmax(fmin(ax, bx), fmin(ay, by)), fmax(fmin(az, bz), (float4)(tmin)));
-    const float4 leave =
-        fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmin(fmax(az, bz), (float4)(tmax)));
+    const float4 enter = brt_max4(brt_max4(brt_min4(ax, bx), brt_min4(ay, by)),
+                                  brt_max4(brt_min4(az, bz), (float4)(tmin)));
+    const float4 leave = brt_min4(brt_min4(brt_max4(ax, bx), brt_max4(ay, by)),
+                                  brt_min4(brt_max4(az, bz), (float4)(tmax)));
     const int4 used = (first != (uint4)(BRT_NO_HIT)) | (count != (uint4)(0u));
     return select((float4)(INFINITY), enter, (enter <= leave) & used);
 }

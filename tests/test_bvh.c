@@ -166,6 +166,17 @@ static void test_traversal_matches_brute_force(void **state)
             d[k] = target - o[k];
             n += d[k] * d[k];
         }
+        if (i % 4 == 1) {
+            /* Along an axis, through the target: the other two direction components zero, of
+             * either sign (infinite reciprocals in the slab tests). */
+            const int a = i % 3;
+            const float sign = (i / 4) % 2 ? 1.0f : -1.0f;
+            for (int k = 0; k < 3; ++k) {
+                const float target = o[k] + d[k];
+                d[k] = k == a ? sign : ((i / 8) % 2 ? -0.0f : 0.0f);
+                o[k] = k == a ? target - 3.0f * sign : target;
+            }
+        }
         rays[i] = (brt_ray){o[0], o[1], o[2], 0, d[0], d[1], d[2], i % 5 == 0 ? 0.9f : INFINITY};
     }
     brt_scene *sc = NULL;
@@ -198,7 +209,7 @@ static void test_traversal_matches_brute_force(void **state)
                                                  NRAY, NULL),
                              BRT_OK);
         }
-        int hits = 0;
+        int hits = 0, axis_hits = 0;
         for (int i = 0; i < NRAY; ++i) {
             for (int j = 0; j < NSEG; ++j)
                 pr[j] = rays[i];
@@ -222,6 +233,7 @@ static void test_traversal_matches_brute_force(void **state)
                 continue;
             }
             ++hits;
+            axis_hits += i % 4 == 1;
             if (closest[i].segment != (uint32_t)best)
                 fail_msg("%s ray %d: traversal hit segment %u at s %.9g, brute force %d at %.9g",
                          brt_method_name((brt_method)m), i, closest[i].segment,
@@ -235,9 +247,11 @@ static void test_traversal_matches_brute_force(void **state)
             assert_true(any[i].segment < NSEG);
             assert_true(ph[any[i].segment].hit);
         }
-        print_message("traversal %s: %d of %d rays hit, all as brute force\n",
-                      brt_method_name((brt_method)m), hits, NRAY);
+        print_message("traversal %s: %d of %d rays hit (%d of the %d along an axis), all as "
+                      "brute force\n",
+                      brt_method_name((brt_method)m), hits, NRAY, axis_hits, NRAY / 4);
         assert_true(hits > NRAY / 4);
+        assert_true(axis_hits > NRAY / 16);
     }
     free(psh);
     free(sclosest);
