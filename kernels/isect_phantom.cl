@@ -316,8 +316,8 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     best.t = NAN;
     best.n = (float3)(0.0f);
     best.flags = 0u;
-    /* Each piece [a, b]: its Bezier hull from the end points and tangents (exact for a cubic),
-     * culled like the whole; then a pass from its end nearer the ray origin, and one from the
+    /* Each piece [a, b]: its Bezier hull (its own control points, by halving), culled like
+     * the whole; then a pass from its end nearer the ray origin, and one from the
      * other end if that finds nothing. Every crossing found is nearer than the last. A ray
      * that came in through an open end, or began inside, meets the wall from inside first, and
      * the cone's near crossing is then another one (beyond the segment's end, or ahead of the
