@@ -536,6 +536,29 @@ static void test_camera(void **state)
     free(rays);
 }
 
+/* Fails unless the w x h records of `size` bytes in render and trace are the same bits; returns
+ * the pixels hit. s_at, seg_at: where a record holds s and segment. */
+static int same_pixels(int method, const void *render, const void *trace, size_t size, int w,
+                       int h, size_t s_at, size_t seg_at)
+{
+    const unsigned char *r = render, *t = trace;
+    int hits = 0;
+    for (int i = 0; i < w * h; ++i, r += size, t += size) {
+        float rs, ts;
+        uint32_t rseg, tseg;
+        memcpy(&rs, r + s_at, sizeof rs);
+        memcpy(&ts, t + s_at, sizeof ts);
+        memcpy(&rseg, r + seg_at, sizeof rseg);
+        memcpy(&tseg, t + seg_at, sizeof tseg);
+        if (memcmp(r, t, size) != 0)
+            fail_msg("%s pixel (%d, %d): render segment %u s %.9g, trace %u s %.9g",
+                     brt_method_name((brt_method)method), i % w, i / w, rseg, (double)rs, tseg,
+                     (double)ts);
+        hits += tseg != BRT_NO_HIT;
+    }
+    return hits;
+}
+
 /* The render kernels take the image tile by tile (8x8): every pixel of an image whose sides are
  * not multiples of the tile gets the same hit, bit for bit, as its camera ray traced alone. */
 static void test_render_matches_trace(void **state)
@@ -566,25 +589,15 @@ static void test_render_matches_trace(void **state)
             assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
                                                          BRT_QUERY_CLOSEST, rays, ts, W * H, NULL),
                              BRT_OK);
-            for (int i = 0; i < W * H; ++i) {
-                if (memcmp(&rs[i], &ts[i], sizeof rs[i]) != 0)
-                    fail_msg("%s pixel (%d, %d): render segment %u s %.9g, trace %u s %.9g",
-                             brt_method_name((brt_method)m), i % W, i / W, rs[i].segment,
-                             (double)rs[i].s, ts[i].segment, (double)ts[i].s);
-                hits += ts[i].segment != BRT_NO_HIT;
-            }
+            hits = same_pixels(m, rs, ts, sizeof *rs, W, H, offsetof(brt_surface_hit, s),
+                               offsetof(brt_surface_hit, segment));
         } else {
             assert_int_equal(brt_scene_render(sc, (brt_method)m, &cam, W, H, rh, NULL), BRT_OK);
             assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays, th,
                                                  W * H, NULL),
                              BRT_OK);
-            for (int i = 0; i < W * H; ++i) {
-                if (memcmp(&rh[i], &th[i], sizeof rh[i]) != 0)
-                    fail_msg("%s pixel (%d, %d): render segment %u s %.9g, trace %u s %.9g",
-                             brt_method_name((brt_method)m), i % W, i / W, rh[i].segment,
-                             (double)rh[i].s, th[i].segment, (double)th[i].s);
-                hits += th[i].segment != BRT_NO_HIT;
-            }
+            hits = same_pixels(m, rh, th, sizeof *rh, W, H, offsetof(brt_hit, s),
+                               offsetof(brt_hit, segment));
         }
         print_message("render %s: %d of %d pixels hit, all as traced\n",
                       brt_method_name((brt_method)m), hits, W * H);
