@@ -147,6 +147,23 @@ static void test_bvh_invariants(void **state)
         for (int k = 0; k < 3; ++k)
             d.cp[p][k] = (p == 1 || p == 2) && k == p - 1 ? 0.001f : 0.0f;
     assert_int_equal(check_bvh(*state, &d, 1), 1);
+    /* A tree that is a single leaf (the wide root's one slot): a ray aimed at the segment gets
+     * the pair kernel's answer, a ray beside it none. */
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(*state, &d, NULL, 1, &sc), BRT_OK);
+    const brt_ray rays[2] = {{0.0004f, 0.0004f, 1, 0, 0, 0, -1, INFINITY},
+                             {0.5f, 0.5f, 1, 0, 0, 0, -1, INFINITY}};
+    brt_hit hits[2];
+    brt_pair_hit ph;
+    assert_int_equal(brt_scene_intersect(sc, BRT_METHOD_BUDAN, BRT_QUERY_CLOSEST, rays, hits, 2,
+                                         NULL),
+                     BRT_OK);
+    assert_int_equal(brt_intersect_pairs(*state, BRT_METHOD_BUDAN, rays, &d, &ph, 1, NULL), BRT_OK);
+    assert_true(ph.hit);
+    assert_int_equal(hits[0].segment, 0);
+    assert_true(hits[0].s == ph.s && hits[0].t == ph.t);
+    assert_int_equal(hits[1].segment, BRT_NO_HIT);
+    brt_scene_release(sc);
     free(c);
 }
 
