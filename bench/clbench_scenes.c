@@ -560,6 +560,25 @@ static double peak_rss_mb(void)
     return getrusage(RUSAGE_SELF, &ru) == 0 ? (double)ru.ru_maxrss / 1024.0 : NAN;
 }
 
+/* Frames per method and scene: a warm-up, then at least --repeat, and more while the timed ones
+ * add up to less than FRAME_BUDGET_NS (the median of a few short frames moves by up to 1.7x on
+ * a shared machine), FRAMES_MAX at most. */
+#define FRAMES_MAX 64
+#define FRAME_BUDGET_NS 3e8
+
+/* Whether frame k (0: the warm-up) is to be run, given the times of frames 0..k-1. */
+static int more_frames(unsigned long k, unsigned long repeat, const double *times)
+{
+    if (k <= repeat)
+        return 1;
+    if (k > FRAMES_MAX)
+        return 0;
+    double sum = 0;
+    for (unsigned long i = 1; i < k; ++i)
+        sum += times[i];
+    return sum < FRAME_BUDGET_NS;
+}
+
 typedef struct row {
     char scene[128];
     double bvh_bytes_per_segment, bvh_refs_per_segment, bvh_build_ms, peak_rss_mb;
@@ -568,6 +587,7 @@ typedef struct row {
     int surface; /* embree-round: the swept-surface definition, scored by agreement and |ds| */
     size_t segments, rays, tests;
     double ns_per_test, ns_per_ray, mrays_per_s, build_ms;
+    unsigned long frames; /* timed frames behind ns_per_ray (their median) */
     frame_score fs;
     int semantics;               /* BRT_SEMANTICS_SURFACE: scored against the surface reference */
     brt_surface_score ss;        /* those rows' score */
@@ -736,6 +756,7 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         json_number(f, "ns_per_test", r->ns_per_test);
         json_number(f, "ns_per_ray", r->ns_per_ray);
         json_number(f, "mrays_per_s", r->mrays_per_s);
+        fprintf(f, ", \"frames\": %lu", r->frames);
         json_number(f, "build_ms", r->build_ms);
         json_number(f, "bvh_bytes_per_segment", r->bvh_bytes_per_segment);
         json_number(f, "bvh_refs_per_segment", r->bvh_refs_per_segment);
@@ -902,7 +923,7 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         brt_hit *hits = malloc(r.nrays * sizeof *hits);
         brt_surface_hit *shits = malloc(r.nrays * sizeof *shits);
         brt_surface_hit *phits = malloc((np ? np : 1) * sizeof *phits); /* either semantics */
-        double *times = malloc((repeat + 1) * sizeof *times);
+        double *times = malloc(((repeat > FRAMES_MAX ? repeat : FRAMES_MAX) + 1) * sizeof *times);
         if (!hits || !shits || !phits || !times)
             rc = 1;
         unsigned imaged = 0; /* bit s: this scene's image of semantics s is written */
@@ -926,8 +947,10 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                                 ? BRT_SEMANTICS_SURFACE
                                 : BRT_SEMANTICS_DISTANCE;
             const int srow = rw->semantics == BRT_SEMANTICS_SURFACE;
-            fprintf(stderr, "clbench: %s: %s: %s, whole frames x%lu\n", r.sd.name, rw->method,
-                    embree ? "Embree build" : "candidate pairs timed", repeat + 1);
+            unsigned long frames = 0;
+            fprintf(stderr, "clbench: %s: %s: %s, whole frames (a warm-up, then at least %lu)\n",
+                    r.sd.name, rw->method, embree ? "Embree build" : "candidate pairs timed",
+                    repeat);
             if (embree) {
                 /* Embree traces on the host, with as many threads as the device has compute
                  * units; its BVH build is timed apart. It has no per-test time to report. */
@@ -941,9 +964,9 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                     rc = 1;
                     break;
                 }
-                for (unsigned long k = 0; k <= repeat; ++k)
+                for (frames = 0; more_frames(frames, repeat, times); ++frames)
                     brt_embree_trace(e, r.rays, r.nrays, threads, srow ? NULL : hits,
-                                     srow ? shits : NULL, &times[k]);
+                                     srow ? shits : NULL, &times[frames]);
                 brt_embree_release(e);
             } else {
                 rw->build_ms = r.bvh.build_ms;
@@ -952,13 +975,13 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                     rc = 1;
                     break;
                 }
-                for (unsigned long k = 0; k <= repeat && !rc; ++k) {
+                for (frames = 0; !rc && more_frames(frames, repeat, times); ++frames) {
                     brt_status st =
                         srow ? brt_scene_render_surface(r.scene, (brt_method)methods[mi], caps,
                                                         &r.cam, (uint32_t)w, (uint32_t)h, shits,
-                                                        &times[k])
+                                                        &times[frames])
                              : brt_scene_render(r.scene, (brt_method)methods[mi], &r.cam,
-                                                (uint32_t)w, (uint32_t)h, hits, &times[k]);
+                                                (uint32_t)w, (uint32_t)h, hits, &times[frames]);
                     if (st != BRT_OK) {
                         fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st),
                                 brt_last_error(ctx));
@@ -968,9 +991,11 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                 if (rc)
                     break;
             }
-            qsort(times + 1, repeat, sizeof *times, brt_bench_cmp_double);
-            rw->ns_per_ray = times[1 + repeat / 2] / (double)r.nrays;
-            rw->mrays_per_s = (double)r.nrays / times[1 + repeat / 2] * 1e3;
+            /* The median of the timed frames (the first is the warm-up). */
+            rw->frames = frames - 1;
+            qsort(times + 1, rw->frames, sizeof *times, brt_bench_cmp_double);
+            rw->ns_per_ray = times[1 + rw->frames / 2] / (double)r.nrays;
+            rw->mrays_per_s = (double)r.nrays / times[1 + rw->frames / 2] * 1e3;
             rw->peak_rss_mb = peak_rss_mb();
             if (srow) {
                 for (size_t i = 0; i < r.nrays; ++i)
