@@ -85,7 +85,8 @@ static void piece_box(const brt_curve *c, double a, double b, box *out)
         const double t = ts[e], u = 1.0 - t;
         for (int k = 0; k < 4; ++k) {
             const double p0 = c->cp[0][k], p1 = c->cp[1][k], p2 = c->cp[2][k], p3 = c->cp[3][k];
-            const double p = u * u * u * p0 + 3 * u * u * t * p1 + 3 * u * t * t * p2 + t * t * t * p3;
+            const double p =
+                u * u * u * p0 + 3 * u * u * t * p1 + 3 * u * t * t * p2 + t * t * t * p3;
             const double d = 3 * (u * u * (p1 - p0) + 2 * u * t * (p2 - p1) + t * t * (p3 - p2));
             q[3 * e][k] = p;
             q[e ? 2 : 1][k] = p + (e ? -1 : 1) * (b - a) / 3 * d;

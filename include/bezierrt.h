@@ -168,11 +168,12 @@ BRT_API brt_status brt_intersect_pairs_surface(brt_context *ctx,
 /* brt_scene_create() :
  * Builds a flat BVH over `count` segments on the host (binned SAH over segment references: a
  * segment's box is the control points' hull grown by its largest radius, or, for a long or
- * diagonal segment, 2 or 4 boxes, one per stretch of its parameter range) and uploads the segments, the nodes and the
- * per-segment `ends` once. ends[i] holds BRT_END_T0 / BRT_END_T1 for the curve ends of segment
- * i that may count as end-point minima: the strand's own ends, so that a joint shared by two
- * segments of a (C1) strand never gives a double hit or a gap. ends == NULL: every segment is a
- * lone segment (both bits). Segments are reported by their index in `curves`.
+ * diagonal segment, 2 or 4 boxes, one per stretch of its parameter range) and uploads the
+ * segments, the nodes and the per-segment `ends` once. ends[i] holds BRT_END_T0 / BRT_END_T1
+ * for the curve ends of segment i that may count as end-point minima: the strand's own ends, so
+ * that a joint shared by two segments of a (C1) strand never gives a double hit or a gap.
+ * ends == NULL: every segment is a lone segment (both bits). Segments are reported by their
+ * index in `curves`.
  * @return BRT_OK and *out; BRT_ERR_INVALID_ARG for NULL, count == 0, a non-finite coordinate or
  *         a negative radius (the message names the segment), or a tree deeper than
  *         BRT_BVH_STACK; BRT_ERR_OUT_OF_MEMORY / BRT_ERR_OPENCL from the device. */

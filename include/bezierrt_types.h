@@ -122,9 +122,9 @@ enum brt_pairs_arg {
 
 /* Argument order of the scene kernels (brt_trace_<method>, brt_render_<method>). */
 enum brt_scene_arg {
-    BRT_SCENE_ARG_CURVES = 0, /* __global const brt_curve *: BVH order */
-    BRT_SCENE_ARG_ENDS = 1,   /* __global const uint *: BRT_END_* bits per segment */
-    BRT_SCENE_ARG_IDS = 2,    /* __global const uint *: the caller's index per segment */
+    BRT_SCENE_ARG_CURVES = 0, /* __global const brt_curve *: one per reference, BVH order */
+    BRT_SCENE_ARG_ENDS = 1,   /* __global const uint *: BRT_END_* bits per reference */
+    BRT_SCENE_ARG_IDS = 2,    /* __global const uint *: the caller's segment index per reference */
     BRT_SCENE_ARG_NODES = 3,  /* __global const brt_bvh4_node * */
     BRT_SCENE_ARG_INPUT = 4,  /* rays (__global const brt_ray *) or the camera (brt_camera) */
     BRT_SCENE_ARG_HITS = 5,   /* __global brt_hit * */
