@@ -239,13 +239,16 @@ BRT_INLINE int brt_phantom_through_end(float4 c0, float4 c1, float4 c2, float4 c
                                        float zmin, float zmax)
 {
     const float4 P = e ? c3 : c0;
+    const float tol = 8.0f * FLT_EPSILON * brt_max_abs3(P.xyz);
+    const float r = 1.001f * P.w + tol;
+    /* A ray farther than r from the end point misses the disk (most rays: no axis needed). */
+    if (P.x * P.x + P.y * P.y > r * r)
+        return 0;
     const float3 T = brt_phantom_end_axis(c0, c1, c2, c3, e);
     if (T.z == 0.0f)
         return 1; /* the ray runs in the disk's plane, or the segment is a point */
     float d2;
     const float zk = brt_phantom_plane_depth(P, T, &d2);
-    const float tol = 8.0f * FLT_EPSILON * brt_max_abs3(P.xyz);
-    const float r = 1.001f * P.w + tol;
     return zk >= zmin - tol && zk <= zmax + tol && d2 <= r * r;
 }
 
