@@ -21,7 +21,7 @@ extern "C" {
 #endif
 
 #define BRT_VERSION_MAJOR 0
-#define BRT_VERSION_MINOR 1
+#define BRT_VERSION_MINOR 2
 #define BRT_VERSION_PATCH 0
 #define BRT_STR_(x) #x
 #define BRT_STR(x) BRT_STR_(x)
