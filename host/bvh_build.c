@@ -326,7 +326,9 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     free(tmp);
     free(ref_seg);
     free(stack);
-    out->nodes = nodes;
+    /* Room was made for 2m - 1 nodes; keep what the tree uses. */
+    brt_bvh_node *fit = realloc(nodes, (size_t)nnodes * sizeof *fit);
+    out->nodes = fit ? fit : nodes;
     out->order = order;
     out->info.references = refs;
     out->info.nodes = nnodes;
@@ -365,6 +367,10 @@ static int gather_children(const brt_bvh_node *n2, uint32_t i, int width, uint32
     return k;
 }
 
+/* make_wide's own stack: a node pops one task and pushes at most 4, and a path of the wide
+ * tree is no longer than the binary tree's (MAX_DEPTH at most). */
+#define WIDE_STACK (4 * (MAX_DEPTH + 2))
+
 typedef struct wide_task {
     uint32_t n2, n4, below; /* below: traversal stack entries under this node's children */
 } wide_task;
@@ -372,7 +378,7 @@ typedef struct wide_task {
 /* The device tree: nodes of `width` children at most, from the binary one. *need is the most
  * stack entries traversal holds at once: a node with `below` entries under it pushes its k
  * children, and each child then has below + k - 1 under it. */
-static int make_wide(const brt_bvh_node *n2, uint32_t nn2, int width, brt_bvh4_node *out,
+static int make_wide(const brt_bvh_node *n2, uint32_t cap, int width, brt_bvh4_node *out,
                      uint32_t *nout, uint32_t *need, wide_task *stack)
 {
     uint32_t n4 = 1, sp = 0, most = 1;
@@ -408,8 +414,8 @@ static int make_wide(const brt_bvh_node *n2, uint32_t nn2, int width, brt_bvh4_n
                 w->first[j] = c->first;
                 continue;
             }
-            if (n4 >= nn2)
-                return -1; /* cannot happen: one wide node per binary inner node at most */
+            if (n4 >= cap || sp >= WIDE_STACK)
+                return -1; /* cannot happen: see brt__bvh_widen */
             w->first[j] = n4;
             stack[sp++] = (wide_task){kids[j], n4++, t.below + (uint32_t)k - 1};
         }
@@ -422,9 +428,11 @@ static int make_wide(const brt_bvh_node *n2, uint32_t nn2, int width, brt_bvh4_n
 brt_status brt__bvh_widen(brt__bvh *b)
 {
     const double t0 = brt__now_ms();
-    const uint32_t nn2 = b->info.nodes;
-    b->wide = malloc((size_t)nn2 * sizeof *b->wide);
-    wide_task *stack = malloc((size_t)(3 * nn2 + 1) * sizeof *stack);
+    /* A wide node per binary inner node at most ((nodes - 1) / 2 of them: every inner node
+     * has two children), or the one root slot of a tree that is a leaf. */
+    const uint32_t nn2 = b->info.nodes, cap = nn2 > 1 ? (nn2 - 1) / 2 : 1;
+    b->wide = malloc((size_t)cap * sizeof *b->wide);
+    wide_task *stack = malloc(WIDE_STACK * sizeof *stack);
     if (!b->wide || !stack) {
         free(stack);
         free(b->wide);
@@ -435,9 +443,9 @@ brt_status brt__bvh_widen(brt__bvh *b)
     uint32_t n4 = 0, need = 0;
     /* Four children a node; where a degenerate tree would then need more stack than the
      * device has, two (the need is then the binary tree's depth + 1 at most). */
-    int rc = make_wide(b->nodes, nn2, 4, b->wide, &n4, &need, stack);
+    int rc = make_wide(b->nodes, cap, 4, b->wide, &n4, &need, stack);
     if (rc == 0 && need > BRT_BVH_STACK)
-        rc = make_wide(b->nodes, nn2, 2, b->wide, &n4, &need, stack);
+        rc = make_wide(b->nodes, cap, 2, b->wide, &n4, &need, stack);
     free(stack);
     if (rc != 0 || need > BRT_BVH_STACK) {
         free(b->wide);
@@ -447,6 +455,9 @@ brt_status brt__bvh_widen(brt__bvh *b)
                          "than BRT_BVH_STACK (%d)",
                          need, BRT_BVH_STACK);
     }
+    brt_bvh4_node *fit = realloc(b->wide, (size_t)n4 * sizeof *fit);
+    if (fit)
+        b->wide = fit;
     b->wide_nodes = n4;
     b->stack_need = need;
     b->info.build_ms += brt__now_ms() - t0;
