@@ -35,11 +35,13 @@ static void box_empty(box *b)
     }
 }
 
+/* Boxes hold no NaN (finite input; empty ones are +-FLT_MAX), so plain compares: fminf/fmaxf
+ * are calls here, a third of the build's time. */
 static void box_grow(box *b, const box *c)
 {
     for (int k = 0; k < 3; ++k) {
-        b->lo[k] = fminf(b->lo[k], c->lo[k]);
-        b->hi[k] = fmaxf(b->hi[k], c->hi[k]);
+        b->lo[k] = c->lo[k] < b->lo[k] ? c->lo[k] : b->lo[k];
+        b->hi[k] = c->hi[k] > b->hi[k] ? c->hi[k] : b->hi[k];
     }
 }
 
@@ -240,12 +242,13 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
                 const float lo = cb.lo[axis], ext = cb.hi[axis] - cb.lo[axis];
                 if (!(ext > 0))
                     continue;
+                const float scale = (float)BINS / ext; /* the same in the partition below */
                 box bb[BINS];
                 uint32_t bc[BINS] = {0};
                 for (int b = 0; b < BINS; ++b)
                     box_empty(&bb[b]);
                 for (uint32_t i = t.begin; i < t.end; ++i) {
-                    int b = (int)((cent[order[i]][axis] - lo) / ext * BINS);
+                    int b = (int)((cent[order[i]][axis] - lo) * scale);
                     b = b < 0 ? 0 : b >= BINS ? BINS - 1 : b;
                     ++bc[b];
                     box_grow(&bb[b], &boxes[order[i]]);
@@ -283,11 +286,12 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         int make_leaf = best_axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count);
         uint32_t mid = 0;
         if (best_axis >= 0 && !make_leaf) {
-            const float lo = cb.lo[best_axis], ext = cb.hi[best_axis] - cb.lo[best_axis];
+            const float lo = cb.lo[best_axis];
+            const float scale = (float)BINS / (cb.hi[best_axis] - cb.lo[best_axis]);
             uint32_t *left = tmp + t.begin;
             uint32_t nl = 0, nr = 0;
             for (uint32_t i = t.begin; i < t.end; ++i) {
-                int b = (int)((cent[order[i]][best_axis] - lo) / ext * BINS);
+                int b = (int)((cent[order[i]][best_axis] - lo) * scale);
                 b = b < 0 ? 0 : b >= BINS ? BINS - 1 : b;
                 if (b < best_split)
                     left[nl++] = order[i];
