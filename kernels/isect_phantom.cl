@@ -314,6 +314,11 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     /* The surface lies within the largest radius of the control points' hull. */
     if (!brt_ray_space_box_hits(c0, c1, c2, c3, zmin, zmax))
         return out;
+    const float rmax = fmax(fmax(c0.w, c1.w), fmax(c2.w, c3.w));
+    /* ... and within it of the band across the chord: for a segment that crosses the view
+     * diagonally the box holds a square of rays that the band does not. */
+    if (!brt_ray_space_band_hits(c0, c1, c2, c3, rmax))
+        return out;
     brt_surface_x best;
     best.z = INFINITY;
     best.t = NAN;
@@ -336,15 +341,14 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
      * into the next). */
     const float zlo4 = fmin(fmin(c0.z, c1.z), fmin(c2.z, c3.z));
     const float zhi4 = fmax(fmax(c0.z, c1.z), fmax(c2.z, c3.z));
-    const float rmax = fmax(fmax(c0.w, c1.w), fmax(c2.w, c3.w));
     const int far_all = (zmin >= zlo4 - rmax && zmin <= zhi4 + rmax) ||
                         ((open || !(ends & BRT_END_T0)) &&
                          brt_phantom_through_end(c0, c1, c2, c3, 0, zmin, zmax)) ||
                         ((open || !(ends & BRT_END_T1)) &&
                          brt_phantom_through_end(c0, c1, c2, c3, 1, zmin, zmax));
     /* The pieces' own control points, by halving (de Casteljau), and which of their hulls the
-     * ray can meet within [zmin, zmax]: a bit each, and the hull's nearest depth, against the
-     * closer bound that the hits found on the way give. */
+     * ray can meet within [zmin, zmax] (box and band, as for the whole): a bit each, and the
+     * hull's nearest depth, against the closer bound that the hits found on the way give. */
     float4 q[3 * BRT_PHANTOM_PIECES + 1];
     q[0] = c0;
     q[1] = c1;
@@ -361,7 +365,10 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
         const float4 hi4 =
             brt_max4(brt_max4(q[3 * k], q[3 * k + 1]), brt_max4(q[3 * k + 2], q[3 * k + 3]));
         pz_lo[k] = lo4.z - hi4.w;
-        live |= (uint)brt_ray_space_bounds_hit(lo4, hi4, zmin, zmax) << k;
+        live |= (uint)(brt_ray_space_bounds_hit(lo4, hi4, zmin, zmax) &&
+                       brt_ray_space_band_hits(q[3 * k], q[3 * k + 1], q[3 * k + 2],
+                                               q[3 * k + 3], hi4.w))
+                << k;
     }
     for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
         if (!((live >> k) & 1u) || pz_lo[k] > best.z)

@@ -182,6 +182,27 @@ BRT_INLINE int brt_ray_space_box_hits(float4 c0, float4 c1, float4 c2, float4 c3
                                     brt_max4(brt_max4(c0, c1), brt_max4(c2, c3)), zlo, zhi);
 }
 
+/* Whether the ray (the z axis of ray space) passes within r of the band that holds the xy
+ * projections of four control points across their chord c3 - c0: with the convex hull
+ * property, a separating-axis test like the box's, but one that stays tight for a curve that
+ * runs diagonally across the view (where the box holds a square of rays that miss). Any axis
+ * gives a valid test, so the rounding of the normal n does not matter, only that of the dot
+ * products, within 2 ulps of m (|n.x| + |n.y|), covered 4x by the slack. A chord that projects
+ * to a point (the ray along it) gives n = 0: the test passes. */
+BRT_INLINE int brt_ray_space_band_hits(float4 c0, float4 c1, float4 c2, float4 c3, float r)
+{
+    const float nx = c0.y - c3.y, ny = c3.x - c0.x;
+    const float4 x = (float4)(c0.x, c1.x, c2.x, c3.x), y = (float4)(c0.y, c1.y, c2.y, c3.y);
+    const float4 d = x * nx + y * ny;
+    const float4 a = brt_max4(fabs(x), fabs(y));
+    const float m = fmax(fmax(a.x, a.y), fmax(a.z, a.w));
+    const float lo = fmin(fmin(d.x, d.y), fmin(d.z, d.w));
+    const float hi = fmax(fmax(d.x, d.y), fmax(d.z, d.w));
+    const float rn = r * sqrt(nx * nx + ny * ny) * (1.0f + 4.0f * FLT_EPSILON) +
+                     8.0f * FLT_EPSILON * m * (fabs(nx) + fabs(ny));
+    return !(lo - rn > 0.0f || hi + rn < 0.0f);
+}
+
 /* The miss record of the pair kernels. */
 BRT_INLINE brt_pair_hit brt_pair_miss(void)
 {

@@ -57,6 +57,19 @@ __kernel void t_slab(__global const float4 *in, __global float *out, const uint 
         out[7 * i + 1 + j] = iv[j];
 }
 
+/* in: four ray-space control points (w = radius); out: the band cull, then the box cull over
+ * all depths (1 = the ray may meet the tube). */
+__kernel void t_band(__global const float4 *in, __global int *out, const uint n)
+{
+    const uint i = get_global_id(0);
+    if (i >= n)
+        return;
+    __global const float4 *c = in + 4 * i;
+    const float r = fmax(fmax(c[0].w, c[1].w), fmax(c[2].w, c[3].w));
+    out[2 * i] = brt_ray_space_band_hits(c[0], c[1], c[2], c[3], r);
+    out[2 * i + 1] = brt_ray_space_box_hits(c[0], c[1], c[2], c[3], -INFINITY, INFINITY);
+}
+
 /* in: Fa F'a F''a Fb F'b F''b h (8 floats, the last unused); out: v[6] and the sign count. */
 __kernel void t_vag(__global const float *in, __global float *out, const uint n)
 {

@@ -399,6 +399,85 @@ static void test_slab_intervals(void **state)
     free(out);
 }
 
+/* The band cull never drops a curve whose tube (radius r(t), any t) the ray (the ray-space z
+ * axis) meets, and drops most of those that run diagonally past it while the box keeps them:
+ * random cubics near the axis (met where one of 2001 t is within r(t), in double), and straight
+ * tubes at any angle whose axis passes the ray at (1 -+ 1e-4) r: just touching, just missing. */
+static void test_band_cull(void **state)
+{
+    cl_env *e = *state;
+    enum { N = 4000, NLINE = 1000 };
+    cl_float4 *in = calloc(4 * N, sizeof *in);
+    int *out = calloc(2 * N, sizeof *out);
+    unsigned long long st = test_seed(4242) | 1;
+    for (int i = 0; i < N - NLINE; ++i)
+        for (int j = 0; j < 4; ++j) {
+            cl_float4 *c = &in[4 * i + j];
+            c->s[0] = (float)(2 * test_rand(&st) - 1);
+            c->s[1] = (float)(2 * test_rand(&st) - 1);
+            c->s[2] = (float)(4 * test_rand(&st) - 2);
+            c->s[3] = (float)(0.05 + 0.2 * test_rand(&st));
+        }
+    for (int i = N - NLINE; i < N; ++i) {
+        /* A straight tube of radius r along a random direction u, its axis at distance
+         * (1 + s 1e-4) r from the ray, s = -1 for even i (touching), +1 for odd (missing). */
+        const double a = 6.283185307179586 * test_rand(&st), r = 0.01 + 0.1 * test_rand(&st);
+        const double off = r * (1 + ((i & 1) ? 1e-4 : -1e-4)), L = 0.5 + test_rand(&st);
+        const double ux = cos(a), uy = sin(a), shift = L * (test_rand(&st) - 0.5);
+        for (int j = 0; j < 4; ++j) {
+            const double t = j / 3.0, along = shift + L * (t - 0.5);
+            cl_float4 *c = &in[4 * i + j];
+            c->s[0] = (float)(-uy * off + ux * along);
+            c->s[1] = (float)(ux * off + uy * along);
+            c->s[2] = (float)(t - 0.5);
+            c->s[3] = (float)r;
+        }
+    }
+    run(e, "t_band", in, 4 * N * sizeof *in, out, 2 * N * sizeof *out, N);
+    int meets = 0, dropped = 0, box_only = 0, line_in = 0, line_out_dropped = 0;
+    for (int i = 0; i < N; ++i) {
+        const cl_float4 *c = &in[4 * i];
+        double gap = INFINITY; /* min over t of |C_xy(t)| - r(t) */
+        for (int k = 0; k <= 2000; ++k) {
+            const double t = k / 2000.0, u = 1 - t;
+            const double b[4] = {u * u * u, 3 * u * u * t, 3 * u * t * t, t * t * t};
+            double x = 0, y = 0, r = 0;
+            for (int j = 0; j < 4; ++j) {
+                x += b[j] * c[j].s[0];
+                y += b[j] * c[j].s[1];
+                r += b[j] * c[j].s[3];
+            }
+            gap = fmin(gap, sqrt(x * x + y * y) - r);
+        }
+        if (i >= N - NLINE) {
+            /* A line: the axis's exact distance from the ray (the float points' chord). */
+            const double dx = c[3].s[0] - c[0].s[0], dy = c[3].s[1] - c[0].s[1];
+            gap = fabs(c[0].s[0] * dy - c[0].s[1] * dx) / sqrt(dx * dx + dy * dy) - c[0].s[3];
+        }
+        const int band = out[2 * i], box = out[2 * i + 1];
+        if (gap <= 0) {
+            ++meets;
+            if (!band)
+                fail_msg("item %d: the ray meets the tube (gap %g) but the band drops it", i, gap);
+            if (i >= N - NLINE)
+                ++line_in;
+        } else if (!band) {
+            ++dropped;
+            box_only += box;
+            if (i >= N - NLINE && (i & 1))
+                ++line_out_dropped;
+        }
+    }
+    print_message("band: %d of %d tubes meet the ray; %d dropped, %d of them kept by the box; "
+                  "%d of %d just-missing lines dropped\n",
+                  meets, N, dropped, box_only, line_out_dropped, NLINE / 2);
+    assert_int_equal(line_in, NLINE / 2); /* every touching line met, none dropped (above) */
+    assert_true(box_only > N / 10);          /* tighter than the box on many */
+    assert_true(line_out_dropped > NLINE / 4); /* and tight to ~1e-4 r on most lines */
+    free(in);
+    free(out);
+}
+
 /* Bernstein coefficients of g(u) = F(a + h u), F a quintic given in the power basis. */
 static void bernstein_of_shift(const double F[6], double a, double h, double beta[6])
 {
@@ -639,6 +718,7 @@ int main(void)
         cmocka_unit_test(test_frame_orthonormal_and_kills_cubic),
         cmocka_unit_test(test_setup_coefficients_describe_the_segment),
         cmocka_unit_test(test_slab_intervals),
+        cmocka_unit_test(test_band_cull),
         cmocka_unit_test(test_vag_vector_equals_bernstein),
         cmocka_unit_test(test_sign_changes_skip_zeros),
         cmocka_unit_test(test_ridders_step),
