@@ -267,6 +267,18 @@ BRT_INLINE void brt_phantom_halve(float4 c0, float4 c1, float4 c2, float4 c3, fl
     q[6] = c3;
 }
 
+/* Whether the ray can meet, within [zmin, zmax], the tube over a piece whose own control
+ * points are q0..q3 (box and band); *pz_lo: the nearest depth of its box. */
+BRT_INLINE int brt_phantom_hull_live(float4 q0, float4 q1, float4 q2, float4 q3, float zmin,
+                                     float zmax, float *pz_lo)
+{
+    const float4 lo4 = brt_min4(brt_min4(q0, q1), brt_min4(q2, q3));
+    const float4 hi4 = brt_max4(brt_max4(q0, q1), brt_max4(q2, q3));
+    *pz_lo = lo4.z - hi4.w;
+    return brt_ray_space_bounds_hit(lo4, hi4, zmin, zmax) &&
+           brt_ray_space_band_hits(q0, q1, q2, q3, hi4.w);
+}
+
 /* brt_surface_miss() : the miss record. */
 BRT_INLINE brt_surface_hit brt_surface_miss(void)
 {
@@ -324,14 +336,44 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     best.t = NAN;
     best.n = (float3)(0.0f);
     best.flags = 0u;
-    /* Each piece [a, b]: its Bezier hull (its own control points, by halving), culled like
-     * the whole; then a pass from its end nearer the ray origin, and one from the
-     * other end if that finds nothing. Every crossing found is nearer than the last. A ray
-     * that came in through an open end, or began inside, meets the wall from inside first, and
-     * the cone's near crossing is then another one (beyond the segment's end, or ahead of the
-     * exit): so where that can happen (far_all) the far crossings are followed too (for a
-     * nearer crossing only). */
-    const float h = 1.0f / (float)BRT_PHANTOM_PIECES;
+    /* The pieces' own control points, by halving (de Casteljau), and which of their hulls the
+     * ray can meet within [zmin, zmax] (box and band, as for the whole): a bit each, and the
+     * hull's nearest depth, against the closer bound that the hits found on the way give.
+     * The halves are tested first: where neither is live (a curved segment passed by the ray
+     * beside it), no more halving. */
+    float4 q[3 * BRT_PHANTOM_PIECES + 1];
+    float pz_lo[BRT_PHANTOM_PIECES];
+    uint live = 1u;
+    pz_lo[0] = -INFINITY;
+    q[0] = c0;
+    q[1] = c1;
+    q[2] = c2;
+    q[3] = c3;
+#if BRT_PHANTOM_PIECES > 1
+    brt_phantom_halve(c0, c1, c2, c3, q);
+    float hz[2];
+    const uint live2 = (uint)brt_phantom_hull_live(q[0], q[1], q[2], q[3], zmin, zmax, &hz[0]) |
+                       (uint)brt_phantom_hull_live(q[3], q[4], q[5], q[6], zmin, zmax, &hz[1])
+                           << 1;
+    if (!live2)
+        return out; /* nor can a cap be met: each end is a control point of a half */
+    live = live2;
+    pz_lo[0] = hz[0];
+    pz_lo[BRT_PHANTOM_PIECES / 2] = hz[1];
+#endif
+#if BRT_PHANTOM_PIECES > 2
+    for (int n = 2; n < BRT_PHANTOM_PIECES; n *= 2) /* n pieces at q[3i .. 3i + 3] */
+        for (int i = n - 1; i >= 0; --i)              /* the last first: in place */
+            brt_phantom_halve(q[3 * i], q[3 * i + 1], q[3 * i + 2], q[3 * i + 3], &q[6 * i]);
+    live = 0u;
+    for (int k = 0; k < BRT_PHANTOM_PIECES; ++k)
+        if ((live2 >> (2 * k / BRT_PHANTOM_PIECES)) & 1u)
+            live |= (uint)brt_phantom_hull_live(q[3 * k], q[3 * k + 1], q[3 * k + 2],
+                                                q[3 * k + 3], zmin, zmax, &pz_lo[k])
+                    << k;
+#endif
+    if (!live)
+        return out;
     const int open = caps == BRT_CAPS_OPEN;
     /* The ray can be inside this segment's tube before its first crossing with it only if it
      * starts inside (its start within the hull's depth range: the cull above has the rest) or
@@ -346,30 +388,14 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
                          brt_phantom_through_end(c0, c1, c2, c3, 0, zmin, zmax)) ||
                         ((open || !(ends & BRT_END_T1)) &&
                          brt_phantom_through_end(c0, c1, c2, c3, 1, zmin, zmax));
-    /* The pieces' own control points, by halving (de Casteljau), and which of their hulls the
-     * ray can meet within [zmin, zmax] (box and band, as for the whole): a bit each, and the
-     * hull's nearest depth, against the closer bound that the hits found on the way give. */
-    float4 q[3 * BRT_PHANTOM_PIECES + 1];
-    q[0] = c0;
-    q[1] = c1;
-    q[2] = c2;
-    q[3] = c3;
-    for (int n = 1; n < BRT_PHANTOM_PIECES; n *= 2) /* n pieces at q[3i .. 3i + 3] */
-        for (int i = n - 1; i >= 0; --i)              /* the last first: in place */
-            brt_phantom_halve(q[3 * i], q[3 * i + 1], q[3 * i + 2], q[3 * i + 3], &q[6 * i]);
-    uint live = 0u;
-    float pz_lo[BRT_PHANTOM_PIECES];
-    for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
-        const float4 lo4 =
-            brt_min4(brt_min4(q[3 * k], q[3 * k + 1]), brt_min4(q[3 * k + 2], q[3 * k + 3]));
-        const float4 hi4 =
-            brt_max4(brt_max4(q[3 * k], q[3 * k + 1]), brt_max4(q[3 * k + 2], q[3 * k + 3]));
-        pz_lo[k] = lo4.z - hi4.w;
-        live |= (uint)(brt_ray_space_bounds_hit(lo4, hi4, zmin, zmax) &&
-                       brt_ray_space_band_hits(q[3 * k], q[3 * k + 1], q[3 * k + 2],
-                                               q[3 * k + 3], hi4.w))
-                << k;
-    }
+    /* Each piece [a, b]: its Bezier hull (its own control points, by halving), culled like
+     * the whole; then a pass from its end nearer the ray origin, and one from the
+     * other end if that finds nothing. Every crossing found is nearer than the last. A ray
+     * that came in through an open end, or began inside, meets the wall from inside first, and
+     * the cone's near crossing is then another one (beyond the segment's end, or ahead of the
+     * exit): so where that can happen (far_all) the far crossings are followed too (for a
+     * nearer crossing only). */
+    const float h = 1.0f / (float)BRT_PHANTOM_PIECES;
     for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
         if (!((live >> k) & 1u) || pz_lo[k] > best.z)
             continue;
