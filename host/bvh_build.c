@@ -349,9 +349,10 @@ static double node_area(const brt_bvh_node *n)
     return box_area(&b);
 }
 
-/* Inner node i's children pulled up to `width` (2..4) of them: while there is room, the inner
- * child of largest box area gives way to its two children. Returns how many. */
-static int gather_children(const brt_bvh_node *n2, uint32_t i, int width, uint32_t kids[4])
+/* Inner node i's children pulled up to `width` (2..BRT_BVH_WIDTH) of them: while there is
+ * room, the inner child of largest box area gives way to its two children. Returns how many. */
+static int gather_children(const brt_bvh_node *n2, uint32_t i, int width,
+                           uint32_t kids[BRT_BVH_WIDTH])
 {
     int k = 2;
     kids[0] = n2[i].first;
@@ -371,34 +372,47 @@ static int gather_children(const brt_bvh_node *n2, uint32_t i, int width, uint32
     return k;
 }
 
-/* make_wide's own stack: a node pops one task and pushes at most 4, and a path of the wide
- * tree is no longer than the binary tree's (MAX_DEPTH at most). */
-#define WIDE_STACK (4 * (MAX_DEPTH + 2))
+/* make_wide's own stack: a node pops one task and pushes at most BRT_BVH_WIDTH, and a path of
+ * the wide tree is no longer than the binary tree's (MAX_DEPTH at most). */
+#define WIDE_STACK (BRT_BVH_WIDTH * (MAX_DEPTH + 2))
 
 typedef struct wide_task {
     uint32_t n2, n4, below; /* below: traversal stack entries under this node's children */
 } wide_task;
 
-/* The device tree: nodes of `width` children at most, from the binary one. *need is the most
- * stack entries traversal holds at once: a node with `below` entries under it pushes its k
- * children, and each child then has below + k - 1 under it. */
-static int make_wide(const brt_bvh_node *n2, uint32_t cap, int width, brt_bvh4_node *out,
-                     uint32_t *nout, uint32_t *need, wide_task *stack)
+/* The device tree from the binary one (children after their parent, as brt__bvh_build makes
+ * them). Traversal holds at most below + k stack entries at a node with `below` entries under
+ * it and k children, and each child then has below + k - 1 under it. A node gets as many
+ * children as BRT_BVH_WIDTH allows and the stack's budget: k <= BRT_BVH_STACK - below - h, h
+ * its binary subtree's height. That bounds every path's need by BRT_BVH_STACK, and always
+ * leaves a child room for two (its h is at least one less): where a deep tree would need more
+ * stack with 8 children everywhere, the nodes near the top keep 8 and deep ones get fewer.
+ * *need: the most entries any path holds. */
+static int make_wide(const brt_bvh_node *n2, uint32_t nn2, uint32_t cap, brt_bvh8_node *out,
+                     uint32_t *nout, uint32_t *need, wide_task *stack, uint32_t *height)
 {
+    for (uint32_t i = nn2; i-- > 0;)
+        height[i] = n2[i].count ? 0 : 1 + (height[n2[i].first] > height[n2[i].first + 1]
+                                                ? height[n2[i].first]
+                                                : height[n2[i].first + 1]);
     uint32_t n4 = 1, sp = 0, most = 1;
     stack[sp++] = (wide_task){0, 0, 0};
     while (sp > 0) {
         const wide_task t = stack[--sp];
-        uint32_t kids[4];
+        uint32_t kids[BRT_BVH_WIDTH];
         int k = 1;
-        if (n2[t.n2].count == 0)
-            k = gather_children(n2, t.n2, width, kids);
-        else
+        if (n2[t.n2].count == 0) {
+            const int64_t room = (int64_t)BRT_BVH_STACK - t.below - height[t.n2];
+            if (room < 2)
+                return -1; /* cannot happen: the parent's rule left room for two */
+            k = gather_children(n2, t.n2, room < BRT_BVH_WIDTH ? (int)room : BRT_BVH_WIDTH, kids);
+        } else {
             kids[0] = t.n2; /* the root is a leaf: one slot */
-        brt_bvh4_node *w = &out[t.n4];
+        }
+        brt_bvh8_node *w = &out[t.n4];
         if (t.below + (uint32_t)k > most)
             most = t.below + (uint32_t)k;
-        for (int j = 0; j < 4; ++j) {
+        for (int j = 0; j < BRT_BVH_WIDTH; ++j) {
             if (j >= k) {
                 w->lo_x[j] = w->lo_y[j] = w->lo_z[j] = 0.0f;
                 w->hi_x[j] = w->hi_y[j] = w->hi_z[j] = 0.0f;
@@ -437,7 +451,9 @@ brt_status brt__bvh_widen(brt__bvh *b)
     const uint32_t nn2 = b->info.nodes, cap = nn2 > 1 ? (nn2 - 1) / 2 : 1;
     b->wide = malloc((size_t)cap * sizeof *b->wide);
     wide_task *stack = malloc(WIDE_STACK * sizeof *stack);
-    if (!b->wide || !stack) {
+    uint32_t *height = malloc((size_t)nn2 * sizeof *height);
+    if (!b->wide || !stack || !height) {
+        free(height);
         free(stack);
         free(b->wide);
         b->wide = NULL;
@@ -445,11 +461,8 @@ brt_status brt__bvh_widen(brt__bvh *b)
                          nn2);
     }
     uint32_t n4 = 0, need = 0;
-    /* Four children a node; where a degenerate tree would then need more stack than the
-     * device has, two (the need is then the binary tree's depth + 1 at most). */
-    int rc = make_wide(b->nodes, cap, 4, b->wide, &n4, &need, stack);
-    if (rc == 0 && need > BRT_BVH_STACK)
-        rc = make_wide(b->nodes, cap, 2, b->wide, &n4, &need, stack);
+    const int rc = make_wide(b->nodes, nn2, cap, b->wide, &n4, &need, stack, height);
+    free(height);
     free(stack);
     if (rc != 0 || need > BRT_BVH_STACK) {
         free(b->wide);
@@ -459,7 +472,7 @@ brt_status brt__bvh_widen(brt__bvh *b)
                          "than BRT_BVH_STACK (%d)",
                          need, BRT_BVH_STACK);
     }
-    brt_bvh4_node *fit = realloc(b->wide, (size_t)n4 * sizeof *fit);
+    brt_bvh8_node *fit = realloc(b->wide, (size_t)n4 * sizeof *fit);
     if (fit)
         b->wide = fit;
     b->wide_nodes = n4;

@@ -16,12 +16,12 @@ typedef struct brt__bvh {
     uint32_t *order; /* order[k]: the caller's index of the k-th reference's segment, for k in
                         [0, info.references) (a segment may be referenced more than once) */
     brt_bvh_info info;
-    brt_bvh4_node *wide; /* the device's tree (brt__bvh_widen) */
+    brt_bvh8_node *wide; /* the device's tree (brt__bvh_widen) */
     uint32_t wide_nodes, stack_need;
 } brt__bvh;
 
 brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out);
-/* The device's 4-wide tree from b->nodes (b->wide, b->wide_nodes, b->stack_need). */
+/* The device's 8-wide tree from b->nodes (b->wide, b->wide_nodes, b->stack_need). */
 brt_status brt__bvh_widen(brt__bvh *b);
 void brt__bvh_free(brt__bvh *b);
 

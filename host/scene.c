@@ -57,7 +57,7 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
     brt_context *ctx = sc->ctx;
     const uint32_t n = sc->bvh.info.references;
     const size_t cbytes = (size_t)n * sizeof(brt_curve);
-    const size_t nbytes = (size_t)sc->bvh.wide_nodes * sizeof(brt_bvh4_node);
+    const size_t nbytes = (size_t)sc->bvh.wide_nodes * sizeof(brt_bvh8_node);
     const size_t total = cbytes + nbytes + 2 * (size_t)n * sizeof(uint32_t);
     brt_status st = brt__check_alloc(ctx, "brt_scene_create: the segments", cbytes, total);
     if (st == BRT_OK)
@@ -88,6 +88,8 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
         err = e2 != CL_SUCCESS ? e2 : e3 != CL_SUCCESS ? e3 : e4;
     BRT_TRY_CL(ctx, err);
     sc->bvh.info.bytes = (uint64_t)n * (sizeof(brt_curve) + 2 * sizeof(uint32_t)) + nbytes;
+    sc->bvh.info.device_nodes = sc->bvh.wide_nodes;
+    sc->bvh.info.stack_need = sc->bvh.stack_need;
     return BRT_OK;
 }
 

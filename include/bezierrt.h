@@ -21,7 +21,7 @@ extern "C" {
 #endif
 
 #define BRT_VERSION_MAJOR 0
-#define BRT_VERSION_MINOR 2
+#define BRT_VERSION_MINOR 3
 #define BRT_VERSION_PATCH 0
 #define BRT_STR_(x) #x
 #define BRT_STR(x) BRT_STR_(x)
@@ -82,6 +82,10 @@ typedef struct brt_bvh_info {
      * 4 leaves (one box per stretch of its parameter range), so this is at least the segment
      * count. Each entry is the whole segment on the device. */
     uint32_t references;
+    /* The device's tree (brt_bvh8_node, up to BRT_BVH_WIDTH children a node, from this one):
+     * its nodes, and the most traversal stack entries a ray can hold in it (<= BRT_BVH_STACK;
+     * a deep tree's lower nodes get fewer children to keep it so). */
+    uint32_t device_nodes, stack_need;
     uint64_t bytes;  /* nodes + references (segment, ends and id each) on the device */
     double build_ms; /* host build and flattening */
 } brt_bvh_info;

@@ -49,16 +49,19 @@ typedef struct BRT_ALIGN16 brt_bvh_node {
     brt_u32 count;
 } brt_bvh_node;
 
-/* The device's BVH: four children a node, tested together (one float4 per slab), made from the
- * brt_bvh_node tree by pulling grandchildren up (host/bvh_build.c). Rows: the children's box
- * bounds by axis, then per child `first` and `count`: count == 0 an inner child (first: its
- * node), count > 0 a leaf (references [first, first + count)); a slot with first ==
- * BRT_NO_HIT and count == 0 is empty. Node 0 is the root; its children are the root's. */
-typedef struct BRT_ALIGN16 brt_bvh4_node {
-    float lo_x[4], hi_x[4], lo_y[4], hi_y[4], lo_z[4], hi_z[4];
-    brt_u32 first[4];
-    brt_u32 count[4];
-} brt_bvh4_node;
+/* The device's BVH: BRT_BVH_WIDTH (8) children a node, tested together (one float8 per slab),
+ * made from the brt_bvh_node tree by pulling grandchildren up (host/bvh_build.c). Rows: the
+ * children's box bounds by axis, then per child `first` and `count`: count == 0 an inner child
+ * (first: its node), count > 0 a leaf (references [first, first + count)); a slot with first
+ * == BRT_NO_HIT and count == 0 is empty. Node 0 is the root; its children are the root's. */
+#define BRT_BVH_WIDTH 8
+typedef struct BRT_ALIGN16 brt_bvh8_node {
+    float lo_x[BRT_BVH_WIDTH], hi_x[BRT_BVH_WIDTH];
+    float lo_y[BRT_BVH_WIDTH], hi_y[BRT_BVH_WIDTH];
+    float lo_z[BRT_BVH_WIDTH], hi_z[BRT_BVH_WIDTH];
+    brt_u32 first[BRT_BVH_WIDTH];
+    brt_u32 count[BRT_BVH_WIDTH];
+} brt_bvh8_node;
 
 /* A scene query's result: the closest (or, for shadow queries, any) hit along the ray. s is the
  * ray parameter, t the curve parameter on `segment` (the caller's index), dist the distance
@@ -125,7 +128,7 @@ enum brt_scene_arg {
     BRT_SCENE_ARG_CURVES = 0, /* __global const brt_curve *: one per reference, BVH order */
     BRT_SCENE_ARG_ENDS = 1,   /* __global const uint *: BRT_END_* bits per reference */
     BRT_SCENE_ARG_IDS = 2,    /* __global const uint *: the caller's segment index per reference */
-    BRT_SCENE_ARG_NODES = 3,  /* __global const brt_bvh4_node * */
+    BRT_SCENE_ARG_NODES = 3,  /* __global const brt_bvh8_node * */
     BRT_SCENE_ARG_INPUT = 4,  /* rays (__global const brt_ray *) or the camera (brt_camera) */
     BRT_SCENE_ARG_HITS = 5,   /* __global brt_hit * */
     BRT_SCENE_ARG_COUNT = 6,  /* uint: rays, or the image width */
@@ -155,10 +158,10 @@ BRT_STATIC_ASSERT(offsetof(brt_pair_hit, hit) == 12, "hit is the .w of the row")
 BRT_STATIC_ASSERT(sizeof(brt_bvh_node) == 32, "brt_bvh_node is 2 rows");
 BRT_STATIC_ASSERT(offsetof(brt_bvh_node, first) == 12, "first is the .w of row 0");
 BRT_STATIC_ASSERT(offsetof(brt_bvh_node, count) == 28, "count is the .w of row 1");
-BRT_STATIC_ASSERT(sizeof(brt_bvh4_node) == 128, "brt_bvh4_node is 8 rows");
-BRT_STATIC_ASSERT(offsetof(brt_bvh4_node, hi_z) == 80, "the bounds are rows 0..5");
-BRT_STATIC_ASSERT(offsetof(brt_bvh4_node, first) == 96, "first is row 6");
-BRT_STATIC_ASSERT(offsetof(brt_bvh4_node, count) == 112, "count is row 7");
+BRT_STATIC_ASSERT(sizeof(brt_bvh8_node) == 256, "brt_bvh8_node is 8 rows of 8");
+BRT_STATIC_ASSERT(offsetof(brt_bvh8_node, hi_z) == 160, "the bounds are rows 0..5");
+BRT_STATIC_ASSERT(offsetof(brt_bvh8_node, first) == 192, "first is row 6");
+BRT_STATIC_ASSERT(offsetof(brt_bvh8_node, count) == 224, "count is row 7");
 BRT_STATIC_ASSERT(sizeof(brt_hit) == 16, "brt_hit is 1 row");
 BRT_STATIC_ASSERT(offsetof(brt_hit, segment) == 12, "segment is the .w of the row");
 BRT_STATIC_ASSERT(sizeof(brt_camera) == 64, "brt_camera is 4 rows");

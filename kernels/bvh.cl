@@ -1,5 +1,5 @@
-/* bvh.cl - traversal of the 4-wide BVH with a fixed stack, closest-hit and any-hit, over any
- * of the intersectors. Nodes as in bezierrt_types.h (brt_bvh4_node): six rows of the four
+/* bvh.cl - traversal of the 8-wide BVH with a fixed stack, closest-hit and any-hit, over any
+ * of the intersectors. Nodes as in bezierrt_types.h (brt_bvh8_node): six rows of the eight
  * children's bounds, one slab each, then their first and count rows. */
 
 /* What a leaf test yields under either semantics: s, t and dist (distance semantics), or the
@@ -41,27 +41,27 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
     return out;
 }
 
-/* Entry distances of the ray into the four boxes of wide node nd within [tmin, tmax] (one
- * float4 per slab); INFINITY for a box missed and an empty slot. A zero direction component
+/* Entry distances of the ray into the eight boxes of wide node nd within [tmin, tmax] (one
+ * float8 per slab); INFINITY for a box missed and an empty slot. A zero direction component
  * gives an infinite reciprocal: a ray strictly between that axis's planes gets (-inf, inf), one
  * outside them an empty interval, and one exactly in a plane the NaN of 0 * inf, which the
  * compare-selects turn into an empty interval: a miss, harmless, because every box is widened
  * by a few ulps past what it bounds (host/bvh_build.c), so nothing in it touches its faces. A
  * NaN ray misses. Plain compare-selects are one instruction each on x86 (fmin's NaN rule costs
  * three): 5% of a frame on fur. */
-BRT_INLINE float4 brt_box4_enter(float3 org, float3 inv, float tmin, float tmax,
-                                 __global const brt_bvh4_node *nd, uint4 first, uint4 count)
+BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float tmin, float tmax,
+                                 __global const brt_bvh8_node *nd, uint8 first, uint8 count)
 {
     __global const float *f = (__global const float *)nd;
-    const float4 ax = (vload4(0, f) - org.x) * inv.x, bx = (vload4(1, f) - org.x) * inv.x;
-    const float4 ay = (vload4(2, f) - org.y) * inv.y, by = (vload4(3, f) - org.y) * inv.y;
-    const float4 az = (vload4(4, f) - org.z) * inv.z, bz = (vload4(5, f) - org.z) * inv.z;
-    const float4 enter = brt_max4(brt_max4(brt_min4(ax, bx), brt_min4(ay, by)),
-                                  brt_max4(brt_min4(az, bz), (float4)(tmin)));
-    const float4 leave = brt_min4(brt_min4(brt_max4(ax, bx), brt_max4(ay, by)),
-                                  brt_min4(brt_max4(az, bz), (float4)(tmax)));
-    const int4 used = (first != (uint4)(BRT_NO_HIT)) | (count != (uint4)(0u));
-    return select((float4)(INFINITY), enter, (enter <= leave) & used);
+    const float8 ax = (vload8(0, f) - org.x) * inv.x, bx = (vload8(1, f) - org.x) * inv.x;
+    const float8 ay = (vload8(2, f) - org.y) * inv.y, by = (vload8(3, f) - org.y) * inv.y;
+    const float8 az = (vload8(4, f) - org.z) * inv.z, bz = (vload8(5, f) - org.z) * inv.z;
+    const float8 enter = brt_max8(brt_max8(brt_min8(ax, bx), brt_min8(ay, by)),
+                                  brt_max8(brt_min8(az, bz), (float8)(tmin)));
+    const float8 leave = brt_min8(brt_min8(brt_max8(ax, bx), brt_max8(ay, by)),
+                                  brt_min8(brt_max8(az, bz), (float8)(tmax)));
+    const int8 used = (first != (uint8)(BRT_NO_HIT)) | (count != (uint8)(0u));
+    return select((float8)(INFINITY), enter, (enter <= leave) & used);
 }
 
 /* Pushes a child (first, count) with its entry distance when the ray enters its box. */
@@ -78,14 +78,14 @@ BRT_INLINE void brt_bvh_push(uint *st_first, uint *st_count, float *st_enter, in
 
 /* brt_bvh_trace() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of the
  * ray o + s d, s in [tmin, tmax], among the scene's segments, with `method` (and `caps` for the
- * surface semantics). nodes: the 4-wide tree (brt_bvh4_node). Each node's box is tested by its
- * parent, the four together, and the stack keeps a child's (first, count) with its entry
+ * surface semantics). nodes: the 8-wide tree (brt_bvh8_node). Each node's box is tested by its
+ * parent, the eight together, and the stack keeps a child's (first, count) with its entry
  * distance: a popped entry farther than the closest hit so far is dropped without touching
  * the node. The children entered are pushed nearest on top. The host keeps the stack's need
  * within BRT_BVH_STACK. */
 BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
                                       __global const uint *ids,
-                                      __global const brt_bvh4_node *nodes, float3 org,
+                                      __global const brt_bvh8_node *nodes, float3 org,
                                       float3 dir, float tmin, float tmax, int any_hit,
                                       int method, uint caps)
 {
@@ -109,16 +109,21 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             continue;
         const uint first = st_first[sp], count = st_count[sp];
         if (count == 0u) {
-            __global const brt_bvh4_node *nd = &nodes[first];
+            __global const brt_bvh8_node *nd = &nodes[first];
             __global const uint *nu = (__global const uint *)nd;
-            const uint4 cf = vload4(6, nu), cc = vload4(7, nu);
-            const float4 e = brt_box4_enter(org, inv, tmin, best_s, nd, cf, cc);
+            const uint8 cf = vload8(6, nu), cc = vload8(7, nu);
+            const float8 e = brt_box8_enter(org, inv, tmin, best_s, nd, cf, cc);
             const int base = sp;
             brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s0, cc.s0, e.s0);
             brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s1, cc.s1, e.s1);
             brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s2, cc.s2, e.s2);
             brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s3, cc.s3, e.s3);
-            /* Farthest at the bottom, nearest on top: an insertion sort of at most four. */
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s4, cc.s4, e.s4);
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s5, cc.s5, e.s5);
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s6, cc.s6, e.s6);
+            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s7, cc.s7, e.s7);
+            /* Farthest at the bottom, nearest on top: an insertion sort of at most eight (most
+             * nodes enter one to three). */
             for (int i = base + 1; i < sp; ++i) {
                 const uint kf = st_first[i], kc = st_count[i];
                 const float ke = st_enter[i];

@@ -66,7 +66,7 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
 /* Scene traversal, one kernel per method: rays in, closest (or any) hits out. */
 #define BRT_TRACE_KERNEL(name, method)                                                             \
     __kernel void brt_trace_##name(__global const brt_curve *curves, __global const uint *ends,    \
-                                   __global const uint *ids, __global const brt_bvh4_node *nodes,  \
+                                   __global const uint *ids, __global const brt_bvh8_node *nodes,  \
                                    __global const brt_ray *rays, __global brt_hit *hits,           \
                                    const uint count, const uint any_hit)                           \
     {                                                                                              \
@@ -82,7 +82,7 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
 /* Whole frames: camera rays made here, traced, closest hits out (row-major). */
 #define BRT_RENDER_KERNEL(name, method)                                                            \
     __kernel void brt_render_##name(__global const brt_curve *curves, __global const uint *ends,   \
-                                    __global const uint *ids, __global const brt_bvh4_node *nodes, \
+                                    __global const uint *ids, __global const brt_bvh8_node *nodes, \
                                     const brt_camera cam, __global brt_hit *hits,                  \
                                     const uint width, const uint height)                           \
     {                                                                                              \
@@ -106,7 +106,7 @@ BRT_RENDER_KERNEL(uniform, 2)
 
 /* The surface semantics' scene kernels: brt_surface_hit out, caps as the last argument. */
 __kernel void brt_trace_phantom(__global const brt_curve *curves, __global const uint *ends,
-                                __global const uint *ids, __global const brt_bvh4_node *nodes,
+                                __global const uint *ids, __global const brt_bvh8_node *nodes,
                                 __global const brt_ray *rays, __global brt_surface_hit *hits,
                                 const uint count, const uint any_hit, const uint caps)
 {
@@ -120,7 +120,7 @@ __kernel void brt_trace_phantom(__global const brt_curve *curves, __global const
 }
 
 __kernel void brt_render_phantom(__global const brt_curve *curves, __global const uint *ends,
-                                 __global const uint *ids, __global const brt_bvh4_node *nodes,
+                                 __global const uint *ids, __global const brt_bvh8_node *nodes,
                                  const brt_camera cam, __global brt_surface_hit *hits,
                                  const uint width, const uint height, const uint caps)
 {

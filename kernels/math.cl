@@ -164,6 +164,14 @@ BRT_INLINE float4 brt_max4(float4 a, float4 b)
 {
     return a > b ? a : b;
 }
+BRT_INLINE float8 brt_min8(float8 a, float8 b)
+{
+    return a < b ? a : b;
+}
+BRT_INLINE float8 brt_max8(float8 a, float8 b)
+{
+    return a > b ? a : b;
+}
 
 /* A ray-space box (lo, hi: x, y, z; hi.w the largest radius) grown by that radius must contain
  * the ray's segment: x and y contain 0, z overlaps [zlo, zhi]. */

@@ -11,7 +11,7 @@ __kernel void brt_layout_probe(__global uint *out)
     brt_hit sh;
     brt_camera cam;
     brt_surface_hit su;
-    brt_bvh4_node w;
+    brt_bvh8_node w;
     if (get_global_id(0) != 0)
         return;
     out[0] = (uint)sizeof(brt_curve);
@@ -38,7 +38,7 @@ __kernel void brt_layout_probe(__global uint *out)
     out[21] = (uint)__alignof__(brt_surface_hit);
     out[22] = BRT_OFFSET(su, flags);
     out[23] = BRT_OFFSET(su, nz);
-    out[24] = (uint)sizeof(brt_bvh4_node);
+    out[24] = (uint)sizeof(brt_bvh8_node);
     out[25] = BRT_OFFSET(w, hi_z);
     out[26] = BRT_OFFSET(w, first);
     out[27] = BRT_OFFSET(w, count);

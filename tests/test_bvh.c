@@ -167,6 +167,66 @@ static void test_bvh_invariants(void **state)
     free(c);
 }
 
+/* A tree too deep for 8 children a node within BRT_BVH_STACK: 26 nested levels, each with a
+ * segment at seven corners of its cube and the next level, a quarter the size, about the
+ * centre (with 8 children everywhere its device tree would need more than 64 entries: the
+ * scene is refused). Its device tree stays within the stack (the lower nodes get fewer
+ * children), is still wider than binary, and a ray aimed at each segment gets the pair
+ * kernel's hit on it. */
+static void test_deep_tree_within_stack(void **state)
+{
+    enum { LEVELS = 26, N = 7 * LEVELS + 1 };
+    brt_curve c[N];
+    brt_ray rays[N];
+    double half = 1;
+    int n = 0;
+    for (int level = 0; level <= LEVELS; ++level, half /= 4) {
+        for (int o = 0; o < 8; ++o) {
+            if (o == 7 && level < LEVELS)
+                break; /* the next level, a quarter the size, about the origin */
+            if (level == LEVELS && o > 0)
+                break;
+            double p[3];
+            for (int k = 0; k < 3; ++k)
+                p[k] = ((o >> k) & 1 ? 0.5 : -0.5) * half;
+            for (int q = 0; q < 4; ++q) {
+                c[n].cp[q][0] = (float)(p[0] + 0.05 * half * (q - 1.5));
+                c[n].cp[q][1] = (float)p[1];
+                c[n].cp[q][2] = (float)p[2];
+                c[n].cp[q][3] = (float)(0.01 * half);
+            }
+            /* From outside its cube along z, on the side of its own half (nothing between). */
+            const float side = (o >> 2) & 1 ? 1.0f : -1.0f;
+            rays[n] = (brt_ray){(float)p[0], (float)p[1], (float)(p[2] + 4 * half * side), 0,
+                                0,           0,           -side,                            INFINITY};
+            ++n;
+        }
+    }
+    assert_int_equal(n, N);
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(*state, c, NULL, N, &sc), BRT_OK);
+    const brt_bvh_node *nodes;
+    const uint32_t *order;
+    brt_bvh_info info;
+    assert_int_equal(brt_scene_get_bvh(sc, &nodes, &order, &info), BRT_OK);
+    print_message("deep: depth %u, %u nodes, %u device nodes, stack need %u of %d\n",
+                  info.depth, info.nodes, info.device_nodes, info.stack_need, BRT_BVH_STACK);
+    assert_true(info.stack_need <= BRT_BVH_STACK);
+    assert_true(info.device_nodes < (info.nodes - 1) / 4); /* binary: (nodes - 1) / 2 */
+    brt_hit hits[N];
+    brt_pair_hit ph[N];
+    assert_int_equal(brt_scene_intersect(sc, BRT_METHOD_BUDAN, BRT_QUERY_CLOSEST, rays, hits, N,
+                                         NULL),
+                     BRT_OK);
+    assert_int_equal(brt_intersect_pairs(*state, BRT_METHOD_BUDAN, rays, c, ph, N, NULL), BRT_OK);
+    for (int i = 0; i < N; ++i) {
+        assert_true(ph[i].hit);
+        assert_int_equal(hits[i].segment, (uint32_t)i);
+        assert_true(hits[i].s == ph[i].s && hits[i].t == ph[i].t);
+    }
+    brt_scene_release(sc);
+}
+
 static void test_traversal_matches_brute_force(void **state)
 {
     brt_context *ctx = *state;
@@ -633,6 +693,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bvh_invariants),
+        cmocka_unit_test(test_deep_tree_within_stack),
         cmocka_unit_test(test_traversal_matches_brute_force),
         cmocka_unit_test(test_strand_joints_no_gap_no_double),
         cmocka_unit_test(test_surface_rays_inside_strands),

@@ -214,8 +214,8 @@ static void test_layout_probe_matches_host(void **state)
         sizeof(brt_hit),            offsetof(brt_hit, segment),  sizeof(brt_camera),
         offsetof(brt_camera, du_x), offsetof(brt_camera, dv_z), sizeof(brt_surface_hit),
         _Alignof(brt_surface_hit),  offsetof(brt_surface_hit, flags),
-        offsetof(brt_surface_hit, nz), sizeof(brt_bvh4_node), offsetof(brt_bvh4_node, hi_z),
-        offsetof(brt_bvh4_node, first), offsetof(brt_bvh4_node, count)};
+        offsetof(brt_surface_hit, nz), sizeof(brt_bvh8_node), offsetof(brt_bvh8_node, hi_z),
+        offsetof(brt_bvh8_node, first), offsetof(brt_bvh8_node, count)};
     for (int i = 0; i < BRT_LAYOUT_PROBE_WORDS; ++i) {
         if (out[i] != host[i])
             print_error("layout word %d: device %u, host %u\n", i, out[i], host[i]);
