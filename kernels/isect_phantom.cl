@@ -87,10 +87,19 @@ BRT_INLINE float3 brt_phantom_normal(float4 c0, float4 c1, float4 c2, float4 c3,
     return brt_max_abs3(v) > 0.0f ? brt_normalize3(v) : (float3)(0.0f, 0.0f, -1.0f);
 }
 
+/* Slack in t for a crossing at a strand end (BRT_PHANTOM_END_SLACK, 8 ulps of 1): the
+ * converged t + dt of a crossing exactly on the end circle may round past it. */
+#define BRT_PHANTOM_END_SLACK (8.0f * FLT_EPSILON)
+
 /* One pass of cone steps over [lo, hi], from t, on the near crossings (or the far ones, `far`);
- * on a crossing with depth in [zmin, zmax], *best is set and 1 is returned. */
+ * on a crossing with depth in [zmin, zmax], *best is set and 1 is returned. A crossing whose
+ * converged parameter lies past a strand end (end_lo: lo is t = 0 of an end, end_hi: hi is
+ * t = 1 of one) is none: the cone of the end circle runs on past the tube, whose surface stops
+ * there (a ray just past an open tip would hit it). Elsewhere the parameter is clamped to
+ * [lo, hi]: past a piece's or a joint's boundary lies the next one's surface. */
 BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, float lo, float hi,
-                                float t, int far, float zmin, float zmax, brt_surface_x *best)
+                                int end_lo, int end_hi, float t, int far, float zmin, float zmax,
+                                brt_surface_x *best)
 {
     float tp = t, dp = 0.0f;                    /* the previous step */
     float ta = 0.0f, da = 0.0f, tb = 0.0f, db = 0.0f; /* a bracket: dt(ta), dt(tb) of opposite sign */
@@ -115,6 +124,9 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
                     dt = dt2;
                 }
             }
+            if ((end_lo && t + dt < lo - BRT_PHANTOM_END_SLACK) ||
+                (end_hi && t + dt > hi + BRT_PHANTOM_END_SLACK))
+                return 0;
             best->z = z;
             best->t = clamp(t + dt, lo, hi);
             best->n = brt_phantom_normal(c0, c1, c2, c3, best->t, z);
@@ -401,11 +413,13 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
             continue;
         const float a = (float)k * h, b = (k + 1 == BRT_PHANTOM_PIECES) ? 1.0f : (float)(k + 1) * h;
         const float t0 = q[3 * k + 3].z < q[3 * k].z ? b : a, t1 = a + b - t0;
+        const int end_lo = k == 0 && (ends & BRT_END_T0);
+        const int end_hi = k + 1 == BRT_PHANTOM_PIECES && (ends & BRT_END_T1);
         for (int far = 0; far <= far_all; ++far)
-            if (!brt_phantom_pass(c0, c1, c2, c3, a, b, t0, far, zmin, fmin(zmax, best.z),
-                                  &best))
-                brt_phantom_pass(c0, c1, c2, c3, a, b, t1, far, zmin, fmin(zmax, best.z),
-                                 &best);
+            if (!brt_phantom_pass(c0, c1, c2, c3, a, b, end_lo, end_hi, t0, far, zmin,
+                                  fmin(zmax, best.z), &best))
+                brt_phantom_pass(c0, c1, c2, c3, a, b, end_lo, end_hi, t1, far, zmin,
+                                 fmin(zmax, best.z), &best);
     }
     if (!open) {
         if (ends & BRT_END_T0)

@@ -587,6 +587,71 @@ static void test_exactly_linear(void **state)
 /* Degenerate geometry: zero-length segments (all control points equal: a point with a radius),
  * zero radii, and both, hit by rays through them and beside them. No method may return NaN in a
  * hit, or a t outside [0,1], or an s outside [tmin, tmax]; budan and the reference agree. */
+/* Rays across the tube's axis produced past a strand end, within the radius of it but beyond
+ * the end circle by 2e-6 to 4e-5 of the parameter (inside phantom's stop rule on the step):
+ * the cone of the end circle runs on past the tube there, and a crossing on it is not on the
+ * surface (the surface stops at the end circle; open and flat caps add nothing there, the
+ * sphere does). Found on the 10.2M-segment fur, 6 of 102,400 rays (strand tips). Phantom must
+ * agree with the exact reference on every ray outside the band, for each kind of cap. */
+static void test_surface_past_open_tip(void **state)
+{
+    brt_context *ctx = *state;
+    rng = (test_seed(9090) * 2654435761ULL) | 1;
+    brt_ray *rays = calloc(N_PAIRS, sizeof *rays);
+    brt_curve *curves = calloc(N_PAIRS, sizeof *curves);
+    brt_surface_hit *sh = calloc(N_PAIRS, sizeof *sh);
+    assert_true(rays && curves && sh);
+    for (int i = 0; i < N_PAIRS; ++i) {
+        vec3 P[4];
+        double r[4];
+        random_curve(P);
+        constant(r, urange(0.002, 0.05));
+        const int end = i & 1;
+        const vec3 E = end ? P[3] : P[0], D = bezier_d(P, end);
+        /* The axis point at t = 1 + dt (or -dt), and a ray across the axis there. */
+        const double dt = pow(10, urange(log10(2e-6), log10(4e-5)));
+        const vec3 X = add(E, mul(D, end ? dt : -dt)), T = unit(D);
+        const vec3 a = perp(T), b = cross(T, a);
+        const double phi = urange(0, 2 * PI);
+        const vec3 d = add(mul(a, cos(phi)), mul(b, sin(phi))), n = cross(d, T);
+        aimed_ray(&rays[i], add(X, mul(n, urange(-0.9, 0.9) * r[0])), d, urange(2, 6));
+        set_curve(&curves[i], P, r);
+    }
+    static const unsigned caps[3] = {BRT_CAPS_OPEN, BRT_CAPS_FLAT, BRT_CAPS_SPHERE};
+    for (int c = 0; c < 3; ++c) {
+        assert_int_equal(brt_intersect_pairs_surface(ctx, BRT_METHOD_PHANTOM, caps[c], rays,
+                                                     curves, sh, N_PAIRS, NULL),
+                         BRT_OK);
+        brt_surface_score sc;
+        memset(&sc, 0, sizeof sc);
+        for (int i = 0; i < N_PAIRS; ++i) {
+            brt_ref_surface_hit rs;
+            assert_int_equal(brt_ref_surface(&rays[i], &curves[i], caps[c],
+                                             BRT_END_T0 | BRT_END_T1, &rs),
+                             0);
+            const size_t wrong = brt_surface_score_wrong(&sc);
+            brt_surface_score_add(&sc, &rays[i], &curves[i], caps[c], BRT_END_T0 | BRT_END_T1,
+                                  &rs, &sh[i], (size_t)i);
+            if (brt_surface_score_wrong(&sc) > wrong)
+                print_error("  past tip, caps %u: phantom hit %u s %.9g t %.9g, reference %d "
+                            "s %.9g (pair %d)\n",
+                            caps[c], sh[i].flags, (double)sh[i].s, (double)sh[i].t, rs.hit, rs.s,
+                            i);
+        }
+        print_message("past tip, caps %u: %zu of %d hit (reference %zu), %zu wrong, %zu band\n",
+                      caps[c], sc.hits, N_PAIRS, sc.ref_hits, brt_surface_score_wrong(&sc),
+                      sc.band);
+        assert_int_equal(brt_surface_score_wrong(&sc), 0);
+        if (caps[c] == BRT_CAPS_SPHERE)
+            assert_true(sc.ref_hits > N_PAIRS / 2); /* the spheres hold these rays */
+        else
+            assert_true(sc.ref_hits < N_PAIRS / 2); /* most pass the tip */
+    }
+    free(rays);
+    free(curves);
+    free(sh);
+}
+
 static void test_degenerate_geometry_no_nan(void **state)
 {
     brt_context *ctx = *state;
@@ -695,6 +760,7 @@ int main(void)
         cmocka_unit_test(test_tmax_clipping),
         cmocka_unit_test(test_ray_inside_tube),
         cmocka_unit_test(test_curve_behind_ray),
+        cmocka_unit_test(test_surface_past_open_tip),
         cmocka_unit_test(test_degenerate_geometry_no_nan),
     };
     return cmocka_run_group_tests_name("stability", tests, test_context_setup, test_context_teardown);
