@@ -405,7 +405,8 @@ static int make_wide(const brt_bvh_node *n2, uint32_t nn2, uint32_t cap, brt_bvh
             const int64_t room = (int64_t)BRT_BVH_STACK - t.below - height[t.n2];
             if (room < 2)
                 return -1; /* cannot happen: the parent's rule left room for two */
-            k = gather_children(n2, t.n2, room < BRT_BVH_WIDTH ? (int)room : BRT_BVH_WIDTH, kids);
+            const int width = room < BRT_BVH_WIDTH ? (int)room : BRT_BVH_WIDTH;
+            k = gather_children(n2, t.n2, width, kids);
         } else {
             kids[0] = t.n2; /* the root is a leaf: one slot */
         }

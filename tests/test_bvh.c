@@ -197,8 +197,8 @@ static void test_deep_tree_within_stack(void **state)
             }
             /* From outside its cube along z, on the side of its own half (nothing between). */
             const float side = (o >> 2) & 1 ? 1.0f : -1.0f;
-            rays[n] = (brt_ray){(float)p[0], (float)p[1], (float)(p[2] + 4 * half * side), 0,
-                                0,           0,           -side,                            INFINITY};
+            const float z0 = (float)(p[2] + 4 * half * side);
+            rays[n] = (brt_ray){(float)p[0], (float)p[1], z0, 0, 0, 0, -side, INFINITY};
             ++n;
         }
     }
