@@ -584,9 +584,6 @@ static void test_exactly_linear(void **state)
     assert_true(u->t_err_max > 1e-2); /* the parameter from a chord is far off */
 }
 
-/* Degenerate geometry: zero-length segments (all control points equal: a point with a radius),
- * zero radii, and both, hit by rays through them and beside them. No method may return NaN in a
- * hit, or a t outside [0,1], or an s outside [tmin, tmax]; budan and the reference agree. */
 /* Rays across the tube's axis produced past a strand end, within the radius of it but beyond
  * the end circle by 2e-6 to 4e-5 of the parameter (inside phantom's stop rule on the step):
  * the cone of the end circle runs on past the tube there, and a crossing on it is not on the
@@ -652,6 +649,9 @@ static void test_surface_past_open_tip(void **state)
     free(sh);
 }
 
+/* Degenerate geometry: zero-length segments (all control points equal: a point with a radius),
+ * zero radii, and both, hit by rays through them and beside them. No method may return NaN in a
+ * hit, or a t outside [0,1], or an s outside [tmin, tmax]; budan and the reference agree. */
 static void test_degenerate_geometry_no_nan(void **state)
 {
     brt_context *ctx = *state;
