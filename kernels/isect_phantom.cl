@@ -335,14 +335,13 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     const float4 c2 = brt_to_ray_space((float4)((p2.xyz - o2) - e, p2.w), 0.0f, ex, ey, dh);
     const float4 c3 = brt_to_ray_space((float4)((p3.xyz - o2) - e, p3.w), 0.0f, ex, ey, dh);
     const float zmin = (tmin - s0) * dlen, zmax = (tmax - s0) * dlen;
-    /* The surface lies within the largest radius of the control points' hull. */
-    if (!brt_ray_space_box_hits(c0, c1, c2, c3, zmin, zmax))
+    /* The surface lies within the largest radius of the control points' hull: of their box,
+     * and of the band across their chord (for a segment that crosses the view diagonally the
+     * box holds a square of rays that the band does not). */
+    float whole_z_lo;
+    if (!brt_phantom_hull_live(c0, c1, c2, c3, zmin, zmax, &whole_z_lo))
         return out;
     const float rmax = fmax(fmax(c0.w, c1.w), fmax(c2.w, c3.w));
-    /* ... and within it of the band across the chord: for a segment that crosses the view
-     * diagonally the box holds a square of rays that the band does not. */
-    if (!brt_ray_space_band_hits(c0, c1, c2, c3, rmax))
-        return out;
     brt_surface_x best;
     best.z = INFINITY;
     best.t = NAN;
