@@ -4,7 +4,8 @@
  * stretch [a, b] of its parameter range, each bounding that stretch alone: a ray then meets
  * far fewer leaves than with one box about the whole segment. Every reference stands for the
  * whole segment (the intersectors test all of it), so a hit is the same whichever reference
- * found it; the leaves keep a segment once. */
+ * found it; the leaves keep a segment once. The device's 8-wide tree is made from this one
+ * (brt__bvh_widen), each node's boxes in an oriented frame where its hairs share a direction. */
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
@@ -76,12 +77,10 @@ static void segment_box(const brt_curve *c, box *b)
     }
 }
 
-/* The box of the stretch [a, b] of the segment: the hull of its own Bezier control points
- * (from the end points and tangents, exact for a cubic; in double) grown by their largest
- * radius, which bounds the radius over the stretch. */
-static void piece_box(const brt_curve *c, double a, double b, box *out)
+/* The Bezier control points (x, y, z, r) of the stretch [a, b] of the segment, from its end
+ * points and tangents (exact for a cubic; in double). */
+static void piece_points(const brt_curve *c, double a, double b, double q[4][4])
 {
-    double q[4][4];
     const double ts[2] = {a, b};
     for (int e = 0; e < 2; ++e) {
         const double t = ts[e], u = 1.0 - t;
@@ -94,6 +93,14 @@ static void piece_box(const brt_curve *c, double a, double b, box *out)
             q[e ? 2 : 1][k] = p + (e ? -1 : 1) * (b - a) / 3 * d;
         }
     }
+}
+
+/* The box of the stretch [a, b] of the segment: the hull of its own control points grown by
+ * their largest radius, which bounds the radius over the stretch. */
+static void piece_box(const brt_curve *c, double a, double b, box *out)
+{
+    double q[4][4];
+    piece_points(c, a, b, q);
     const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3]));
     for (int k = 0; k < 3; ++k) {
         const double lo = fmin(fmin(q[0][k], q[1][k]), fmin(q[2][k], q[3][k]));
@@ -101,6 +108,24 @@ static void piece_box(const brt_curve *c, double a, double b, box *out)
         out->lo[k] = widen((float)(lo - r), 0);
         out->hi[k] = widen((float)(hi + r), 1);
     }
+}
+
+/* x and y completing unit z to an orthonormal frame: x the unit vector normal to z in the
+ * plane of z and the axis z is least along. */
+static void frame_axes(const double z[3], double x[3], double y[3])
+{
+    const int least = fabs(z[0]) <= fabs(z[1]) && fabs(z[0]) <= fabs(z[2]) ? 0
+                      : fabs(z[1]) <= fabs(z[2])                        ? 1
+                                                                        : 2;
+    for (int a = 0; a < 3; ++a)
+        x[a] = -z[least] * z[a];
+    x[least] += 1.0;
+    const double xl = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    for (int a = 0; a < 3; ++a)
+        x[a] /= xl;
+    y[0] = z[1] * x[2] - z[2] * x[1];
+    y[1] = z[2] * x[0] - z[0] * x[2];
+    y[2] = z[0] * x[1] - z[1] * x[0];
 }
 
 /* How many references the segment gets: the finest cut (1, 2, 4 .. MAX_PIECES equal stretches)
@@ -182,9 +207,18 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     uint32_t *order = malloc((size_t)m * sizeof *order);
     uint32_t *tmp = malloc((size_t)m * sizeof *tmp);
     uint32_t *ref_seg = malloc((size_t)m * sizeof *ref_seg);
+    uint8_t *ref_piece = malloc((size_t)m);
     brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)m) * sizeof *nodes);
+    uint32_t *range = malloc((size_t)(4 * (size_t)m) * sizeof *range);
+    uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
+    uint8_t *pre_piece = malloc((size_t)m);
     task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
-    if (!boxes || !cent || !order || !tmp || !ref_seg || !nodes || !stack) {
+    if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
+        !pre_seg || !pre_piece || !stack) {
+        free(ref_piece);
+        free(range);
+        free(pre_seg);
+        free(pre_piece);
         free(pieces);
         free(boxes);
         free(cent);
@@ -206,6 +240,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
             for (int k = 0; k < 3; ++k)
                 cent[j][k] = 0.5f * (boxes[j].lo[k] + boxes[j].hi[k]);
             ref_seg[j] = i;
+            ref_piece[j] = (uint8_t)(p | (uint32_t)pieces[i] << 4);
             order[j] = j;
         }
     }
@@ -215,6 +250,8 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     while (sp > 0) {
         const task t = stack[--sp];
         const uint32_t count = t.end - t.begin;
+        range[2 * t.node] = t.begin;
+        range[2 * t.node + 1] = t.end;
         box bounds, cb;
         box_empty(&bounds);
         box_empty(&cb);
@@ -319,8 +356,11 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         stack[sp++] = (task){nnodes, t.begin, mid, t.depth + 1};
         nnodes += 2;
     }
-    for (uint32_t k = 0; k < m; ++k)
+    for (uint32_t k = 0; k < m; ++k) {
+        pre_piece[k] = ref_piece[order[k]];
         order[k] = ref_seg[order[k]];
+    }
+    memcpy(pre_seg, order, (size_t)m * sizeof *pre_seg);
     const uint32_t refs = merge_leaf_duplicates(nodes, nnodes, order, m, tmp);
     for (uint32_t i = 0; i < nnodes; ++i)
         if (nodes[i].count > leaf_max)
@@ -329,10 +369,15 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     free(cent);
     free(tmp);
     free(ref_seg);
+    free(ref_piece);
     free(stack);
     /* Room was made for 2m - 1 nodes; keep what the tree uses. */
     brt_bvh_node *fit = realloc(nodes, (size_t)nnodes * sizeof *fit);
     out->nodes = fit ? fit : nodes;
+    uint32_t *rfit = realloc(range, (size_t)nnodes * 2 * sizeof *rfit);
+    out->range = rfit ? rfit : range;
+    out->pre_seg = pre_seg;
+    out->pre_piece = pre_piece;
     out->order = order;
     out->info.references = refs;
     out->info.nodes = nnodes;
@@ -372,6 +417,133 @@ static int gather_children(const brt_bvh_node *n2, uint32_t i, int width,
     return k;
 }
 
+/* Oriented frames. A wide node over at most FRAME_REFS references (the lower tree, where
+ * neighbouring hairs run alike) gets the frame whose third axis is their segments' mean
+ * direction when its children's boxes in that frame have at most FRAME_GAIN times the surface
+ * area of their world boxes (both summed). The device then tests the ray, moved into the
+ * frame, against those boxes grown by FRAME_PAD * (|o|_1 + base): o the ray's origin, base
+ * = |m|_1 + |c|_1 + 2 |B|_1 (m the frame's offset, c and B the centre and extent of the
+ * node's world box). That covers the rounding of the ray's transform (4 eps (|o|_1 + |m|_1)
+ * for the origin, 3 eps |d|_1 a unit of s for the direction, s |d| below |o - c| + 2 |B|
+ * inside any box of the node) and of the slab test itself, with room to spare. */
+#define FRAME_REFS 4096
+#define FRAME_GAIN 0.8
+#define FRAME_PAD (32 * FLT_EPSILON)
+
+/* The frame's map x' = M x + m as the device applies it: row a is (M's row a, m[a]), floats,
+ * taken as exact here. */
+typedef struct frame {
+    float m[3][4];
+} frame;
+
+/* The box in frame f of binary node i's references (each its own stretch; in double from the
+ * exact floats of the frame, then rounded outwards). A stretch's tube lies in the hull of its
+ * control points grown by their largest radius (times a hair more than the rows' norms). */
+static void frame_box(const brt__bvh *b, const brt_curve *curves, uint32_t i, const frame *f,
+                      box *out)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k) {
+        const uint32_t pieces = b->pre_piece[k] >> 4, p = b->pre_piece[k] & 15u;
+        double q[4][4];
+        piece_points(&curves[b->pre_seg[k]], (double)p / pieces, (double)(p + 1) / pieces, q);
+        const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3])) * (1.0 + 1e-6);
+        for (int a = 0; a < 3; ++a) {
+            for (int j = 0; j < 4; ++j) {
+                const double v = (double)f->m[a][0] * q[j][0] + (double)f->m[a][1] * q[j][1] +
+                                 (double)f->m[a][2] * q[j][2] + (double)f->m[a][3];
+                lo[a] = fmin(lo[a], v - r);
+                hi[a] = fmax(hi[a], v + r);
+            }
+        }
+    }
+    for (int a = 0; a < 3; ++a) {
+        out->lo[a] = widen(nextafterf((float)lo[a], -INFINITY), 0);
+        out->hi[a] = widen(nextafterf((float)hi[a], INFINITY), 1);
+    }
+}
+
+/* Binary node i's candidate frame: third axis the mean of its references' segment chords (each
+ * turned to agree with the sum so far), origin the centre of its box. 0 where they have none. */
+static int node_frame(const brt__bvh *b, const brt_curve *curves, uint32_t i, frame *f)
+{
+    double z[3] = {0, 0, 0};
+    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k) {
+        const brt_curve *c = &curves[b->pre_seg[k]];
+        double d[3];
+        for (int a = 0; a < 3; ++a)
+            d[a] = (double)c->cp[3][a] - c->cp[0][a];
+        const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
+        for (int a = 0; a < 3; ++a)
+            z[a] += sgn * d[a];
+    }
+    const double len = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+    if (!(len > 0) || !isfinite(len))
+        return 0;
+    for (int a = 0; a < 3; ++a)
+        z[a] /= len;
+    double x[3], y[3];
+    frame_axes(z, x, y);
+    const brt_bvh_node *nd = &b->nodes[i];
+    const double centre[3] = {0.5 * ((double)nd->min_x + nd->max_x),
+                              0.5 * ((double)nd->min_y + nd->max_y),
+                              0.5 * ((double)nd->min_z + nd->max_z)};
+    const double *axes[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+        double m = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            f->m[a][k] = (float)axes[a][k];
+            m -= (double)f->m[a][k] * centre[k];
+        }
+        f->m[a][3] = (float)m;
+    }
+    return 1;
+}
+
+/* Wide node w over binary node i with children kids[0..k): its frame (the identity, or an
+ * oriented one by the rule above) and its children's boxes in it, kb[]. Returns 1 for an
+ * oriented frame. */
+static int orient_node(const brt__bvh *b, const brt_curve *curves, uint32_t i,
+                       const uint32_t *kids, int k, box *kb, brt_bvh8_node *w)
+{
+    const brt_bvh_node *n2 = b->nodes;
+    for (int j = 0; j < k; ++j) {
+        const brt_bvh_node *c = &n2[kids[j]];
+        kb[j] = (box){{c->min_x, c->min_y, c->min_z}, {c->max_x, c->max_y, c->max_z}};
+    }
+    memset(w->frame, 0, sizeof w->frame);
+    for (int a = 0; a < 3; ++a)
+        w->frame[a][a] = 1.0f;
+    frame f;
+    if (n2[i].count != 0 || b->range[2 * i + 1] - b->range[2 * i] > FRAME_REFS ||
+        !node_frame(b, curves, i, &f))
+        return 0;
+    box fb[BRT_BVH_WIDTH];
+    double world = 0.0, oriented = 0.0;
+    for (int j = 0; j < k; ++j) {
+        frame_box(b, curves, kids[j], &f, &fb[j]);
+        world += box_area(&kb[j]);
+        oriented += box_area(&fb[j]);
+    }
+    if (!(oriented < FRAME_GAIN * world))
+        return 0;
+    /* The device's rows are M's columns (see brt_bvh8_node), then (m, FRAME_PAD). */
+    const brt_bvh_node *nd = &n2[i];
+    const double lo[3] = {nd->min_x, nd->min_y, nd->min_z};
+    const double hi[3] = {nd->max_x, nd->max_y, nd->max_z};
+    double base = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        for (int c = 0; c < 3; ++c)
+            w->frame[c][a] = f.m[a][c];
+        w->frame[3][a] = f.m[a][3];
+        base += fabs((double)f.m[a][3]) + 0.5 * fabs(lo[a] + hi[a]) + 2.0 * (hi[a] - lo[a]);
+    }
+    w->frame[0][3] = nextafterf((float)base, INFINITY);
+    w->frame[3][3] = FRAME_PAD;
+    memcpy(kb, fb, (size_t)k * sizeof *kb);
+    return 1;
+}
+
 /* make_wide's own stack: a node pops one task and pushes at most BRT_BVH_WIDTH, and a path of
  * the wide tree is no longer than the binary tree's (MAX_DEPTH at most). */
 #define WIDE_STACK (BRT_BVH_WIDTH * (MAX_DEPTH + 2))
@@ -388,9 +560,12 @@ typedef struct wide_task {
  * leaves a child room for two (its h is at least one less): where a deep tree would need more
  * stack with 8 children everywhere, the nodes near the top keep 8 and deep ones get fewer.
  * *need: the most entries any path holds. */
-static int make_wide(const brt_bvh_node *n2, uint32_t nn2, uint32_t cap, brt_bvh8_node *out,
-                     uint32_t *nout, uint32_t *need, wide_task *stack, uint32_t *height)
+static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
+                     brt_bvh8_node *out, uint32_t *nout, uint32_t *need, uint32_t *nframes,
+                     wide_task *stack, uint32_t *height)
 {
+    const brt_bvh_node *n2 = b->nodes;
+    const uint32_t nn2 = b->info.nodes;
     for (uint32_t i = nn2; i-- > 0;)
         height[i] = n2[i].count ? 0 : 1 + (height[n2[i].first] > height[n2[i].first + 1]
                                                 ? height[n2[i].first]
@@ -413,6 +588,9 @@ static int make_wide(const brt_bvh_node *n2, uint32_t nn2, uint32_t cap, brt_bvh
         brt_bvh8_node *w = &out[t.n4];
         if (t.below + (uint32_t)k > most)
             most = t.below + (uint32_t)k;
+        box kb[BRT_BVH_WIDTH];
+        const int framed = orient_node(b, curves, t.n2, kids, k, kb, w);
+        *nframes += (uint32_t)framed;
         for (int j = 0; j < BRT_BVH_WIDTH; ++j) {
             if (j >= k) {
                 w->lo_x[j] = w->lo_y[j] = w->lo_z[j] = 0.0f;
@@ -422,12 +600,12 @@ static int make_wide(const brt_bvh_node *n2, uint32_t nn2, uint32_t cap, brt_bvh
                 continue;
             }
             const brt_bvh_node *c = &n2[kids[j]];
-            w->lo_x[j] = c->min_x;
-            w->lo_y[j] = c->min_y;
-            w->lo_z[j] = c->min_z;
-            w->hi_x[j] = c->max_x;
-            w->hi_y[j] = c->max_y;
-            w->hi_z[j] = c->max_z;
+            w->lo_x[j] = kb[j].lo[0];
+            w->lo_y[j] = kb[j].lo[1];
+            w->lo_z[j] = kb[j].lo[2];
+            w->hi_x[j] = kb[j].hi[0];
+            w->hi_y[j] = kb[j].hi[1];
+            w->hi_z[j] = kb[j].hi[2];
             w->count[j] = c->count;
             if (c->count) {
                 w->first[j] = c->first;
@@ -438,13 +616,15 @@ static int make_wide(const brt_bvh_node *n2, uint32_t nn2, uint32_t cap, brt_bvh
             w->first[j] = n4;
             stack[sp++] = (wide_task){kids[j], n4++, t.below + (uint32_t)k - 1};
         }
+        if (framed)
+            w->count[0] |= BRT_BVH_FRAMED;
     }
     *nout = n4;
     *need = most;
     return 0;
 }
 
-brt_status brt__bvh_widen(brt__bvh *b)
+brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
 {
     const double t0 = brt__now_ms();
     /* A wide node per binary inner node at most ((nodes - 1) / 2 of them: every inner node
@@ -461,10 +641,15 @@ brt_status brt__bvh_widen(brt__bvh *b)
         return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u nodes",
                          nn2);
     }
-    uint32_t n4 = 0, need = 0;
-    const int rc = make_wide(b->nodes, nn2, cap, b->wide, &n4, &need, stack, height);
+    uint32_t n4 = 0, need = 0, frames = 0;
+    const int rc = make_wide(b, curves, cap, b->wide, &n4, &need, &frames, stack, height);
     free(height);
     free(stack);
+    free(b->pre_seg);
+    free(b->pre_piece);
+    free(b->range);
+    b->pre_seg = b->range = NULL;
+    b->pre_piece = NULL;
     if (rc != 0 || need > BRT_BVH_STACK) {
         free(b->wide);
         b->wide = NULL;
@@ -478,6 +663,7 @@ brt_status brt__bvh_widen(brt__bvh *b)
         b->wide = fit;
     b->wide_nodes = n4;
     b->stack_need = need;
+    b->frames = frames;
     b->info.build_ms += brt__now_ms() - t0;
     return BRT_OK;
 }
@@ -487,5 +673,8 @@ void brt__bvh_free(brt__bvh *b)
     free(b->nodes);
     free(b->wide);
     free(b->order);
+    free(b->pre_seg);
+    free(b->pre_piece);
+    free(b->range);
     memset(b, 0, sizeof *b);
 }

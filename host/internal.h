@@ -17,12 +17,18 @@ typedef struct brt__bvh {
                         [0, info.references) (a segment may be referenced more than once) */
     brt_bvh_info info;
     brt_bvh8_node *wide; /* the device's tree (brt__bvh_widen) */
-    uint32_t wide_nodes, stack_need;
+    uint32_t wide_nodes, stack_need, frames; /* frames: wide nodes with an oriented frame */
+    /* What brt__bvh_widen needs of the build and then frees: the references before the
+     * leaves were merged (pre_seg[k] the segment, pre_piece[k] its stretch: index | pieces <<
+     * 4) and each binary node's range of them, [range[2 i], range[2 i + 1]). */
+    uint32_t *pre_seg, *range;
+    uint8_t *pre_piece;
 } brt__bvh;
 
 brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out);
-/* The device's 8-wide tree from b->nodes (b->wide, b->wide_nodes, b->stack_need). */
-brt_status brt__bvh_widen(brt__bvh *b);
+/* The device's 8-wide tree from b->nodes (b->wide, b->wide_nodes, b->stack_need), its boxes
+ * in each node's frame (the curves are the ones b was built from). */
+brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves);
 void brt__bvh_free(brt__bvh *b);
 
 struct brt_context {

@@ -89,6 +89,7 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
     BRT_TRY_CL(ctx, err);
     sc->bvh.info.bytes = (uint64_t)n * (sizeof(brt_curve) + 2 * sizeof(uint32_t)) + nbytes;
     sc->bvh.info.device_nodes = sc->bvh.wide_nodes;
+    sc->bvh.info.oriented_nodes = sc->bvh.frames;
     sc->bvh.info.stack_need = sc->bvh.stack_need;
     return BRT_OK;
 }
@@ -115,7 +116,7 @@ brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uin
     sc->count = count;
     st = brt__bvh_build(curves, count, &sc->bvh);
     if (st == BRT_OK)
-        st = brt__bvh_widen(&sc->bvh);
+        st = brt__bvh_widen(&sc->bvh, curves);
     if (st != BRT_OK) {
         brt__fail(ctx, st, "%s", brt_last_error(NULL));
         brt_scene_release(sc);

@@ -21,7 +21,7 @@ extern "C" {
 #endif
 
 #define BRT_VERSION_MAJOR 0
-#define BRT_VERSION_MINOR 3
+#define BRT_VERSION_MINOR 4
 #define BRT_VERSION_PATCH 0
 #define BRT_STR_(x) #x
 #define BRT_STR(x) BRT_STR_(x)
@@ -86,6 +86,8 @@ typedef struct brt_bvh_info {
      * its nodes, and the most traversal stack entries a ray can hold in it (<= BRT_BVH_STACK;
      * a deep tree's lower nodes get fewer children to keep it so). */
     uint32_t device_nodes, stack_need;
+    /* Device nodes whose children's boxes are in an oriented frame (the rest: world axes). */
+    uint32_t oriented_nodes;
     uint64_t bytes;  /* nodes + references (segment, ends and id each) on the device */
     double build_ms; /* host build and flattening */
 } brt_bvh_info;

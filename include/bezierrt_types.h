@@ -53,14 +53,23 @@ typedef struct BRT_ALIGN16 brt_bvh_node {
  * made from the brt_bvh_node tree by pulling grandchildren up (host/bvh_build.c). Rows: the
  * children's box bounds by axis, then per child `first` and `count`: count == 0 an inner child
  * (first: its node), count > 0 a leaf (references [first, first + count)); a slot with first
- * == BRT_NO_HIT and count == 0 is empty. Node 0 is the root; its children are the root's. */
+ * == BRT_NO_HIT and count == 0 is empty. Node 0 is the root; its children are the root's.
+ * The boxes are in the node's own frame, x' = M x + m: the identity in the upper tree, and
+ * where the children's hairs share a direction, a frame whose third axis is that direction, in
+ * which their boxes are far tighter (an oriented box each, one transform of the ray for all
+ * eight). BRT_BVH_FRAMED in count[0] marks such a node; its frame rows are M's three columns,
+ * with .w of the first the pad base b, then (m, scale): the boxes are tested grown by
+ * scale * (|o|_1 + b), o the ray's origin, which covers the rounding of the ray's transform.
+ * Other nodes' frame rows are unused (the identity, zero pad). */
 #define BRT_BVH_WIDTH 8
+#define BRT_BVH_FRAMED 0x80000000u /* in count[0]: the node's frame is not the identity */
 typedef struct BRT_ALIGN16 brt_bvh8_node {
     float lo_x[BRT_BVH_WIDTH], hi_x[BRT_BVH_WIDTH];
     float lo_y[BRT_BVH_WIDTH], hi_y[BRT_BVH_WIDTH];
     float lo_z[BRT_BVH_WIDTH], hi_z[BRT_BVH_WIDTH];
     brt_u32 first[BRT_BVH_WIDTH];
     brt_u32 count[BRT_BVH_WIDTH];
+    float frame[4][4];
 } brt_bvh8_node;
 
 /* A scene query's result: the closest (or, for shadow queries, any) hit along the ray. s is the
@@ -147,7 +156,7 @@ enum brt_scene_arg {
 #define BRT_BVH_STACK 64
 
 /* Number of words brt_layout_probe writes. */
-#define BRT_LAYOUT_PROBE_WORDS 28
+#define BRT_LAYOUT_PROBE_WORDS 29
 
 BRT_STATIC_ASSERT(sizeof(brt_curve) == 64, "brt_curve is 4 rows");
 BRT_STATIC_ASSERT(sizeof(brt_ray) == 32, "brt_ray is 2 rows");
@@ -158,10 +167,11 @@ BRT_STATIC_ASSERT(offsetof(brt_pair_hit, hit) == 12, "hit is the .w of the row")
 BRT_STATIC_ASSERT(sizeof(brt_bvh_node) == 32, "brt_bvh_node is 2 rows");
 BRT_STATIC_ASSERT(offsetof(brt_bvh_node, first) == 12, "first is the .w of row 0");
 BRT_STATIC_ASSERT(offsetof(brt_bvh_node, count) == 28, "count is the .w of row 1");
-BRT_STATIC_ASSERT(sizeof(brt_bvh8_node) == 256, "brt_bvh8_node is 8 rows of 8");
+BRT_STATIC_ASSERT(sizeof(brt_bvh8_node) == 320, "brt_bvh8_node is 8 rows of 8, then 4 of 4");
 BRT_STATIC_ASSERT(offsetof(brt_bvh8_node, hi_z) == 160, "the bounds are rows 0..5");
 BRT_STATIC_ASSERT(offsetof(brt_bvh8_node, first) == 192, "first is row 6");
 BRT_STATIC_ASSERT(offsetof(brt_bvh8_node, count) == 224, "count is row 7");
+BRT_STATIC_ASSERT(offsetof(brt_bvh8_node, frame) == 256, "the frame follows, 4 float4 rows");
 BRT_STATIC_ASSERT(sizeof(brt_hit) == 16, "brt_hit is 1 row");
 BRT_STATIC_ASSERT(offsetof(brt_hit, segment) == 12, "segment is the .w of the row");
 BRT_STATIC_ASSERT(sizeof(brt_camera) == 64, "brt_camera is 4 rows");

@@ -1,6 +1,6 @@
 /* bvh.cl - traversal of the 8-wide BVH with a fixed stack, closest-hit and any-hit, over any
  * of the intersectors. Nodes as in bezierrt_types.h (brt_bvh8_node): six rows of the eight
- * children's bounds, one slab each, then their first and count rows. */
+ * children's bounds, one slab each, then their first and count rows, then the node's frame. */
 
 /* What a leaf test yields under either semantics: s, t and dist (distance semantics), or the
  * ray-space-free outputs of the surface semantics (world normal, flags); flags != 0 on a hit.
@@ -41,21 +41,25 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
     return out;
 }
 
-/* Entry distances of the ray into the eight boxes of wide node nd within [tmin, tmax] (one
- * float8 per slab); INFINITY for a box missed and an empty slot. A zero direction component
+/* Entry distances of the ray org + s / inv (in the node's frame) into the eight boxes of wide
+ * node nd, each grown by pad, within [tmin, tmax] (one float8 per slab); INFINITY for a box
+ * missed and an empty slot. A zero direction component
  * gives an infinite reciprocal: a ray strictly between that axis's planes gets (-inf, inf), one
  * outside them an empty interval, and one exactly in a plane the NaN of 0 * inf, which the
  * compare-selects turn into an empty interval: a miss, harmless, because every box is widened
  * by a few ulps past what it bounds (host/bvh_build.c), so nothing in it touches its faces. A
  * NaN ray misses. Plain compare-selects are one instruction each on x86 (fmin's NaN rule costs
  * three): 5% of a frame on fur. */
-BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float tmin, float tmax,
+BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, float tmax,
                                  __global const brt_bvh8_node *nd, uint8 first, uint8 count)
 {
     __global const float *f = (__global const float *)nd;
-    const float8 ax = (vload8(0, f) - org.x) * inv.x, bx = (vload8(1, f) - org.x) * inv.x;
-    const float8 ay = (vload8(2, f) - org.y) * inv.y, by = (vload8(3, f) - org.y) * inv.y;
-    const float8 az = (vload8(4, f) - org.z) * inv.z, bz = (vload8(5, f) - org.z) * inv.z;
+    const float8 ax = (vload8(0, f) - pad - org.x) * inv.x;
+    const float8 bx = (vload8(1, f) + pad - org.x) * inv.x;
+    const float8 ay = (vload8(2, f) - pad - org.y) * inv.y;
+    const float8 by = (vload8(3, f) + pad - org.y) * inv.y;
+    const float8 az = (vload8(4, f) - pad - org.z) * inv.z;
+    const float8 bz = (vload8(5, f) + pad - org.z) * inv.z;
     const float8 enter = brt_max8(brt_max8(brt_min8(ax, bx), brt_min8(ay, by)),
                                   brt_max8(brt_min8(az, bz), (float8)(tmin)));
     const float8 leave = brt_min8(brt_min8(brt_max8(ax, bx), brt_max8(ay, by)),
@@ -82,7 +86,7 @@ BRT_INLINE void brt_bvh_push(uint *st_first, uint *st_count, float *st_enter, in
  * parent, the eight together, and the stack keeps a child's (first, count) with its entry
  * distance: a popped entry farther than the closest hit so far is dropped without touching
  * the node. The children entered are pushed nearest on top. The host keeps the stack's need
- * within BRT_BVH_STACK. */
+ * within BRT_BVH_STACK. An oriented node's boxes are tested with the ray moved into its frame. */
 BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
                                       __global const uint *ids,
                                       __global const brt_bvh8_node *nodes, float3 org,
@@ -98,6 +102,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     best.n = (float3)(NAN);
     float best_s = tmax;
     const float3 inv = 1.0f / dir;
+    const float org1 = fabs(org.x) + fabs(org.y) + fabs(org.z); /* for oriented nodes' pad */
     const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
     uint st_first[BRT_BVH_STACK], st_count[BRT_BVH_STACK];
     float st_enter[BRT_BVH_STACK];
@@ -111,8 +116,21 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
         if (count == 0u) {
             __global const brt_bvh8_node *nd = &nodes[first];
             __global const uint *nu = (__global const uint *)nd;
-            const uint8 cf = vload8(6, nu), cc = vload8(7, nu);
-            const float8 e = brt_box8_enter(org, inv, tmin, best_s, nd, cf, cc);
+            const uint8 cf = vload8(6, nu), craw = vload8(7, nu);
+            const uint8 cc = craw & (uint8)(~BRT_BVH_FRAMED);
+            /* The ray in the node's frame (bezierrt_types.h): s is the same there, so entry
+             * distances compare across nodes. The world frame costs nothing. */
+            __global const float *nf = (__global const float *)nd;
+            float3 fo = org, fi = inv;
+            float pad = 0.0f;
+            if (craw.s0 & BRT_BVH_FRAMED) {
+                const float4 c0 = vload4(16, nf), c1 = vload4(17, nf), c2 = vload4(18, nf);
+                const float4 mt = vload4(19, nf);
+                fo = c0.xyz * org.x + c1.xyz * org.y + c2.xyz * org.z + mt.xyz;
+                fi = 1.0f / (c0.xyz * dir.x + c1.xyz * dir.y + c2.xyz * dir.z);
+                pad = mt.w * (org1 + c0.w);
+            }
+            const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, cf, cc);
             const int base = sp;
             brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s0, cc.s0, e.s0);
             brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s1, cc.s1, e.s1);

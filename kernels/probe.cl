@@ -42,4 +42,5 @@ __kernel void brt_layout_probe(__global uint *out)
     out[25] = BRT_OFFSET(w, hi_z);
     out[26] = BRT_OFFSET(w, first);
     out[27] = BRT_OFFSET(w, count);
+    out[28] = BRT_OFFSET(w, frame[3][3]);
 }

@@ -227,6 +227,95 @@ static void test_deep_tree_within_stack(void **state)
     brt_scene_release(sc);
 }
 
+/* Traces rays[0..nray) through scene sc (of the nseg segments c) with every method, closest
+ * and any hit, and fails unless each closest hit is brute force's (the pair kernel on every
+ * segment: the same segment, s and t, and for the surface semantics the same normal and
+ * flags) and each any hit is a hit. hits[m][cls[i]] counts ray i's hits by method m. */
+#define MAX_CLASSES 4
+static void match_brute_force(brt_context *ctx, brt_scene *sc, const brt_curve *c, int nseg,
+                              const brt_ray *rays, int nray, const int *cls,
+                              int hits[BRT_METHOD_COUNT][MAX_CLASSES])
+{
+    brt_ray *pr = calloc((size_t)nseg, sizeof *pr);
+    brt_pair_hit *ph = calloc((size_t)nseg, sizeof *ph);
+    brt_surface_hit *psh = calloc((size_t)nseg, sizeof *psh);
+    brt_hit *closest = calloc((size_t)nray, sizeof *closest);
+    brt_hit *any = calloc((size_t)nray, sizeof *any);
+    brt_surface_hit *sclosest = calloc((size_t)nray, sizeof *sclosest);
+    brt_surface_hit *sany = calloc((size_t)nray, sizeof *sany);
+    memset(hits, 0, sizeof(int) * BRT_METHOD_COUNT * MAX_CLASSES);
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        /* The surface semantics (phantom) through its own calls, with spherical caps. */
+        const int surface = brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
+        if (surface) {
+            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                         BRT_QUERY_CLOSEST, rays, sclosest,
+                                                         (uint32_t)nray, NULL),
+                             BRT_OK);
+            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                         BRT_QUERY_ANY, rays, sany,
+                                                         (uint32_t)nray, NULL),
+                             BRT_OK);
+            for (int i = 0; i < nray; ++i) {
+                closest[i] = (brt_hit){sclosest[i].s, sclosest[i].t, NAN, sclosest[i].segment};
+                any[i] = (brt_hit){sany[i].s, sany[i].t, NAN, sany[i].segment};
+            }
+        } else {
+            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays,
+                                                 closest, (uint32_t)nray, NULL),
+                             BRT_OK);
+            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_ANY, rays, any,
+                                                 (uint32_t)nray, NULL),
+                             BRT_OK);
+        }
+        for (int i = 0; i < nray; ++i) {
+            for (int j = 0; j < nseg; ++j)
+                pr[j] = rays[i];
+            if (surface) {
+                assert_int_equal(brt_intersect_pairs_surface(ctx, (brt_method)m, BRT_CAPS_SPHERE,
+                                                             pr, c, psh, (uint32_t)nseg, NULL),
+                                 BRT_OK);
+                for (int j = 0; j < nseg; ++j)
+                    ph[j] = (brt_pair_hit){psh[j].t, psh[j].s, NAN, psh[j].flags & BRT_SURFACE_HIT};
+            } else {
+                assert_int_equal(
+                    brt_intersect_pairs(ctx, (brt_method)m, pr, c, ph, (uint32_t)nseg, NULL),
+                    BRT_OK);
+            }
+            int best = -1;
+            for (int j = 0; j < nseg; ++j)
+                if (ph[j].hit && (best < 0 || ph[j].s < ph[best].s))
+                    best = j;
+            if (best < 0) {
+                if (closest[i].segment != BRT_NO_HIT || any[i].segment != BRT_NO_HIT)
+                    fail_msg("%s ray %d: traversal hit segment %u, brute force none",
+                             brt_method_name((brt_method)m), i, closest[i].segment);
+                continue;
+            }
+            ++hits[m][cls[i]];
+            if (closest[i].segment != (uint32_t)best)
+                fail_msg("%s ray %d: traversal hit segment %u at s %.9g, brute force %d at %.9g",
+                         brt_method_name((brt_method)m), i, closest[i].segment,
+                         (double)closest[i].s, best, (double)ph[best].s);
+            assert_true(closest[i].s == ph[best].s);
+            assert_true(closest[i].t == ph[best].t);
+            if (surface) {
+                assert_true(sclosest[i].nx == psh[best].nx && sclosest[i].nz == psh[best].nz);
+                assert_int_equal(sclosest[i].flags, psh[best].flags);
+            }
+            assert_true(any[i].segment < (uint32_t)nseg);
+            assert_true(ph[any[i].segment].hit);
+        }
+    }
+    free(psh);
+    free(sclosest);
+    free(sany);
+    free(pr);
+    free(ph);
+    free(closest);
+    free(any);
+}
+
 static void test_traversal_matches_brute_force(void **state)
 {
     brt_context *ctx = *state;
@@ -234,6 +323,7 @@ static void test_traversal_matches_brute_force(void **state)
     enum { NSEG = 600, NRAY = 300 };
     brt_curve *c = random_soup(NSEG, 1, 0.15f, 0.02f);
     brt_ray *rays = calloc(NRAY, sizeof *rays);
+    int cls[NRAY];
     for (int i = 0; i < NRAY; ++i) {
         const brt_curve *aim = &c[(size_t)i * 7 % NSEG];
         float o[3], d[3], n = 0;
@@ -243,7 +333,8 @@ static void test_traversal_matches_brute_force(void **state)
             d[k] = target - o[k];
             n += d[k] * d[k];
         }
-        if (i % 4 == 1) {
+        cls[i] = i % 4 == 1;
+        if (cls[i]) {
             /* Along an axis, through the target: the other two direction components zero, of
              * either sign (infinite reciprocals in the slab tests). */
             const int a = i % 3;
@@ -258,85 +349,105 @@ static void test_traversal_matches_brute_force(void **state)
     }
     brt_scene *sc = NULL;
     assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
-    brt_ray *pr = calloc((size_t)NSEG, sizeof *pr);
-    brt_pair_hit *ph = calloc((size_t)NSEG, sizeof *ph);
-    brt_surface_hit *psh = calloc((size_t)NSEG, sizeof *psh);
-    brt_hit *closest = calloc(NRAY, sizeof *closest), *any = calloc(NRAY, sizeof *any);
-    brt_surface_hit *sclosest = calloc(NRAY, sizeof *sclosest), *sany = calloc(NRAY, sizeof *sany);
+    int hits[BRT_METHOD_COUNT][MAX_CLASSES];
+    match_brute_force(ctx, sc, c, NSEG, rays, NRAY, cls, hits);
     for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
-        /* The surface semantics (phantom) through its own calls, with spherical caps. */
-        const int surface = brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
-        if (surface) {
-            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
-                                                         BRT_QUERY_CLOSEST, rays, sclosest, NRAY,
-                                                         NULL),
-                             BRT_OK);
-            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
-                                                         BRT_QUERY_ANY, rays, sany, NRAY, NULL),
-                             BRT_OK);
-            for (int i = 0; i < NRAY; ++i) {
-                closest[i] = (brt_hit){sclosest[i].s, sclosest[i].t, NAN, sclosest[i].segment};
-                any[i] = (brt_hit){sany[i].s, sany[i].t, NAN, sany[i].segment};
-            }
-        } else {
-            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays,
-                                                 closest, NRAY, NULL),
-                             BRT_OK);
-            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_ANY, rays, any,
-                                                 NRAY, NULL),
-                             BRT_OK);
-        }
-        int hits = 0, axis_hits = 0;
-        for (int i = 0; i < NRAY; ++i) {
-            for (int j = 0; j < NSEG; ++j)
-                pr[j] = rays[i];
-            if (surface) {
-                assert_int_equal(brt_intersect_pairs_surface(ctx, (brt_method)m, BRT_CAPS_SPHERE,
-                                                             pr, c, psh, NSEG, NULL),
-                                 BRT_OK);
-                for (int j = 0; j < NSEG; ++j)
-                    ph[j] = (brt_pair_hit){psh[j].t, psh[j].s, NAN, psh[j].flags & BRT_SURFACE_HIT};
-            } else {
-                assert_int_equal(brt_intersect_pairs(ctx, (brt_method)m, pr, c, ph, NSEG, NULL),
-                                 BRT_OK);
-            }
-            int best = -1;
-            for (int j = 0; j < NSEG; ++j)
-                if (ph[j].hit && (best < 0 || ph[j].s < ph[best].s))
-                    best = j;
-            if (best < 0) {
-                assert_int_equal(closest[i].segment, BRT_NO_HIT);
-                assert_int_equal(any[i].segment, BRT_NO_HIT);
-                continue;
-            }
-            ++hits;
-            axis_hits += i % 4 == 1;
-            if (closest[i].segment != (uint32_t)best)
-                fail_msg("%s ray %d: traversal hit segment %u at s %.9g, brute force %d at %.9g",
-                         brt_method_name((brt_method)m), i, closest[i].segment,
-                         (double)closest[i].s, best, (double)ph[best].s);
-            assert_true(closest[i].s == ph[best].s);
-            assert_true(closest[i].t == ph[best].t);
-            if (surface) {
-                assert_true(sclosest[i].nx == psh[best].nx && sclosest[i].nz == psh[best].nz);
-                assert_int_equal(sclosest[i].flags, psh[best].flags);
-            }
-            assert_true(any[i].segment < NSEG);
-            assert_true(ph[any[i].segment].hit);
-        }
         print_message("traversal %s: %d of %d rays hit (%d of the %d along an axis), all as "
                       "brute force\n",
-                      brt_method_name((brt_method)m), hits, NRAY, axis_hits, NRAY / 4);
-        assert_true(hits > NRAY / 4);
-        assert_true(axis_hits > NRAY / 16);
+                      brt_method_name((brt_method)m), hits[m][0] + hits[m][1], NRAY, hits[m][1],
+                      NRAY / 4);
+        assert_true(hits[m][0] + hits[m][1] > NRAY / 4);
+        assert_true(hits[m][1] > NRAY / 16);
     }
-    free(psh);
-    free(sclosest);
-    free(sany);
-    free(pr);
-    free(ph);
-    free(closest);
-    free(any);
+    free(rays);
+    free(c);
+    brt_scene_release(sc);
+}
+
+/* Oriented nodes (a frame about the hairs' common direction): straight parallel diagonal
+ * hairs, as on a patch of fur, whose tree gets them, traced as brute force does. Their frame's
+ * axes are the host's (host/bvh_build.c, frame_axes: z the hairs' direction). The rays: aimed
+ * at a hair; grazing one at (1 - 1e-4) of its radius off its axis along the frame's x or y
+ * axis, normal to both (so parallel to its box's faces in the frame, 1e-4 r inside: a box a
+ * few ulps too tight loses them); the same at 0.99 r from 2000 units away (the pad that covers
+ * the rounding of the ray's transform, 1e-3 there, grows with |o|); along a world axis. */
+static void test_oriented_nodes_match_brute_force(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(9001) | 1;
+    enum { NSEG = 500, NRAY = 320 };
+    const double len = sqrt(1.0 + 0.64 + 0.36);
+    const double u[3] = {1.0 / len, 0.8 / len, 0.6 / len}; /* the hairs' direction */
+    /* x: normal to u in the plane of u and the axis u is least along (z here); y = u x x. */
+    double fx[3] = {-u[2] * u[0], -u[2] * u[1], 1.0 - u[2] * u[2]}, fy[3];
+    const double xl = sqrt(fx[0] * fx[0] + fx[1] * fx[1] + fx[2] * fx[2]);
+    for (int k = 0; k < 3; ++k)
+        fx[k] /= xl;
+    fy[0] = u[1] * fx[2] - u[2] * fx[1], fy[1] = u[2] * fx[0] - u[0] * fx[2];
+    fy[2] = u[0] * fx[1] - u[1] * fx[0];
+    brt_curve *c = calloc(NSEG, sizeof *c);
+    for (int i = 0; i < NSEG; ++i) {
+        const double x = frand(-0.6f, 0.6f), y = frand(-0.6f, 0.6f), h = frand(0.08f, 0.12f);
+        const float r = frand(0.003f, 0.008f);
+        for (int p = 0; p < 4; ++p) {
+            for (int k = 0; k < 3; ++k)
+                c[i].cp[p][k] = (float)(x * fx[k] + y * fy[k] + h * (p / 3.0) * u[k]);
+            c[i].cp[p][3] = r;
+        }
+    }
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    brt_bvh_info info;
+    assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
+    print_message("oriented: %u segments, %u references, %u of %u device nodes oriented\n",
+                  NSEG, info.references, info.oriented_nodes, info.device_nodes);
+    assert_true(info.oriented_nodes > info.device_nodes / 2);
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    int cls[NRAY];
+    for (int i = 0; i < NRAY; ++i) {
+        const brt_curve *h = &c[(size_t)i * 13 % NSEG];
+        const double t = frand(0.05f, 0.95f), w = 1 - t;
+        const double bw[4] = {w * w * w, 3 * w * w * t, 3 * w * t * t, t * t * t};
+        double p[4] = {0, 0, 0, 0};
+        for (int q = 0; q < 4; ++q)
+            for (int k = 0; k < 4; ++k)
+                p[k] += bw[q] * h->cp[q][k];
+        double o[3], d[3] = {frand(-1, 1), frand(-1, 1), frand(-1, 1)};
+        cls[i] = i % 4; /* 0 aimed, 1 grazing, 2 grazing from far away, 3 along an axis */
+        if (cls[i] == 1 || cls[i] == 2) {
+            /* n: +-x or +-y of the frame; d = u x n, normal to both. */
+            const double sg = (i / 4) % 2 ? 1.0 : -1.0;
+            const double *ax = (i / 8) % 2 ? fx : fy;
+            const double n[3] = {sg * ax[0], sg * ax[1], sg * ax[2]};
+            d[0] = u[1] * n[2] - u[2] * n[1], d[1] = u[2] * n[0] - u[0] * n[2];
+            d[2] = u[0] * n[1] - u[1] * n[0];
+            const double off = cls[i] == 1 ? 1 - 1e-4 : 0.99, far = cls[i] == 1 ? 3.0 : 2000.0;
+            for (int k = 0; k < 3; ++k)
+                o[k] = p[k] + off * p[3] * n[k] - far * d[k];
+            /* d lies in the patch: only s within 0.02 of the target, short of the others. */
+            rays[i] = (brt_ray){(float)o[0], (float)o[1], (float)o[2], (float)(far - 0.02),
+                                (float)d[0], (float)d[1], (float)d[2], (float)(far + 0.02)};
+            continue;
+        } else {
+            const double dl = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            for (int k = 0; k < 3; ++k) {
+                d[k] = cls[i] == 3 ? (k == i % 3 ? 1.0 : 0.0) : d[k] / dl;
+                o[k] = p[k] - 3.0 * d[k];
+            }
+        }
+        rays[i] = (brt_ray){(float)o[0], (float)o[1], (float)o[2], 0,
+                            (float)d[0], (float)d[1], (float)d[2], INFINITY};
+    }
+    int hits[BRT_METHOD_COUNT][MAX_CLASSES];
+    match_brute_force(ctx, sc, c, NSEG, rays, NRAY, cls, hits);
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        print_message("oriented %s: of %d rays each, %d aimed, %d grazing, %d grazing from 2000 "
+                      "away, %d along an axis hit, all as brute force\n",
+                      brt_method_name((brt_method)m), NRAY / 4, hits[m][0], hits[m][1],
+                      hits[m][2], hits[m][3]);
+        for (int k = 0; k < MAX_CLASSES; ++k)
+            assert_true(hits[m][k] >= NRAY / 4 * 9 / 10);
+    }
     free(rays);
     free(c);
     brt_scene_release(sc);
@@ -695,6 +806,7 @@ int main(void)
         cmocka_unit_test(test_bvh_invariants),
         cmocka_unit_test(test_deep_tree_within_stack),
         cmocka_unit_test(test_traversal_matches_brute_force),
+        cmocka_unit_test(test_oriented_nodes_match_brute_force),
         cmocka_unit_test(test_strand_joints_no_gap_no_double),
         cmocka_unit_test(test_surface_rays_inside_strands),
         cmocka_unit_test(test_scene_argument_errors),

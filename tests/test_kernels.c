@@ -215,7 +215,8 @@ static void test_layout_probe_matches_host(void **state)
         offsetof(brt_camera, du_x), offsetof(brt_camera, dv_z), sizeof(brt_surface_hit),
         _Alignof(brt_surface_hit),  offsetof(brt_surface_hit, flags),
         offsetof(brt_surface_hit, nz), sizeof(brt_bvh8_node), offsetof(brt_bvh8_node, hi_z),
-        offsetof(brt_bvh8_node, first), offsetof(brt_bvh8_node, count)};
+        offsetof(brt_bvh8_node, first), offsetof(brt_bvh8_node, count),
+        offsetof(brt_bvh8_node, frame[3][3])};
     for (int i = 0; i < BRT_LAYOUT_PROBE_WORDS; ++i) {
         if (out[i] != host[i])
             print_error("layout word %d: device %u, host %u\n", i, out[i], host[i]);
