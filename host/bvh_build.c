@@ -20,9 +20,12 @@
 #define MAX_DEPTH (BRT_BVH_STACK - 8)
 /* Most references a segment gets (1, 2 or 4 stretches of its parameter range), and the
  * surface-area gain a finer cut must bring: its boxes' total area below SPLIT_GAIN times the
- * coarser cut's. */
+ * coarser cut's. A segment whose box in its own frame (third axis its chord) has at most
+ * OWN_FRAME_GAIN times the area of the cut kept stays whole: an oriented node about it and its
+ * neighbours bounds it as tightly as the pieces would (straight short hairs: fur). */
 #define MAX_PIECES 4
 #define SPLIT_GAIN 0.7
+#define OWN_FRAME_GAIN 0.5
 
 typedef struct box {
     float lo[3], hi[3];
@@ -128,8 +131,40 @@ static void frame_axes(const double z[3], double x[3], double y[3])
     y[2] = z[0] * x[1] - z[1] * x[0];
 }
 
+/* Surface area of the segment's box in its own frame (third axis its chord): its control
+ * points' extent along each axis plus twice their largest radius. INFINITY for a closed
+ * segment (no chord). */
+static double own_frame_area(const brt_curve *c)
+{
+    double ax[3][3], len = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        ax[2][k] = (double)c->cp[3][k] - c->cp[0][k];
+        len += ax[2][k] * ax[2][k];
+    }
+    len = sqrt(len);
+    if (!(len > 0) || !isfinite(len))
+        return INFINITY;
+    for (int k = 0; k < 3; ++k)
+        ax[2][k] /= len;
+    frame_axes(ax[2], ax[0], ax[1]);
+    const double r = fmax(fmax(c->cp[0][3], c->cp[1][3]), fmax(c->cp[2][3], c->cp[3][3]));
+    double e[3];
+    for (int k = 0; k < 3; ++k) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (int j = 0; j < 4; ++j) {
+            const double v = ax[k][0] * c->cp[j][0] + ax[k][1] * c->cp[j][1] +
+                             ax[k][2] * c->cp[j][2];
+            lo = fmin(lo, v);
+            hi = fmax(hi, v);
+        }
+        e[k] = hi - lo + 2 * r;
+    }
+    return 2.0 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0]);
+}
+
 /* How many references the segment gets: the finest cut (1, 2, 4 .. MAX_PIECES equal stretches)
- * whose boxes' total area is below SPLIT_GAIN times that of the coarser cut kept before it. */
+ * whose boxes' total area is below SPLIT_GAIN times that of the coarser cut kept before it;
+ * one where its own frame's box beats that cut by OWN_FRAME_GAIN. */
 static uint32_t segment_pieces(const brt_curve *c)
 {
     box b;
@@ -147,7 +182,7 @@ static uint32_t segment_pieces(const brt_curve *c)
             pieces = k;
         }
     }
-    return pieces;
+    return pieces > 1 && own_frame_area(c) <= OWN_FRAME_GAIN * kept ? 1 : pieces;
 }
 
 /* Leaves hold each segment once: references of one segment that met in a leaf are merged (the

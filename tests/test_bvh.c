@@ -136,12 +136,17 @@ static void test_bvh_invariants(void **state)
         c[i] = c[0];
     check_bvh(*state, c, 300);
     check_bvh(*state, c, 1);
-    /* A long diagonal segment gets four boxes, one per quarter of its parameter range (its
-     * whole box has 4 times their total area); a compact one keeps one. */
+    /* A long bent diagonal segment gets four boxes, one per quarter of its parameter range
+     * (its whole box has 4 times their total area, and so has its box in its own frame); a
+     * straight one stays whole (its box in its own frame, about its chord, is far smaller
+     * than the four: an oriented node bounds it as tightly); a compact one keeps one. */
     brt_curve d;
     for (int p = 0; p < 4; ++p)
         for (int k = 0; k < 4; ++k)
             d.cp[p][k] = k < 3 ? (float)p / 3.0f : 0.001f;
+    assert_int_equal(check_bvh(*state, &d, 1), 1);
+    d.cp[1][0] = 1.0f;
+    d.cp[2][1] = 0.0f;
     assert_int_equal(check_bvh(*state, &d, 1), 4);
     for (int p = 0; p < 4; ++p)
         for (int k = 0; k < 3; ++k)
@@ -402,6 +407,7 @@ static void test_oriented_nodes_match_brute_force(void **state)
     print_message("oriented: %u segments, %u references, %u of %u device nodes oriented\n",
                   NSEG, info.references, info.oriented_nodes, info.device_nodes);
     assert_true(info.oriented_nodes > info.device_nodes / 2);
+    assert_true(info.references < NSEG + NSEG / 10); /* straight hairs stay whole */
     brt_ray *rays = calloc(NRAY, sizeof *rays);
     int cls[NRAY];
     for (int i = 0; i < NRAY; ++i) {
