@@ -43,13 +43,13 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
 
 /* Entry distances of the ray org + s / inv (in the node's frame) into the eight boxes of wide
  * node nd, each grown by pad, within [tmin, tmax] (one float8 per slab); INFINITY for a box
- * missed and an empty slot. A zero direction component
- * gives an infinite reciprocal: a ray strictly between that axis's planes gets (-inf, inf), one
- * outside them an empty interval, and one exactly in a plane the NaN of 0 * inf, which the
- * compare-selects turn into an empty interval: a miss, harmless, because every box is widened
- * by a few ulps past what it bounds (host/bvh_build.c), so nothing in it touches its faces. A
- * NaN ray misses. Plain compare-selects are one instruction each on x86 (fmin's NaN rule costs
- * three): 5% of a frame on fur. */
+ * missed and an empty slot. A zero direction component gives an infinite reciprocal: a ray
+ * strictly between that axis's planes gets (-inf, inf), one outside them an empty interval,
+ * and one exactly in a plane the NaN of 0 * inf, which the compare-selects turn into an empty
+ * interval: a miss, harmless, because every box is widened by a few ulps past what it bounds
+ * (host/bvh_build.c), so nothing in it touches its faces. A NaN ray misses. Plain
+ * compare-selects are one instruction each on x86 (fmin's NaN rule costs three): 5% of a frame
+ * on fur. */
 BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, float tmax,
                                  __global const brt_bvh8_node *nd, uint8 first, uint8 count)
 {

@@ -137,9 +137,9 @@ static void test_bvh_invariants(void **state)
     check_bvh(*state, c, 300);
     check_bvh(*state, c, 1);
     /* A long bent diagonal segment gets four boxes, one per quarter of its parameter range
-     * (its whole box has 4 times their total area, and so has its box in its own frame); a
-     * straight one stays whole (its box in its own frame, about its chord, is far smaller
-     * than the four: an oriented node bounds it as tightly); a compact one keeps one. */
+     * (its whole box has 4 times their total area, its box in its own frame more than half
+     * of it); a straight one stays whole (its box in its own frame, about its chord, is far
+     * smaller than the four: an oriented node bounds it as tightly); a compact one keeps one. */
     brt_curve d;
     for (int p = 0; p < 4; ++p)
         for (int k = 0; k < 4; ++k)
