@@ -370,15 +370,15 @@ static void test_traversal_matches_brute_force(void **state)
 }
 
 /* Oriented nodes (a frame about the hairs' common direction): straight parallel diagonal
- * hairs, as on a patch of fur, whose tree gets them, traced as brute force does. Their frame's
+ * hairs, as on a patch of fur, centred at (at, at, at), whose tree gets them, traced as brute
+ * force does; at least min_hits of each class of 80 rays hit. Their frame's
  * axes are the host's (host/bvh_build.c, frame_axes: z the hairs' direction). The rays: aimed
  * at a hair; grazing one at (1 - 1e-4) of its radius off its axis along the frame's x or y
  * axis, normal to both (so parallel to its box's faces in the frame, 1e-4 r inside: a box a
  * few ulps too tight loses them); the same at 0.99 r from 2000 units away (the pad that covers
  * the rounding of the ray's transform, 1e-3 there, grows with |o|); along a world axis. */
-static void test_oriented_nodes_match_brute_force(void **state)
+static void oriented_patch(brt_context *ctx, double at, int min_hits)
 {
-    brt_context *ctx = *state;
     rng = test_seed(9001) | 1;
     enum { NSEG = 500, NRAY = 320 };
     const double len = sqrt(1.0 + 0.64 + 0.36);
@@ -396,7 +396,7 @@ static void test_oriented_nodes_match_brute_force(void **state)
         const float r = frand(0.003f, 0.008f);
         for (int p = 0; p < 4; ++p) {
             for (int k = 0; k < 3; ++k)
-                c[i].cp[p][k] = (float)(x * fx[k] + y * fy[k] + h * (p / 3.0) * u[k]);
+                c[i].cp[p][k] = (float)(at + x * fx[k] + y * fy[k] + h * (p / 3.0) * u[k]);
             c[i].cp[p][3] = r;
         }
     }
@@ -404,8 +404,9 @@ static void test_oriented_nodes_match_brute_force(void **state)
     assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
     brt_bvh_info info;
     assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
-    print_message("oriented: %u segments, %u references, %u of %u device nodes oriented\n",
-                  NSEG, info.references, info.oriented_nodes, info.device_nodes);
+    print_message("oriented (at %g): %u segments, %u references, %u of %u device nodes "
+                  "oriented\n",
+                  at, NSEG, info.references, info.oriented_nodes, info.device_nodes);
     assert_true(info.oriented_nodes > info.device_nodes / 2);
     assert_true(info.references < NSEG + NSEG / 10); /* straight hairs stay whole */
     brt_ray *rays = calloc(NRAY, sizeof *rays);
@@ -452,11 +453,20 @@ static void test_oriented_nodes_match_brute_force(void **state)
                       brt_method_name((brt_method)m), NRAY / 4, hits[m][0], hits[m][1],
                       hits[m][2], hits[m][3]);
         for (int k = 0; k < MAX_CLASSES; ++k)
-            assert_true(hits[m][k] >= NRAY / 4 * 9 / 10);
+            assert_true(hits[m][k] >= min_hits);
     }
     free(rays);
     free(c);
     brt_scene_release(sc);
+}
+
+/* The patch at the origin, where at least 90% of each class hits, and moved to (1e4, 1e4,
+ * 1e4), where the frames' offsets and the pad's base are 1e4 and float32 rounds the hairs and
+ * rays by 1e-3 (a fifth of a radius): fewer grazing rays hit there, but each as brute force. */
+static void test_oriented_nodes_match_brute_force(void **state)
+{
+    oriented_patch(*state, 0.0, 72);
+    oriented_patch(*state, 1e4, 32);
 }
 
 /* Joints of C1 strands: with the strand-end policy (an end counts only on a strand's own first
