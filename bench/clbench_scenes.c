@@ -582,6 +582,7 @@ static int more_frames(unsigned long k, unsigned long repeat, const double *time
 typedef struct row {
     char scene[128];
     double bvh_bytes_per_segment, bvh_refs_per_segment, bvh_build_ms, peak_rss_mb;
+    unsigned bvh_device_nodes, bvh_oriented_nodes, bvh_stack_need; /* the device's tree */
     double read_ms;
     const char *method;
     int surface; /* embree-round: the swept-surface definition, scored by agreement and |ds| */
@@ -761,6 +762,8 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         json_number(f, "bvh_bytes_per_segment", r->bvh_bytes_per_segment);
         json_number(f, "bvh_refs_per_segment", r->bvh_refs_per_segment);
         json_number(f, "bvh_build_ms", r->bvh_build_ms);
+        fprintf(f, ", \"bvh_device_nodes\": %u, \"bvh_oriented_nodes\": %u, \"bvh_stack_need\": %u",
+                r->bvh_device_nodes, r->bvh_oriented_nodes, r->bvh_stack_need);
         json_number(f, "scene_read_ms", r->read_ms);
         json_number(f, "peak_rss_mb", r->peak_rss_mb);
         if (r->semantics == BRT_SEMANTICS_SURFACE) {
@@ -939,6 +942,9 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             rw->bvh_bytes_per_segment = (double)r.bvh.bytes / (double)r.sd.nseg;
             rw->bvh_refs_per_segment = (double)r.bvh.references / (double)r.sd.nseg;
             rw->bvh_build_ms = r.bvh.build_ms;
+            rw->bvh_device_nodes = r.bvh.device_nodes;
+            rw->bvh_oriented_nodes = r.bvh.oriented_nodes;
+            rw->bvh_stack_need = r.bvh.stack_need;
             rw->read_ms = r.read_ms;
             const int embree = methods[mi] >= METHOD_EMBREE_ROUND;
             rw->semantics = (methods[mi] == METHOD_EMBREE_ROUND && sem_surface) ||
@@ -1081,12 +1087,14 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                    x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits, x->fs.false_misses,
                    x->fs.wrong_segment);
         }
-        printf("\n%-12s %10s %12s %12s %12s %12s %14s\n", "scene", "segments", "read ms",
-               "BVH build ms", "BVH refs/seg", "BVH B/segment", "peak RSS MiB");
+        printf("\n%-12s %10s %12s %12s %12s %12s %12s %12s %6s %14s\n", "scene", "segments",
+               "read ms", "BVH build ms", "BVH refs/seg", "BVH B/segment", "device nodes",
+               "oriented", "stack", "peak RSS MiB");
         for (int i = 0; i < nrows; i += nm)
-            printf("%-12s %10zu %12.0f %12.0f %12.2f %12.1f %14.0f\n", rows[i].scene,
-                   rows[i].segments, rows[i].read_ms, rows[i].bvh_build_ms,
+            printf("%-12s %10zu %12.0f %12.0f %12.2f %12.1f %12u %12u %6u %14.0f\n",
+                   rows[i].scene, rows[i].segments, rows[i].read_ms, rows[i].bvh_build_ms,
                    rows[i].bvh_refs_per_segment, rows[i].bvh_bytes_per_segment,
+                   rows[i].bvh_device_nodes, rows[i].bvh_oriented_nodes, rows[i].bvh_stack_need,
                    rows[i + nm - 1].peak_rss_mb);
         printf("ns/test: the intersection kernel alone on traversal's candidate pairs (Embree "
                "exposes no such time); ns/ray and Mrays/s: whole frames; Embree %s on %u host "

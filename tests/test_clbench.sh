@@ -127,6 +127,10 @@ assert "device" in d and len(rows) == 8, rows
 assert all(keys <= set(r) for r in rows)
 assert [r["scene"] for r in rows] == ["single hair"] * 4 + ["curls"] * 4, rows
 assert all(r["rays"] == 48 * 48 and r["tests"] > 0 and r["mrays_per_s"] > 0 for r in rows)
+# The device's tree: a node at least, oriented ones among them, the stack within 64.
+assert all(r["bvh_device_nodes"] >= 1 and r["bvh_oriented_nodes"] <= r["bvh_device_nodes"]
+           and 1 <= r["bvh_stack_need"] <= 64 for r in rows), rows
+assert any(r["bvh_oriented_nodes"] > 0 for r in rows), rows
 # 48x48 frames add up to far less than the 0.3 s budget: each row gets the most frames, 64.
 assert all(r["frames"] == 64 for r in rows), [r["frames"] for r in rows]
 budan = [r for r in rows if r["method"] == "budan"]
