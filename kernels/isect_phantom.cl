@@ -392,9 +392,8 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
      * strand through a wall, that crossing is nearer) or an open strand end's. Only then are
      * the cone's far crossings followed, in every piece (the ray may run inside from one piece
      * into the next). */
-    const float zlo4 = fmin(fmin(c0.z, c1.z), fmin(c2.z, c3.z));
     const float zhi4 = fmax(fmax(c0.z, c1.z), fmax(c2.z, c3.z));
-    const int far_all = (zmin >= zlo4 - rmax && zmin <= zhi4 + rmax) ||
+    const int far_all = (zmin >= whole_z_lo && zmin <= zhi4 + rmax) ||
                         ((open || !(ends & BRT_END_T0)) &&
                          brt_phantom_through_end(c0, c1, c2, c3, 0, zmin, zmax)) ||
                         ((open || !(ends & BRT_END_T1)) &&
