@@ -4,7 +4,8 @@
  * stretch [a, b] of its parameter range, each bounding that stretch alone: a ray then meets
  * far fewer leaves than with one box about the whole segment. Every reference stands for the
  * whole segment (the intersectors test all of it), so a hit is the same whichever reference
- * found it; the leaves keep a segment once. The device's 8-wide tree is made from this one
+ * found it; the leaves keep a segment once. In the lower tree a node's split may be chosen in
+ * the frame of its hairs' direction. The device's 8-wide tree is made from this one
  * (brt__bvh_widen), each node's boxes in an oriented frame where its hairs share a direction. */
 #include <float.h>
 #include <math.h>
@@ -185,6 +186,112 @@ static uint32_t segment_pieces(const brt_curve *c)
     return pieces > 1 && own_frame_area(c) <= OWN_FRAME_GAIN * kept ? 1 : pieces;
 }
 
+/* Oriented frames. A wide node over at most FRAME_REFS references (the lower tree, where
+ * neighbouring hairs run alike) gets the frame whose third axis is their segments' mean
+ * direction when its children's boxes in that frame have at most FRAME_GAIN times the surface
+ * area of their world boxes (both summed). The device then tests the ray, moved into the
+ * frame, against those boxes grown by FRAME_PAD * (|o|_1 + base): o the ray's origin, base
+ * = |m|_1 + |c|_1 + 2 |B|_1 (m the frame's offset, c and B the centre and extent of the
+ * node's world box). That covers the rounding of the ray's transform (4 eps (|o|_1 + |m|_1)
+ * for the origin, 3 eps |d|_1 a unit of s for the direction, s |d| below |o - c| + 2 |B|
+ * inside any box of the node) and of the slab test itself, with room to spare. The binary
+ * build below FRAME_REFS references also bins in such a frame, its node's own (frame_split),
+ * and keeps that split where its children's boxes are the smaller there. */
+#define FRAME_REFS 4096
+#define FRAME_GAIN 0.8
+#define FRAME_PAD (32 * FLT_EPSILON)
+
+/* The frame's map x' = M x + m as the device applies it: row a is (M's row a, m[a]), floats,
+ * taken as exact here. */
+typedef struct frame {
+    float m[3][4];
+} frame;
+
+/* Grows [lo, hi] by the box in frame f of one reference: the stretch `code` (index | pieces <<
+ * 4) of segment c, in double from the exact floats of the frame. A stretch's tube lies in the
+ * hull of its control points grown by their largest radius (times a hair more than the rows'
+ * norms). */
+static void ref_frame_grow(const brt_curve *c, uint32_t code, const frame *f, double lo[3],
+                           double hi[3])
+{
+    const uint32_t pieces = code >> 4, p = code & 15u;
+    double q[4][4];
+    if (pieces == 1) {
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k)
+                q[j][k] = c->cp[j][k];
+    } else {
+        piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
+    }
+    const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3])) * (1.0 + 1e-6);
+    for (int a = 0; a < 3; ++a) {
+        for (int j = 0; j < 4; ++j) {
+            const double v = (double)f->m[a][0] * q[j][0] + (double)f->m[a][1] * q[j][1] +
+                             (double)f->m[a][2] * q[j][2] + (double)f->m[a][3];
+            lo[a] = fmin(lo[a], v - r);
+            hi[a] = fmax(hi[a], v + r);
+        }
+    }
+}
+
+/* The box in frame f of binary node i's references, rounded outwards. */
+static void frame_box(const brt__bvh *b, const brt_curve *curves, uint32_t i, const frame *f,
+                      box *out)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k)
+        ref_frame_grow(&curves[b->pre_seg[k]], b->pre_piece[k], f, lo, hi);
+    for (int a = 0; a < 3; ++a) {
+        out->lo[a] = widen(nextafterf((float)lo[a], -INFINITY), 0);
+        out->hi[a] = widen(nextafterf((float)hi[a], INFINITY), 1);
+    }
+}
+
+/* Adds segment c's chord to z, turned to agree with the sum so far. */
+static void chord_add(const brt_curve *c, double z[3])
+{
+    double d[3];
+    for (int a = 0; a < 3; ++a)
+        d[a] = (double)c->cp[3][a] - c->cp[0][a];
+    const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
+    for (int a = 0; a < 3; ++a)
+        z[a] += sgn * d[a];
+}
+
+/* The frame whose third axis is the direction of zs and whose origin is the centre of box bb
+ * (the axes rounded to float, m from them). 0 where zs is zero or not finite. */
+static int frame_make(const double zs[3], const box *bb, frame *f)
+{
+    const double len = sqrt(zs[0] * zs[0] + zs[1] * zs[1] + zs[2] * zs[2]);
+    if (!(len > 0) || !isfinite(len))
+        return 0;
+    const double z[3] = {zs[0] / len, zs[1] / len, zs[2] / len};
+    double x[3], y[3];
+    frame_axes(z, x, y);
+    const double *axes[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+        double m = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            f->m[a][k] = (float)axes[a][k];
+            m -= (double)f->m[a][k] * 0.5 * ((double)bb->lo[k] + bb->hi[k]);
+        }
+        f->m[a][3] = (float)m;
+    }
+    return 1;
+}
+
+/* Binary node i's candidate frame: third axis the mean of its references' segment chords,
+ * origin the centre of its box. 0 where they have none. */
+static int node_frame(const brt__bvh *b, const brt_curve *curves, uint32_t i, frame *f)
+{
+    double z[3] = {0, 0, 0};
+    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k)
+        chord_add(&curves[b->pre_seg[k]], z);
+    const brt_bvh_node *nd = &b->nodes[i];
+    const box bb = {{nd->min_x, nd->min_y, nd->min_z}, {nd->max_x, nd->max_y, nd->max_z}};
+    return frame_make(z, &bb, f);
+}
+
 /* Leaves hold each segment once: references of one segment that met in a leaf are merged (the
  * leaf's box already bounds them all). order[k] holds segment indices; copy has room for as
  * many. Compacts order leaf by leaf, rewriting the leaves' (first, count); returns its new
@@ -210,6 +317,101 @@ static uint32_t merge_leaf_duplicates(brt_bvh_node *nodes, uint32_t nnodes, uint
         nd->count = w - first;
     }
     return w;
+}
+
+/* A binned SAH split: its axis (-1: none), the first bin of its right side, and its cost, the
+ * sum over both sides of their box's area times their count. */
+typedef struct split {
+    int axis, bin;
+    double cost;
+} split;
+
+/* The bin of centroid coordinate c on `axis` of the centroid bounds cb (extent > 0 there). */
+static int split_bin(float c, const box *cb, int axis)
+{
+    const float scale = (float)BINS / (cb->hi[axis] - cb->lo[axis]);
+    const int b = (int)((c - cb->lo[axis]) * scale);
+    return b < 0 ? 0 : b >= BINS ? BINS - 1 : b;
+}
+
+/* The best split of `count` references, the i-th with box bx[ix[i]] and centroid ce[ix[i]]
+ * (ix NULL: bx[i], ce[i]), whose centroids span cb. */
+static split sah_split(const box *bx, float (*ce)[3], const uint32_t *ix, uint32_t count,
+                       const box *cb)
+{
+    split best = {-1, 0, INFINITY};
+    for (int axis = 0; axis < 3; ++axis) {
+        if (!(cb->hi[axis] - cb->lo[axis] > 0))
+            continue;
+        box bb[BINS];
+        uint32_t bc[BINS] = {0};
+        for (int b = 0; b < BINS; ++b)
+            box_empty(&bb[b]);
+        for (uint32_t i = 0; i < count; ++i) {
+            const uint32_t r = ix ? ix[i] : i;
+            const int b = split_bin(ce[r][axis], cb, axis);
+            ++bc[b];
+            box_grow(&bb[b], &bx[r]);
+        }
+        double right_area[BINS];
+        uint32_t right_count[BINS];
+        box acc;
+        box_empty(&acc);
+        uint32_t nacc = 0;
+        for (int b = BINS - 1; b > 0; --b) {
+            box_grow(&acc, &bb[b]);
+            nacc += bc[b];
+            right_area[b] = box_area(&acc);
+            right_count[b] = nacc;
+        }
+        box_empty(&acc);
+        nacc = 0;
+        for (int b = 0; b < BINS - 1; ++b) {
+            box_grow(&acc, &bb[b]);
+            nacc += bc[b];
+            if (nacc == 0 || right_count[b + 1] == 0)
+                continue;
+            const double cost = box_area(&acc) * nacc + right_area[b + 1] * right_count[b + 1];
+            if (cost < best.cost)
+                best = (split){axis, b + 1, cost};
+        }
+    }
+    return best;
+}
+
+/* The best split of references ix[0..count) (segments ref_seg, stretches ref_piece) in the
+ * frame of their chords about world box bounds: their boxes and centroids there in fbox and
+ * fcent, the centroids' bounds in *fcb, the union's area in *farea. Axis -1 without a frame. */
+static split frame_split(const brt_curve *curves, const uint32_t *ref_seg,
+                         const uint8_t *ref_piece, const uint32_t *ix, uint32_t count,
+                         const box *bounds, box *fbox, float (*fcent)[3], box *fcb,
+                         double *farea)
+{
+    const split none = {-1, 0, INFINITY};
+    double z[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < count; ++i)
+        chord_add(&curves[ref_seg[ix[i]]], z);
+    frame f;
+    if (!frame_make(z, bounds, &f))
+        return none;
+    box fbounds;
+    box_empty(&fbounds);
+    box_empty(fcb);
+    for (uint32_t i = 0; i < count; ++i) {
+        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        ref_frame_grow(&curves[ref_seg[ix[i]]], ref_piece[ix[i]], &f, lo, hi);
+        for (int k = 0; k < 3; ++k) {
+            fbox[i].lo[k] = (float)lo[k];
+            fbox[i].hi[k] = (float)hi[k];
+            fcent[i][k] = (float)(0.5 * (lo[k] + hi[k]));
+        }
+        box_grow(&fbounds, &fbox[i]);
+        const box c = {{fcent[i][0], fcent[i][1], fcent[i][2]},
+                       {fcent[i][0], fcent[i][1], fcent[i][2]}};
+        box_grow(fcb, &c);
+    }
+    *farea = box_area(&fbounds);
+    return sah_split(fbox, fcent, NULL, count, fcb);
 }
 
 typedef struct task {
@@ -248,8 +450,12 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
     uint8_t *pre_piece = malloc((size_t)m);
     task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
+    box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
+    float (*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
     if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
-        !pre_seg || !pre_piece || !stack) {
+        !pre_seg || !pre_piece || !stack || !fbox || !fcent) {
+        free(fbox);
+        free(fcent);
         free(ref_piece);
         free(range);
         free(pre_seg);
@@ -306,66 +512,42 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         if (t.depth > depth_max)
             depth_max = t.depth;
 
-        /* The best binned SAH split over the three axes. */
-        int best_axis = -1, best_split = 0;
-        double best_cost = INFINITY;
+        /* The best binned SAH split over the world's axes, and in the lower tree over those of
+         * the frame of the node's own hairs (the frame brt__bvh_widen may give a wide node
+         * about them), where the boxes of parallel hairs side by side do not overlap: the split
+         * whose children's boxes have the smaller area for the node's box in the same frame
+         * wins. */
+        split best = {-1, 0, INFINITY};
+        const double area = box_area(&bounds);
+        double split_cost = INFINITY; /* 1 + that area ratio, times the count */
         if (count > 1 && t.depth < MAX_DEPTH) {
-            for (int axis = 0; axis < 3; ++axis) {
-                const float lo = cb.lo[axis], ext = cb.hi[axis] - cb.lo[axis];
-                if (!(ext > 0))
-                    continue;
-                const float scale = (float)BINS / ext; /* the same in the partition below */
-                box bb[BINS];
-                uint32_t bc[BINS] = {0};
-                for (int b = 0; b < BINS; ++b)
-                    box_empty(&bb[b]);
-                for (uint32_t i = t.begin; i < t.end; ++i) {
-                    int b = (int)((cent[order[i]][axis] - lo) * scale);
-                    b = b < 0 ? 0 : b >= BINS ? BINS - 1 : b;
-                    ++bc[b];
-                    box_grow(&bb[b], &boxes[order[i]]);
-                }
-                double right_area[BINS];
-                uint32_t right_count[BINS];
-                box acc;
-                box_empty(&acc);
-                uint32_t nacc = 0;
-                for (int b = BINS - 1; b > 0; --b) {
-                    box_grow(&acc, &bb[b]);
-                    nacc += bc[b];
-                    right_area[b] = box_area(&acc);
-                    right_count[b] = nacc;
-                }
-                box_empty(&acc);
-                nacc = 0;
-                for (int b = 0; b < BINS - 1; ++b) {
-                    box_grow(&acc, &bb[b]);
-                    nacc += bc[b];
-                    if (nacc == 0 || right_count[b + 1] == 0)
-                        continue;
-                    double cost = box_area(&acc) * nacc + right_area[b + 1] * right_count[b + 1];
-                    if (cost < best_cost) {
-                        best_cost = cost;
-                        best_axis = axis;
-                        best_split = b + 1;
-                    }
-                }
+            best = sah_split(boxes, cent, order + t.begin, count, &cb);
+            if (best.axis >= 0 && area > 0)
+                split_cost = 1.0 + best.cost / area;
+        }
+        int in_frame = 0;
+        box fcb;
+        if (count > 1 && count <= FRAME_REFS && t.depth < MAX_DEPTH) {
+            double farea;
+            const split fs = frame_split(curves, ref_seg, ref_piece, order + t.begin, count,
+                                         &bounds, fbox, fcent, &fcb, &farea);
+            if (fs.axis >= 0 && farea > 0 && 1.0 + fs.cost / farea < split_cost) {
+                best = fs;
+                split_cost = 1.0 + fs.cost / farea;
+                in_frame = 1;
             }
         }
         /* SAH with traversal cost 1 and intersection cost 1 against a leaf of `count`. */
-        const double area = box_area(&bounds);
-        const double split_cost = area > 0 ? 1.0 + best_cost / area : INFINITY;
-        int make_leaf = best_axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count);
+        int make_leaf = best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count);
         uint32_t mid = 0;
-        if (best_axis >= 0 && !make_leaf) {
-            const float lo = cb.lo[best_axis];
-            const float scale = (float)BINS / (cb.hi[best_axis] - cb.lo[best_axis]);
+        if (best.axis >= 0 && !make_leaf) {
+            const box *sb = in_frame ? &fcb : &cb;
             uint32_t *left = tmp + t.begin;
             uint32_t nl = 0, nr = 0;
             for (uint32_t i = t.begin; i < t.end; ++i) {
-                int b = (int)((cent[order[i]][best_axis] - lo) * scale);
-                b = b < 0 ? 0 : b >= BINS ? BINS - 1 : b;
-                if (b < best_split)
+                const float c = in_frame ? fcent[i - t.begin][best.axis]
+                                         : cent[order[i]][best.axis];
+                if (split_bin(c, sb, best.axis) < best.bin)
                     left[nl++] = order[i];
                 else
                     tmp[t.end - 1 - nr++] = order[i];
@@ -406,6 +588,8 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     free(ref_seg);
     free(ref_piece);
     free(stack);
+    free(fbox);
+    free(fcent);
     /* Room was made for 2m - 1 nodes; keep what the tree uses. */
     brt_bvh_node *fit = realloc(nodes, (size_t)nnodes * sizeof *fit);
     out->nodes = fit ? fit : nodes;
@@ -450,89 +634,6 @@ static int gather_children(const brt_bvh_node *n2, uint32_t i, int width,
         kids[k++] = n2[c].first + 1;
     }
     return k;
-}
-
-/* Oriented frames. A wide node over at most FRAME_REFS references (the lower tree, where
- * neighbouring hairs run alike) gets the frame whose third axis is their segments' mean
- * direction when its children's boxes in that frame have at most FRAME_GAIN times the surface
- * area of their world boxes (both summed). The device then tests the ray, moved into the
- * frame, against those boxes grown by FRAME_PAD * (|o|_1 + base): o the ray's origin, base
- * = |m|_1 + |c|_1 + 2 |B|_1 (m the frame's offset, c and B the centre and extent of the
- * node's world box). That covers the rounding of the ray's transform (4 eps (|o|_1 + |m|_1)
- * for the origin, 3 eps |d|_1 a unit of s for the direction, s |d| below |o - c| + 2 |B|
- * inside any box of the node) and of the slab test itself, with room to spare. */
-#define FRAME_REFS 4096
-#define FRAME_GAIN 0.8
-#define FRAME_PAD (32 * FLT_EPSILON)
-
-/* The frame's map x' = M x + m as the device applies it: row a is (M's row a, m[a]), floats,
- * taken as exact here. */
-typedef struct frame {
-    float m[3][4];
-} frame;
-
-/* The box in frame f of binary node i's references (each its own stretch; in double from the
- * exact floats of the frame, then rounded outwards). A stretch's tube lies in the hull of its
- * control points grown by their largest radius (times a hair more than the rows' norms). */
-static void frame_box(const brt__bvh *b, const brt_curve *curves, uint32_t i, const frame *f,
-                      box *out)
-{
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k) {
-        const uint32_t pieces = b->pre_piece[k] >> 4, p = b->pre_piece[k] & 15u;
-        double q[4][4];
-        piece_points(&curves[b->pre_seg[k]], (double)p / pieces, (double)(p + 1) / pieces, q);
-        const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3])) * (1.0 + 1e-6);
-        for (int a = 0; a < 3; ++a) {
-            for (int j = 0; j < 4; ++j) {
-                const double v = (double)f->m[a][0] * q[j][0] + (double)f->m[a][1] * q[j][1] +
-                                 (double)f->m[a][2] * q[j][2] + (double)f->m[a][3];
-                lo[a] = fmin(lo[a], v - r);
-                hi[a] = fmax(hi[a], v + r);
-            }
-        }
-    }
-    for (int a = 0; a < 3; ++a) {
-        out->lo[a] = widen(nextafterf((float)lo[a], -INFINITY), 0);
-        out->hi[a] = widen(nextafterf((float)hi[a], INFINITY), 1);
-    }
-}
-
-/* Binary node i's candidate frame: third axis the mean of its references' segment chords (each
- * turned to agree with the sum so far), origin the centre of its box. 0 where they have none. */
-static int node_frame(const brt__bvh *b, const brt_curve *curves, uint32_t i, frame *f)
-{
-    double z[3] = {0, 0, 0};
-    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k) {
-        const brt_curve *c = &curves[b->pre_seg[k]];
-        double d[3];
-        for (int a = 0; a < 3; ++a)
-            d[a] = (double)c->cp[3][a] - c->cp[0][a];
-        const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
-        for (int a = 0; a < 3; ++a)
-            z[a] += sgn * d[a];
-    }
-    const double len = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
-    if (!(len > 0) || !isfinite(len))
-        return 0;
-    for (int a = 0; a < 3; ++a)
-        z[a] /= len;
-    double x[3], y[3];
-    frame_axes(z, x, y);
-    const brt_bvh_node *nd = &b->nodes[i];
-    const double centre[3] = {0.5 * ((double)nd->min_x + nd->max_x),
-                              0.5 * ((double)nd->min_y + nd->max_y),
-                              0.5 * ((double)nd->min_z + nd->max_z)};
-    const double *axes[3] = {x, y, z};
-    for (int a = 0; a < 3; ++a) {
-        double m = 0.0;
-        for (int k = 0; k < 3; ++k) {
-            f->m[a][k] = (float)axes[a][k];
-            m -= (double)f->m[a][k] * centre[k];
-        }
-        f->m[a][3] = (float)m;
-    }
-    return 1;
 }
 
 /* Wide node w over binary node i with children kids[0..k): its frame (the identity, or an
