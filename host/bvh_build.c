@@ -50,7 +50,7 @@ static void box_grow(box *b, const box *c)
     }
 }
 
-static double box_area(const box *b)
+static inline double box_area(const box *b)
 {
     double d[3];
     for (int k = 0; k < 3; ++k)
@@ -228,8 +228,8 @@ static void ref_frame_grow(const brt_curve *c, uint32_t code, const frame *f, do
         for (int j = 0; j < 4; ++j) {
             const double v = (double)f->m[a][0] * q[j][0] + (double)f->m[a][1] * q[j][1] +
                              (double)f->m[a][2] * q[j][2] + (double)f->m[a][3];
-            lo[a] = fmin(lo[a], v - r);
-            hi[a] = fmax(hi[a], v + r);
+            lo[a] = v - r < lo[a] ? v - r : lo[a]; /* finite: plain compares (see box_grow) */
+            hi[a] = v + r > hi[a] ? v + r : hi[a];
         }
     }
 }
