@@ -579,6 +579,23 @@ static int more_frames(unsigned long k, unsigned long repeat, const double *time
     return sum < FRAME_BUDGET_NS;
 }
 
+/* One frame of method m over the scene's camera rays, its time in *ns: Embree's (e, on
+ * `threads` host threads) or ours; surface-semantics hits into shits, the others into hits. */
+static int run_frame(brt_context *ctx, const scene_run *r, int m, brt_embree *e, int threads,
+                     uint32_t caps, uint32_t w, uint32_t h, int surface, brt_hit *hits,
+                     brt_surface_hit *shits, double *ns)
+{
+    if (e)
+        return brt_embree_trace(e, r->rays, r->nrays, threads, surface ? NULL : hits,
+                                surface ? shits : NULL, ns) != 0;
+    const brt_status st =
+        surface ? brt_scene_render_surface(r->scene, (brt_method)m, caps, &r->cam, w, h, shits, ns)
+                : brt_scene_render(r->scene, (brt_method)m, &r->cam, w, h, hits, ns);
+    if (st != BRT_OK)
+        fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st), brt_last_error(ctx));
+    return st != BRT_OK;
+}
+
 typedef struct row {
     char scene[128];
     double bvh_bytes_per_segment, bvh_refs_per_segment, bvh_build_ms, peak_rss_mb;
@@ -926,12 +943,22 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         brt_hit *hits = malloc(r.nrays * sizeof *hits);
         brt_surface_hit *shits = malloc(r.nrays * sizeof *shits);
         brt_surface_hit *phits = malloc((np ? np : 1) * sizeof *phits); /* either semantics */
-        double *times = malloc(((repeat > FRAMES_MAX ? repeat : FRAMES_MAX) + 1) * sizeof *times);
+        const size_t stride = (repeat > FRAMES_MAX ? repeat : FRAMES_MAX) + 1; /* per method */
+        double *times = malloc((size_t)nm * stride * sizeof *times);
         if (!hits || !shits || !phits || !times)
             rc = 1;
         unsigned imaged = 0; /* bit s: this scene's image of semantics s is written */
+        /* Every method is set up first (Embree's build, the candidate pairs' time), then their
+         * frames run in rounds, one frame of each a round, the order turned by one each round:
+         * a burst of load on this shared machine then lands on every method alike, and the
+         * ratios of one run hold steadier than when each method's frames ran in a block. A
+         * warm-up round first, then rounds while any method is under --repeat frames or under
+         * FRAME_BUDGET_NS, FRAMES_MAX at most. */
+        brt_embree *emb[MAX_METHODS] = {NULL};
+        const int threads = info.compute_units > 0 ? (int)info.compute_units : 1;
+        row *mrow = rows + nrows;
         for (int mi = 0; mi < nm && !rc; ++mi) {
-            row *rw = &rows[nrows];
+            row *rw = &mrow[mi];
             memset(rw, 0, sizeof *rw);
             snprintf(rw->scene, sizeof rw->scene, "%s", r.sd.name);
             rw->method = method_label(methods[mi]);
@@ -952,57 +979,56 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                                                     BRT_SEMANTICS_SURFACE)
                                 ? BRT_SEMANTICS_SURFACE
                                 : BRT_SEMANTICS_DISTANCE;
-            const int srow = rw->semantics == BRT_SEMANTICS_SURFACE;
-            unsigned long frames = 0;
-            fprintf(stderr, "clbench: %s: %s: %s, whole frames (a warm-up, then at least %lu)\n",
-                    r.sd.name, rw->method, embree ? "Embree build" : "candidate pairs timed",
-                    repeat);
+            fprintf(stderr, "clbench: %s: %s: %s\n", r.sd.name, rw->method,
+                    embree ? "Embree build" : "candidate pairs timed");
             if (embree) {
                 /* Embree traces on the host, with as many threads as the device has compute
                  * units; its BVH build is timed apart. It has no per-test time to report. */
-                brt_embree *e = NULL;
                 char err[512];
-                const int threads = info.compute_units > 0 ? (int)info.compute_units : 1;
                 if (brt_embree_create(r.sd.curves, r.sd.nseg,
                                       methods[mi] == METHOD_EMBREE_FLAT ? BRT_EMBREE_FLAT : 0,
-                                      threads, &e, &rw->build_ms, err, sizeof err)) {
+                                      threads, &emb[mi], &rw->build_ms, err, sizeof err)) {
                     fprintf(stderr, "clbench: %s: %s\n", r.sd.name, err);
                     rc = 1;
-                    break;
                 }
-                for (frames = 0; more_frames(frames, repeat, times); ++frames)
-                    brt_embree_trace(e, r.rays, r.nrays, threads, srow ? NULL : hits,
-                                     srow ? shits : NULL, &times[frames]);
-                brt_embree_release(e);
             } else {
                 rw->build_ms = r.bvh.build_ms;
                 if (np && brt_bench_time_pairs(ctx, (brt_method)methods[mi], caps, prays, pcurves,
-                                               np, &opt, phits, &rw->ns_per_test)) {
+                                               np, &opt, phits, &rw->ns_per_test))
                     rc = 1;
-                    break;
-                }
-                for (frames = 0; !rc && more_frames(frames, repeat, times); ++frames) {
-                    brt_status st =
-                        srow ? brt_scene_render_surface(r.scene, (brt_method)methods[mi], caps,
-                                                        &r.cam, (uint32_t)w, (uint32_t)h, shits,
-                                                        &times[frames])
-                             : brt_scene_render(r.scene, (brt_method)methods[mi], &r.cam,
-                                                (uint32_t)w, (uint32_t)h, hits, &times[frames]);
-                    if (st != BRT_OK) {
-                        fprintf(stderr, "clbench: %s: %s\n", brt_status_string(st),
-                                brt_last_error(ctx));
-                        rc = 1;
-                    }
-                }
-                if (rc)
-                    break;
             }
+        }
+        if (!rc)
+            fprintf(stderr, "clbench: %s: whole frames, %d methods in rounds (a warm-up, then at "
+                            "least %lu)\n",
+                    r.sd.name, nm, repeat);
+        unsigned long frames = 0;
+        for (int more = 1; !rc && more; ++frames) {
+            more = 0;
+            for (int j = 0; j < nm && !rc; ++j) {
+                const int mi = (int)((frames + (unsigned long)j) % (unsigned long)nm);
+                rc = run_frame(ctx, &r, methods[mi], emb[mi], threads, caps, (uint32_t)w,
+                               (uint32_t)h, mrow[mi].semantics == BRT_SEMANTICS_SURFACE, hits,
+                               shits, &times[(size_t)mi * stride + frames]);
+                more |= more_frames(frames + 1, repeat, &times[(size_t)mi * stride]);
+            }
+        }
+        for (int mi = 0; mi < nm && !rc; ++mi) {
+            row *rw = &mrow[mi];
+            const int srow = rw->semantics == BRT_SEMANTICS_SURFACE;
+            double *mt = &times[(size_t)mi * stride];
             /* The median of the timed frames (the first is the warm-up). */
             rw->frames = frames - 1;
-            qsort(times + 1, rw->frames, sizeof *times, brt_bench_cmp_double);
-            rw->ns_per_ray = times[1 + rw->frames / 2] / (double)r.nrays;
-            rw->mrays_per_s = (double)r.nrays / times[1 + rw->frames / 2] * 1e3;
+            qsort(mt + 1, rw->frames, sizeof *mt, brt_bench_cmp_double);
+            rw->ns_per_ray = mt[1 + rw->frames / 2] / (double)r.nrays;
+            rw->mrays_per_s = (double)r.nrays / mt[1 + rw->frames / 2] * 1e3;
             rw->peak_rss_mb = peak_rss_mb();
+            /* The hits scored: one more frame of this method's, untimed. */
+            double untimed;
+            rc = run_frame(ctx, &r, methods[mi], emb[mi], threads, caps, (uint32_t)w, (uint32_t)h,
+                           srow, hits, shits, &untimed);
+            if (rc)
+                break;
             if (srow) {
                 for (size_t i = 0; i < r.nrays; ++i)
                     score_surface_ray(&r.sd, &r.rays[i], &shits[i], &r.sref[i], caps, &rw->ss);
@@ -1039,6 +1065,8 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                 free(rgb);
             }
         }
+        for (int mi = 0; mi < nm; ++mi)
+            brt_embree_release(emb[mi]);
         free(hits);
         free(shits);
         free(phits);
