@@ -16,6 +16,10 @@
 
 #define BINS 16
 #define MAX_LEAF 8
+/* The SAH's cost of a node step for a test's 1: a wide node's eight slabs cost far less than
+ * a phantom or budan test (0.5 against 1: frames 3-7% faster on fur, curly and straight; 0.1
+ * to 0.5 alike; 2 and 4 slower, with fewer nodes). */
+#define SAH_TRAVERSAL 0.5
 /* Deeper than this, a node becomes a leaf whatever its size: the device stack holds
  * BRT_BVH_STACK entries and traversal needs at most depth + 1. */
 #define MAX_DEPTH (BRT_BVH_STACK - 8)
@@ -519,11 +523,11 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
          * wins. */
         split best = {-1, 0, INFINITY};
         const double area = box_area(&bounds);
-        double split_cost = INFINITY; /* 1 + that area ratio, times the count */
+        double split_cost = INFINITY; /* SAH_TRAVERSAL + sum of area x count / area */
         if (count > 1 && t.depth < MAX_DEPTH) {
             best = sah_split(boxes, cent, order + t.begin, count, &cb);
             if (best.axis >= 0 && area > 0)
-                split_cost = 1.0 + best.cost / area;
+                split_cost = SAH_TRAVERSAL + best.cost / area;
         }
         int in_frame = 0;
         box fcb;
@@ -531,13 +535,14 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
             double farea;
             const split fs = frame_split(curves, ref_seg, ref_piece, order + t.begin, count,
                                          &bounds, fbox, fcent, &fcb, &farea);
-            if (fs.axis >= 0 && farea > 0 && 1.0 + fs.cost / farea < split_cost) {
+            if (fs.axis >= 0 && farea > 0 && SAH_TRAVERSAL + fs.cost / farea < split_cost) {
                 best = fs;
-                split_cost = 1.0 + fs.cost / farea;
+                split_cost = SAH_TRAVERSAL + fs.cost / farea;
                 in_frame = 1;
             }
         }
-        /* SAH with traversal cost 1 and intersection cost 1 against a leaf of `count`. */
+        /* SAH with traversal cost SAH_TRAVERSAL and intersection cost 1 against a leaf of
+         * `count`. */
         int make_leaf = best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count);
         uint32_t mid = 0;
         if (best.axis >= 0 && !make_leaf) {
