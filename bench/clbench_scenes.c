@@ -1150,7 +1150,9 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                        "t_err_max,false_hits,false_misses,wrong_segment,band,"
                        "hit_miss_disagreements,ds_radii_avg,ds_radii_max,semantics,caps,"
                        "other_crossing,s_err_avg_radii,s_err_max_radii,normal_err_avg_deg,"
-                       "normal_err_max_deg\n");
+                       "normal_err_max_deg,frames,scene_read_ms,bvh_build_ms,bvh_refs_per_segment,"
+                       "bvh_bytes_per_segment,bvh_device_nodes,bvh_oriented_nodes,"
+                       "bvh_stack_need,peak_rss_mb\n");
             for (int i = 0; i < nrows; ++i) {
                 const row *x = &rows[i];
                 fprintf(f,
@@ -1164,12 +1166,16 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                         x->ds_n ? x->ds_sum / (double)x->ds_n : 0.0, x->ds_max);
                 const brt_surface_score *q = &x->ss;
                 const int sr = x->semantics == BRT_SEMANTICS_SURFACE;
-                fprintf(f, "%s,%s,%zu,%.6g,%.6g,%.6g,%.6g\n", sr ? "surface" : "distance",
+                fprintf(f, "%s,%s,%zu,%.6g,%.6g,%.6g,%.6g,", sr ? "surface" : "distance",
                         sr ? brt_bench_caps_name(caps) : "", sr ? q->far : 0,
                         sr && q->scored ? q->s_err_sum / (double)q->scored : 0.0,
                         sr ? q->s_err_max : 0.0,
                         sr && q->scored ? q->n_err_sum / (double)q->scored : 0.0,
                         sr ? q->n_err_max : 0.0);
+                fprintf(f, "%lu,%.6g,%.6g,%.6g,%.6g,%u,%u,%u,%.6g\n", x->frames, x->read_ms,
+                        x->bvh_build_ms, x->bvh_refs_per_segment, x->bvh_bytes_per_segment,
+                        x->bvh_device_nodes, x->bvh_oriented_nodes, x->bvh_stack_need,
+                        x->peak_rss_mb);
             }
             rc = brt_bench_close_atomic(f, tmp, csv) ? 1 : 0;
         }

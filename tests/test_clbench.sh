@@ -146,6 +146,21 @@ assert all(r["definition"] == "distance" and r["dist_err_max"] is not None for r
 PY
 then ok "scenes: JSON rows with the documented keys, budan exact"; else bad "scenes (exit $rc)"; cat "$TMP/stderr"; fi
 if grep -q "clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 9 ]; then ok "scenes: progress on stderr, CSV, images"; else bad "scenes outputs"; fi
+# The CSV carries the JSON's frames and BVH columns, row for row.
+if python3 - "$TMP/s.json" "$TMP/s.csv" <<'PY'
+import csv, json, sys
+rows = json.load(open(sys.argv[1]))["rows"]
+cr = list(csv.DictReader(open(sys.argv[2])))
+assert len(cr) == len(rows), (len(cr), len(rows))
+for j, c in zip(rows, cr):
+    assert c["scene"] == j["scene"] and c["method"] == j["method"], (c, j)
+    for k in ("frames", "bvh_device_nodes", "bvh_oriented_nodes", "bvh_stack_need"):
+        assert int(c[k]) == j[k], (k, c[k], j[k])
+    for k in ("scene_read_ms", "bvh_refs_per_segment", "bvh_bytes_per_segment", "bvh_build_ms",
+              "peak_rss_mb"):
+        assert abs(float(c[k]) - j[k]) <= 1e-5 * max(1.0, abs(j[k])), (k, c[k], j[k])
+PY
+then ok "scenes: CSV frames and BVH columns as in the JSON"; else bad "scenes CSV columns"; fi
 "$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 
