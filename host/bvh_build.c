@@ -392,6 +392,7 @@ static split frame_split(const brt_curve *curves, const uint32_t *ref_seg,
                          double *farea)
 {
     const split none = {-1, 0, INFINITY};
+    *farea = 0.0;
     double z[3] = {0, 0, 0};
     for (uint32_t i = 0; i < count; ++i)
         chord_add(&curves[ref_seg[ix[i]]], z);
