@@ -619,26 +619,76 @@ static double node_area(const brt_bvh_node *n)
     return box_area(&b);
 }
 
-/* Inner node i's children pulled up to `width` (2..BRT_BVH_WIDTH) of them: while there is
- * room, the inner child of largest box area gives way to its two children. Returns how many. */
-static int gather_children(const brt_bvh_node *n2, uint32_t i, int width,
-                           uint32_t kids[BRT_BVH_WIDTH])
+/* The collapse of the binary tree into wide nodes by least SAH cost (the dynamic programme of
+ * Ylitie, Karras and Laine, HPG 2017, without merging leaves): cost[W i + j - 1] is the least
+ * cost of binary node i's subtree when it may take j (1..W) slots of its wide parent: a leaf
+ * takes one, area x count; an inner node in one slot is a wide node of its own, area x
+ * SAH_TRAVERSAL plus the best split of W slots between its two children; with more slots, the
+ * better of that split of j and of j - 1 slots. Children come after their parent. */
+static void collapse_costs(const brt_bvh_node *n2, uint32_t nn2, float *cost)
 {
-    int k = 2;
-    kids[0] = n2[i].first;
-    kids[1] = n2[i].first + 1;
-    while (k < width) {
-        int pick = -1;
-        for (int j = 0; j < k; ++j)
-            if (n2[kids[j]].count == 0 &&
-                (pick < 0 || node_area(&n2[kids[j]]) > node_area(&n2[kids[pick]])))
-                pick = j;
-        if (pick < 0)
-            break;
-        const uint32_t c = kids[pick];
-        kids[pick] = n2[c].first;
-        kids[k++] = n2[c].first + 1;
+    const int W = BRT_BVH_WIDTH;
+    for (uint32_t i = nn2; i-- > 0;) {
+        float *c = &cost[(size_t)W * i];
+        const double a = node_area(&n2[i]);
+        if (n2[i].count) {
+            for (int j = 0; j < W; ++j)
+                c[j] = (float)(a * n2[i].count);
+            continue;
+        }
+        const float *l = &cost[(size_t)W * n2[i].first];
+        const float *r = &cost[(size_t)W * (n2[i].first + 1)];
+        float best[BRT_BVH_WIDTH + 1];
+        for (int j = 2; j <= W; ++j) {
+            best[j] = INFINITY;
+            for (int k = 1; k < j; ++k)
+                if (l[k - 1] + r[j - k - 1] < best[j])
+                    best[j] = l[k - 1] + r[j - k - 1];
+        }
+        c[0] = (float)(a * SAH_TRAVERSAL) + best[W];
+        for (int j = 2; j <= W; ++j)
+            c[j - 1] = best[j] < c[j - 2] ? best[j] : c[j - 2];
     }
+}
+
+/* The slots of j (2..W) given to the left child of inner node m by the best split. */
+static int collapse_left(const brt_bvh_node *n2, const float *cost, uint32_t m, int j)
+{
+    const int W = BRT_BVH_WIDTH;
+    const float *l = &cost[(size_t)W * n2[m].first];
+    const float *r = &cost[(size_t)W * (n2[m].first + 1)];
+    int best = 1;
+    for (int k = 2; k < j; ++k)
+        if (l[k - 1] + r[j - k - 1] < l[best - 1] + r[j - best - 1])
+            best = k;
+    return best;
+}
+
+/* Binary node m's subtree given j slots: the wide children it contributes, into kids[*k..]. */
+static void collapse_assign(const brt_bvh_node *n2, const float *cost, uint32_t m, int j,
+                            uint32_t *kids, int *k)
+{
+    const float *c = &cost[(size_t)BRT_BVH_WIDTH * m];
+    while (j > 1 && c[j - 1] == c[j - 2]) /* fewer slots do as well */
+        --j;
+    if (j == 1 || n2[m].count) {
+        kids[(*k)++] = m;
+        return;
+    }
+    const int left = collapse_left(n2, cost, m, j);
+    collapse_assign(n2, cost, n2[m].first, left, kids, k);
+    collapse_assign(n2, cost, n2[m].first + 1, j - left, kids, k);
+}
+
+/* Inner node i's children for a wide node of at most `width` (2..BRT_BVH_WIDTH) slots, by the
+ * collapse costs. Returns how many. */
+static int collapse_children(const brt_bvh_node *n2, const float *cost, uint32_t i, int width,
+                             uint32_t kids[BRT_BVH_WIDTH])
+{
+    int k = 0;
+    const int left = collapse_left(n2, cost, i, width);
+    collapse_assign(n2, cost, n2[i].first, left, kids, &k);
+    collapse_assign(n2, cost, n2[i].first + 1, width - left, kids, &k);
     return k;
 }
 
@@ -696,15 +746,16 @@ typedef struct wide_task {
 
 /* The device tree from the binary one (children after their parent, as brt__bvh_build makes
  * them). Traversal holds at most below + k stack entries at a node with `below` entries under
- * it and k children, and each child then has below + k - 1 under it. A node gets as many
- * children as BRT_BVH_WIDTH allows and the stack's budget: k <= BRT_BVH_STACK - below - h, h
- * its binary subtree's height. That bounds every path's need by BRT_BVH_STACK, and always
+ * it and k children, and each child then has below + k - 1 under it. A node's children are
+ * descendants of its binary node chosen by the collapse costs (collapse_children) for at most
+ * as many slots as BRT_BVH_WIDTH and the stack's budget allow: k <= BRT_BVH_STACK - below - h,
+ * h its binary subtree's height. That bounds every path's need by BRT_BVH_STACK, and always
  * leaves a child room for two (its h is at least one less): where a deep tree would need more
  * stack with 8 children everywhere, the nodes near the top keep 8 and deep ones get fewer.
- * *need: the most entries any path holds. */
+ * *need: the most entries any path holds. cost: collapse_costs of the binary tree. */
 static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
                      brt_bvh8_node *out, uint32_t *nout, uint32_t *need, uint32_t *nframes,
-                     wide_task *stack, uint32_t *height)
+                     wide_task *stack, uint32_t *height, const float *cost)
 {
     const brt_bvh_node *n2 = b->nodes;
     const uint32_t nn2 = b->info.nodes;
@@ -723,7 +774,7 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
             if (room < 2)
                 return -1; /* cannot happen: the parent's rule left room for two */
             const int width = room < BRT_BVH_WIDTH ? (int)room : BRT_BVH_WIDTH;
-            k = gather_children(n2, t.n2, width, kids);
+            k = collapse_children(n2, cost, t.n2, width, kids);
         } else {
             kids[0] = t.n2; /* the root is a leaf: one slot */
         }
@@ -775,7 +826,9 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
     b->wide = malloc((size_t)cap * sizeof *b->wide);
     wide_task *stack = malloc(WIDE_STACK * sizeof *stack);
     uint32_t *height = malloc((size_t)nn2 * sizeof *height);
-    if (!b->wide || !stack || !height) {
+    float *cost = malloc((size_t)nn2 * BRT_BVH_WIDTH * sizeof *cost);
+    if (!b->wide || !stack || !height || !cost) {
+        free(cost);
         free(height);
         free(stack);
         free(b->wide);
@@ -784,7 +837,10 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
                          nn2);
     }
     uint32_t n4 = 0, need = 0, frames = 0;
-    const int rc = make_wide(b, curves, cap, b->wide, &n4, &need, &frames, stack, height);
+    collapse_costs(b->nodes, nn2, cost);
+    const int rc =
+        make_wide(b, curves, cap, b->wide, &n4, &need, &frames, stack, height, cost);
+    free(cost);
     free(height);
     free(stack);
     free(b->pre_seg);

@@ -50,7 +50,7 @@ typedef struct BRT_ALIGN16 brt_bvh_node {
 } brt_bvh_node;
 
 /* The device's BVH: BRT_BVH_WIDTH (8) children a node, tested together (one float8 per slab),
- * made from the brt_bvh_node tree by pulling grandchildren up (host/bvh_build.c). Rows: the
+ * made from the brt_bvh_node tree by collapsing its subtrees (host/bvh_build.c). Rows: the
  * children's box bounds by axis, then per child `first` and `count`: count == 0 an inner child
  * (first: its node), count > 0 a leaf (references [first, first + count)); a slot with first
  * == BRT_NO_HIT and count == 0 is empty. Node 0 is the root; its children are the root's.

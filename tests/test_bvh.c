@@ -61,6 +61,16 @@ static uint32_t check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
                   info.build_ms, (double)info.bytes / n);
     assert_int_equal(info.nodes, 2 * info.leaves - 1);
     assert_true(info.depth < BRT_BVH_STACK);
+    /* The collapse into wide nodes keeps them full: children a device node (every device node
+     * but the root is a child; the leaves are the rest). */
+    const double fill = info.device_nodes > 1 || info.nodes > 1
+                            ? (double)(info.device_nodes - 1 + info.leaves) / info.device_nodes
+                            : 1.0;
+    print_message("bvh: %u device nodes, %.2f children a node\n", info.device_nodes, fill);
+    /* Pulling up the largest inner child first gave 4.09 on the 5000-segment soup (4.87 now):
+     * many nodes of two leaves under full ones. */
+    if (info.leaves >= 64)
+        assert_true(fill >= 4.5);
     assert_true(info.references >= n && info.references <= MAX_REFS * (uint64_t)n);
     /* Leaves cover [0, references) exactly once; children lie inside their parent; a leaf
      * holds a segment at most once. The leaves of each segment are noted. */
