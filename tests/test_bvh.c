@@ -63,9 +63,7 @@ static uint32_t check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
     assert_true(info.depth < BRT_BVH_STACK);
     /* The collapse into wide nodes keeps them full: children a device node (every device node
      * but the root is a child; the leaves are the rest). */
-    const double fill = info.device_nodes > 1 || info.nodes > 1
-                            ? (double)(info.device_nodes - 1 + info.leaves) / info.device_nodes
-                            : 1.0;
+    const double fill = (double)(info.device_nodes - 1 + info.leaves) / info.device_nodes;
     print_message("bvh: %u device nodes, %.2f children a node\n", info.device_nodes, fill);
     /* Pulling up the largest inner child first gave 4.09 on the 5000-segment soup (4.87 now):
      * many nodes of two leaves under full ones. */
