@@ -306,6 +306,11 @@ static void match_brute_force(brt_context *ctx, brt_scene *sc, const brt_curve *
                 continue;
             }
             ++hits[m][cls[i]];
+            /* Two segments at the very same s (float32 at 1e4 from the origin) are both the
+             * closest: either answer is brute force's. */
+            if (closest[i].segment < (uint32_t)nseg && ph[closest[i].segment].hit &&
+                ph[closest[i].segment].s == ph[best].s)
+                best = (int)closest[i].segment;
             if (closest[i].segment != (uint32_t)best)
                 fail_msg("%s ray %d: traversal hit segment %u at s %.9g, brute force %d at %.9g",
                          brt_method_name((brt_method)m), i, closest[i].segment,
