@@ -367,6 +367,13 @@ static void test_traversal_matches_brute_force(void **state)
     }
     brt_scene *sc = NULL;
     assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    /* Most of these bent segments are cut into stretches, each its own reference (and, for
+     * the surface semantics, searched over its own quarters only): the closest hit over a
+     * segment's references must still be brute force's. */
+    brt_bvh_info info;
+    assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
+    print_message("traversal: %d segments, %u references\n", NSEG, info.references);
+    assert_true(info.references > 3 * NSEG / 2);
     int hits[BRT_METHOD_COUNT][MAX_CLASSES];
     match_brute_force(ctx, sc, c, NSEG, rays, NRAY, cls, hits);
     for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
@@ -480,6 +487,109 @@ static void test_oriented_nodes_match_brute_force(void **state)
 {
     oriented_patch(*state, 0.0, 72);
     oriented_patch(*state, 1e4, 32);
+}
+
+/* Loops cut into stretches: 48 planar self-crossing segments (P1 and P2 far out on either
+ * side of the chord, mirror images about its middle, so that the loop crosses itself at t* and
+ * 1 - t*, t* about 0.1), each turned at random and 20 apart, so that each of their rays meets
+ * that loop alone (s < 5): half from a point of the loop's box grown by 0.5 through a point of
+ * its centreline, half from the crossing, inside both tubes there, in any direction. Most loops
+ * get 4 references; a ray from the crossing starts in the boxes of the first and last quarters
+ * alike, and its nearest crossing (the nearer wall of the two tubes) lies as often in the one
+ * traversal visits second. The closest hit must still be brute force's, for every method (a
+ * rule that skipped a segment's further references once it had a hit lost those for the
+ * surface semantics, whose references search their own quarters only). */
+static void test_cut_loops_match_brute_force(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(1618) | 1;
+    enum { NSEG = 48, PER = 12, NRAY = NSEG * PER };
+    const double loop[4][2] = {{0, 0}, {2.2, 1.6}, {-1.2, 1.6}, {1, 0}};
+    /* The self-crossing: x(t*) = 1/2 for t* in (0.05, 0.2) (the mirror image is 1 - t*). */
+    double lo = 0.05, hi = 0.2, xy[2] = {0, 0};
+    for (int it = 0; it < 60; ++it) {
+        const double t = 0.5 * (lo + hi), u = 1 - t;
+        const double w[4] = {u * u * u, 3 * u * u * t, 3 * u * t * t, t * t * t};
+        for (int k = 0; k < 2; ++k)
+            xy[k] = w[0] * loop[0][k] + w[1] * loop[1][k] + w[2] * loop[2][k] + w[3] * loop[3][k];
+        if (xy[0] < 0.5)
+            lo = t;
+        else
+            hi = t;
+    }
+    brt_curve c[NSEG];
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    int cls[NRAY];
+    for (int i = 0; i < NSEG; ++i) {
+        const double at[3] = {20.0 * (i % 4), 20.0 * (i / 4 % 4), 20.0 * (i / 16)};
+        /* A random rotation: the plane of the loop spanned by a and b. */
+        double a[3] = {frand(-1, 1), frand(-1, 1), frand(-1, 1)}, b[3], z[3];
+        double l = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+        for (int k = 0; k < 3; ++k)
+            a[k] /= l;
+        const double v[3] = {frand(-1, 1), frand(-1, 1), frand(-1, 1)};
+        z[0] = a[1] * v[2] - a[2] * v[1], z[1] = a[2] * v[0] - a[0] * v[2];
+        z[2] = a[0] * v[1] - a[1] * v[0];
+        l = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+        for (int k = 0; k < 3; ++k)
+            z[k] /= l;
+        b[0] = z[1] * a[2] - z[2] * a[1], b[1] = z[2] * a[0] - z[0] * a[2];
+        b[2] = z[0] * a[1] - z[1] * a[0];
+        const float r = frand(0.03f, 0.08f);
+        for (int q = 0; q < 4; ++q) {
+            for (int k = 0; k < 3; ++k)
+                c[i].cp[q][k] = (float)(at[k] + loop[q][0] * a[k] + loop[q][1] * b[k]);
+            c[i].cp[q][3] = r;
+        }
+        for (int j = 0; j < PER; ++j) {
+            double o[3], d[3], dl = 0;
+            cls[i * PER + j] = j & 1;
+            if (j & 1) {
+                /* From within r / 2 of the crossing, any direction. */
+                for (int k = 0; k < 3; ++k) {
+                    o[k] = at[k] + xy[0] * a[k] + xy[1] * b[k] + frand(-0.25f, 0.25f) * r;
+                    d[k] = frand(-1, 1);
+                    dl += d[k] * d[k];
+                }
+            } else {
+                const double t = frand(0, 1), u = 1 - t;
+                const double w[4] = {u * u * u, 3 * u * u * t, 3 * u * t * t, t * t * t};
+                for (int k = 0; k < 3; ++k) {
+                    double blo = c[i].cp[0][k], bhi = blo, p = 0;
+                    for (int q = 0; q < 4; ++q) {
+                        blo = fmin(blo, c[i].cp[q][k]);
+                        bhi = fmax(bhi, c[i].cp[q][k]);
+                        p += w[q] * c[i].cp[q][k];
+                    }
+                    o[k] = frand((float)blo - 0.5f, (float)bhi + 0.5f);
+                    d[k] = p - o[k];
+                    dl += d[k] * d[k];
+                }
+            }
+            dl = sqrt(dl);
+            rays[i * PER + j] = (brt_ray){(float)o[0], (float)o[1], (float)o[2], 0,
+                                          (float)(d[0] / dl), (float)(d[1] / dl),
+                                          (float)(d[2] / dl), 5.0f};
+        }
+    }
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    brt_bvh_info info;
+    assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
+    print_message("cut loops: %d segments, %u references\n", NSEG, info.references);
+    assert_true(info.references >= 3 * NSEG);
+    int hits[BRT_METHOD_COUNT][MAX_CLASSES];
+    match_brute_force(ctx, sc, c, NSEG, rays, NRAY, cls, hits);
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        print_message("cut loops %s: of %d rays each, %d through the centreline and %d from "
+                      "the crossing hit, all as brute force\n",
+                      brt_method_name((brt_method)m), NRAY / 2, hits[m][0], hits[m][1]);
+        assert_true(hits[m][0] > NRAY / 4);
+    }
+    /* Every ray from inside the tubes crosses a wall on its way out. */
+    assert_int_equal(hits[BRT_METHOD_PHANTOM][1], NRAY / 2);
+    free(rays);
+    brt_scene_release(sc);
 }
 
 /* Joints of C1 strands: with the strand-end policy (an end counts only on a strand's own first
@@ -836,6 +946,7 @@ int main(void)
         cmocka_unit_test(test_deep_tree_within_stack),
         cmocka_unit_test(test_traversal_matches_brute_force),
         cmocka_unit_test(test_oriented_nodes_match_brute_force),
+        cmocka_unit_test(test_cut_loops_match_brute_force),
         cmocka_unit_test(test_strand_joints_no_gap_no_double),
         cmocka_unit_test(test_surface_rays_inside_strands),
         cmocka_unit_test(test_scene_argument_errors),
