@@ -164,8 +164,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
              * retest bounded by its own s could land a rounding away from it). The surface
              * intersector searches only the reference's own quarters (bezierrt_types.h), so
              * another stretch of the same segment may still hold a nearer crossing. */
-            const uint id = ids[k];
-            if (method != 3 && id == best.segment)
+            if (method != 3 && ids[k] == best.segment)
                 continue;
             __global const float *cp = (__global const float *)&curves[k];
             const brt_leaf_hit h =
@@ -174,7 +173,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             if (h.flags && h.s <= best_s) {
                 best_s = h.s;
                 best = h;
-                best.segment = id;
+                best.segment = ids[k];
                 if (any_hit)
                     return best;
             }
