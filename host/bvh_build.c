@@ -296,22 +296,12 @@ static int node_frame(const brt__bvh *b, const brt_curve *curves, uint32_t i, fr
     return frame_make(z, &bb, f);
 }
 
-/* The quarters of [0, 1] (bit q: [q/4, (q+1)/4]) that the stretch `code` (index | pieces << 4)
- * covers. */
-static uint8_t stretch_quarters(uint8_t code)
-{
-    const uint32_t pieces = code >> 4, p = code & 15u, w = 4u / pieces;
-    return (uint8_t)(((1u << w) - 1u) << (p * w));
-}
-
 /* Leaves hold each segment once: references of one segment that met in a leaf are merged (the
- * leaf's box already bounds them all), and quarters[] gets, per merged reference, the quarters
- * its stretches cover (stretch_quarters). order[k] holds segment indices and piece[k] their
- * stretches; copy has room for as many. Compacts order leaf by leaf, rewriting the leaves'
- * (first, count); returns its new length. */
+ * leaf's box already bounds them all). order[k] holds segment indices; copy has room for as
+ * many. Compacts order leaf by leaf, rewriting the leaves' (first, count); returns its new
+ * length. */
 static uint32_t merge_leaf_duplicates(brt_bvh_node *nodes, uint32_t nnodes, uint32_t *order,
-                                      const uint8_t *piece, uint32_t n, uint32_t *copy,
-                                      uint8_t *quarters)
+                                      uint32_t n, uint32_t *copy)
 {
     memcpy(copy, order, (size_t)n * sizeof *copy);
     uint32_t w = 0;
@@ -324,11 +314,8 @@ static uint32_t merge_leaf_duplicates(brt_bvh_node *nodes, uint32_t nnodes, uint
             uint32_t j = first;
             while (j < w && order[j] != copy[k])
                 ++j;
-            if (j == w) {
-                order[w] = copy[k];
-                quarters[w++] = 0u;
-            }
-            quarters[j] |= stretch_quarters(piece[k]);
+            if (j == w)
+                order[w++] = copy[k];
         }
         nd->first = first;
         nd->count = w - first;
@@ -467,13 +454,11 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     uint32_t *range = malloc((size_t)(4 * (size_t)m) * sizeof *range);
     uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
     uint8_t *pre_piece = malloc((size_t)m);
-    uint8_t *quarters = malloc((size_t)m);
     task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
     box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
     float (*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
     if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
-        !pre_seg || !pre_piece || !quarters || !stack || !fbox || !fcent) {
-        free(quarters);
+        !pre_seg || !pre_piece || !stack || !fbox || !fcent) {
         free(fbox);
         free(fcent);
         free(ref_piece);
@@ -599,8 +584,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         order[k] = ref_seg[order[k]];
     }
     memcpy(pre_seg, order, (size_t)m * sizeof *pre_seg);
-    const uint32_t refs =
-        merge_leaf_duplicates(nodes, nnodes, order, pre_piece, m, tmp, quarters);
+    const uint32_t refs = merge_leaf_duplicates(nodes, nnodes, order, m, tmp);
     for (uint32_t i = 0; i < nnodes; ++i)
         if (nodes[i].count > leaf_max)
             leaf_max = nodes[i].count;
@@ -620,8 +604,6 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     out->pre_seg = pre_seg;
     out->pre_piece = pre_piece;
     out->order = order;
-    uint8_t *qfit = realloc(quarters, refs ? (size_t)refs : 1u);
-    out->quarters = qfit ? qfit : quarters;
     out->info.references = refs;
     out->info.nodes = nnodes;
     out->info.leaves = leaves;
@@ -889,7 +871,6 @@ void brt__bvh_free(brt__bvh *b)
     free(b->nodes);
     free(b->wide);
     free(b->order);
-    free(b->quarters);
     free(b->pre_seg);
     free(b->pre_piece);
     free(b->range);

@@ -15,8 +15,6 @@ typedef struct brt__bvh {
     brt_bvh_node *nodes;
     uint32_t *order; /* order[k]: the caller's index of the k-th reference's segment, for k in
                         [0, info.references) (a segment may be referenced more than once) */
-    uint8_t *quarters; /* quarters[k]: the quarters of [0, 1] the k-th reference stands for
-                          (bit q: [q/4, (q+1)/4]; a segment's references cover each once) */
     brt_bvh_info info;
     brt_bvh8_node *wide; /* the device's tree (brt__bvh_widen) */
     uint32_t wide_nodes, stack_need, frames; /* frames: wide nodes with an oriented frame */

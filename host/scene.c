@@ -75,8 +75,7 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
     for (uint32_t k = 0; k < n; ++k) {
         const uint32_t i = sc->bvh.order[k];
         oc[k] = curves[i];
-        oe[k] = (ends ? ends[i] : (BRT_END_T0 | BRT_END_T1)) |
-                (cl_uint)sc->bvh.quarters[k] << BRT_REF_QUARTERS_SHIFT;
+        oe[k] = ends ? ends[i] : (BRT_END_T0 | BRT_END_T1);
     }
     cl_int err = CL_SUCCESS, e2 = CL_SUCCESS, e3 = CL_SUCCESS, e4 = CL_SUCCESS;
     sc->curves = upload(ctx, oc, (size_t)n * sizeof *oc, &err);

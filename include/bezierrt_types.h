@@ -131,13 +131,6 @@ enum brt_pairs_arg {
  * joint shared by two segments never yields a double hit. */
 #define BRT_END_T0 1u
 #define BRT_END_T1 2u
-/* In a scene's per-reference `ends` (BRT_SCENE_ARG_ENDS) the bits above those: the quarters of
- * [0, 1] the reference stands for (bit BRT_REF_QUARTERS_SHIFT + q: t in [q/4, (q+1)/4]). The
- * host cuts a curved segment into 2 or 4 stretches, each referenced from its own leaf, whose
- * box bounds only that stretch; the surface intersector then searches only those quarters (the
- * segment's other references search the rest). Zero quarters: all of [0, 1] (pair queries). */
-#define BRT_REF_QUARTERS_SHIFT 2
-#define BRT_REF_QUARTERS_ALL 15u
 
 /* Argument order of the scene kernels (brt_trace_<method>, brt_render_<method>). */
 enum brt_scene_arg {

@@ -159,12 +159,10 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             continue;
         }
         for (uint k = first; k < first + count; ++k) {
-            /* A segment referenced from several leaves: under the distance semantics each
-             * reference tests the whole segment, so the closest hit's own is not retested (a
-             * retest bounded by its own s could land a rounding away from it). The surface
-             * intersector searches only the reference's own quarters (bezierrt_types.h), so
-             * another stretch of the same segment may still hold a nearer crossing. */
-            if (method != 3 && ids[k] == best.segment)
+            /* A segment referenced from several leaves: the closest hit's own is not retested
+             * (a retest bounded by its own s could land a rounding away from it). */
+            const uint id = ids[k];
+            if (id == best.segment)
                 continue;
             __global const float *cp = (__global const float *)&curves[k];
             const brt_leaf_hit h =
@@ -173,7 +171,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             if (h.flags && h.s <= best_s) {
                 best_s = h.s;
                 best = h;
-                best.segment = ids[k];
+                best.segment = id;
                 if (any_hit)
                     return best;
             }

@@ -291,20 +291,6 @@ BRT_INLINE int brt_phantom_hull_live(float4 q0, float4 q1, float4 q2, float4 q3,
            brt_ray_space_band_hits(q0, q1, q2, q3, hi4.w);
 }
 
-/* The pieces (bit k: piece k of BRT_PHANTOM_PIECES) that overlap the quarters q of [0, 1]
- * (bit j: [j/4, (j+1)/4]; BRT_REF_QUARTERS_SHIFT). */
-BRT_INLINE uint brt_phantom_piece_mask(uint q)
-{
-    uint m = 0u;
-    for (int k = 0; k < BRT_PHANTOM_PIECES; ++k) {
-        const int lo = 4 * k / BRT_PHANTOM_PIECES;
-        const int hi = (4 * (k + 1) + BRT_PHANTOM_PIECES - 1) / BRT_PHANTOM_PIECES;
-        if (q & (((1u << hi) - 1u) & ~((1u << lo) - 1u)))
-            m |= 1u << k;
-    }
-    return m;
-}
-
 /* brt_surface_miss() : the miss record. */
 BRT_INLINE brt_surface_hit brt_surface_miss(void)
 {
@@ -322,10 +308,8 @@ BRT_INLINE brt_surface_hit brt_surface_miss(void)
 
 /* brt_phantom_intersect_frame() : the first crossing in [tmin, tmax] of the ray of frame f
  * (o + s d) with the swept surface of segment p0..p3 (w = radius), caps (BRT_CAPS_*) on the
- * ends `ends` allows (BRT_END_T0 / BRT_END_T1), over the quarters of [0, 1] that the bits of
- * `ends` above BRT_REF_QUARTERS_SHIFT name (none: all of it; a cap only with its end's
- * quarter). On a hit: s, t, the world-space unit normal and the flags; segment is 0. A zero or
- * non-finite direction is a miss. */
+ * ends `ends` allows (BRT_END_T0 / BRT_END_T1). On a hit: s, t, the world-space unit normal
+ * and the flags; segment is 0. A zero or non-finite direction is a miss. */
 BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, float tmin,
                                                        float tmax, float4 p0, float4 p1,
                                                        float4 p2, float4 p3, uint ends,
@@ -357,10 +341,6 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     float whole_z_lo;
     if (!brt_phantom_hull_live(c0, c1, c2, c3, zmin, zmax, &whole_z_lo))
         return out;
-    uint quarters = (ends >> BRT_REF_QUARTERS_SHIFT) & BRT_REF_QUARTERS_ALL;
-    if (!quarters)
-        quarters = BRT_REF_QUARTERS_ALL;
-    const uint mine = brt_phantom_piece_mask(quarters); /* the pieces searched */
     const float rmax = fmax(fmax(c0.w, c1.w), fmax(c2.w, c3.w));
     brt_surface_x best;
     best.z = INFINITY;
@@ -383,16 +363,12 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
 #if BRT_PHANTOM_PIECES > 1
     brt_phantom_halve(c0, c1, c2, c3, q);
     float hz[2];
-    const uint lower = (1u << (BRT_PHANTOM_PIECES / 2)) - 1u; /* the first half's pieces */
-    const uint live2 =
-        (uint)((mine & lower) &&
-               brt_phantom_hull_live(q[0], q[1], q[2], q[3], zmin, zmax, &hz[0])) |
-        (uint)((mine & ~lower) &&
-               brt_phantom_hull_live(q[3], q[4], q[5], q[6], zmin, zmax, &hz[1]))
-            << 1;
+    const uint live2 = (uint)brt_phantom_hull_live(q[0], q[1], q[2], q[3], zmin, zmax, &hz[0]) |
+                       (uint)brt_phantom_hull_live(q[3], q[4], q[5], q[6], zmin, zmax, &hz[1])
+                           << 1;
     if (!live2)
         return out; /* nor can a cap be met: each end is a control point of a half */
-    live = live2 & mine;
+    live = live2;
     pz_lo[0] = hz[0];
     pz_lo[BRT_PHANTOM_PIECES / 2] = hz[1];
 #endif
@@ -402,7 +378,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
             brt_phantom_halve(q[3 * i], q[3 * i + 1], q[3 * i + 2], q[3 * i + 3], &q[6 * i]);
     live = 0u;
     for (int k = 0; k < BRT_PHANTOM_PIECES; ++k)
-        if (((live2 >> (2 * k / BRT_PHANTOM_PIECES)) & (mine >> k)) & 1u)
+        if ((live2 >> (2 * k / BRT_PHANTOM_PIECES)) & 1u)
             live |= (uint)brt_phantom_hull_live(q[3 * k], q[3 * k + 1], q[3 * k + 2],
                                                 q[3 * k + 3], zmin, zmax, &pz_lo[k])
                     << k;
@@ -444,9 +420,9 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
                                  fmin(zmax, best.z), &best);
     }
     if (!open) {
-        if ((ends & BRT_END_T0) && (mine & 1u))
+        if (ends & BRT_END_T0)
             brt_phantom_cap(c0, c1, c2, c3, 0, caps, zmin, zmax, &best);
-        if ((ends & BRT_END_T1) && (mine >> (BRT_PHANTOM_PIECES - 1)) & 1u)
+        if (ends & BRT_END_T1)
             brt_phantom_cap(c0, c1, c2, c3, 1, caps, zmin, zmax, &best);
     }
     if (!best.flags)

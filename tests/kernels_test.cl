@@ -140,24 +140,3 @@ __kernel void t_linear_depth(__global const brt_ray *rays, __global const brt_cu
                               brt_to_ray_space(p2, r0.xyz, ex, ey, dh),
                               brt_to_ray_space(p3, r0.xyz, ex, ey, dh), BRT_LINEAR_EPS * rmax);
 }
-
-/* The surface intersector restricted to quarters of [0, 1], as a scene's references of a cut
- * segment call it: per pair, under caps open and then spherical, the hit with the quarter bits
- * 0 (all), 15, each single quarter, and the first and second halves (8 hits a caps mode). */
-__kernel void t_phantom_quarters(__global const brt_ray *rays, __global const brt_curve *curves,
-                                 __global brt_surface_hit *hits, const uint count)
-{
-    const uint i = get_global_id(0);
-    if (i >= count)
-        return;
-    const float4 r0 = vload4(0, (__global const float *)&rays[i]);
-    const float4 r1 = vload4(1, (__global const float *)&rays[i]);
-    __global const float *cp = (__global const float *)&curves[i];
-    const uint masks[8] = {0u, 15u, 1u, 2u, 4u, 8u, 3u, 12u};
-    for (int c = 0; c < 2; ++c)
-        for (int m = 0; m < 8; ++m)
-            hits[16 * i + 8 * c + m] = brt_phantom_intersect(
-                r0.xyz, r1.xyz, r0.w, r1.w, vload4(0, cp), vload4(1, cp), vload4(2, cp),
-                vload4(3, cp), BRT_END_T0 | BRT_END_T1 | masks[m] << BRT_REF_QUARTERS_SHIFT,
-                c ? BRT_CAPS_SPHERE : BRT_CAPS_OPEN);
-}

@@ -367,9 +367,8 @@ static void test_traversal_matches_brute_force(void **state)
     }
     brt_scene *sc = NULL;
     assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
-    /* Most of these bent segments are cut into stretches, each its own reference (and, for
-     * the surface semantics, searched over its own quarters only): the closest hit over a
-     * segment's references must still be brute force's. */
+    /* Most of these bent segments are cut into stretches, each its own reference: the
+     * closest hit over a segment's references must still be brute force's. */
     brt_bvh_info info;
     assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
     print_message("traversal: %d segments, %u references\n", NSEG, info.references);
@@ -496,9 +495,10 @@ static void test_oriented_nodes_match_brute_force(void **state)
  * its centreline, half from the crossing, inside both tubes there, in any direction. Most loops
  * get 4 references; a ray from the crossing starts in the boxes of the first and last quarters
  * alike, and its nearest crossing (the nearer wall of the two tubes) lies as often in the one
- * traversal visits second. The closest hit must still be brute force's, for every method (a
- * rule that skipped a segment's further references once it had a hit lost those for the
- * surface semantics, whose references search their own quarters only). */
+ * traversal visits second. The closest hit must still be brute force's, for every method:
+ * each reference tests the whole segment, which is what lets traversal skip the segment of
+ * its closest hit (a reference that searched only its own stretch would lose the nearer
+ * crossings there). */
 static void test_cut_loops_match_brute_force(void **state)
 {
     brt_context *ctx = *state;

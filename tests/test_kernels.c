@@ -712,66 +712,6 @@ static void test_embedded_intersector_matches_library(void **state)
     brt_pairs_free(&p);
 }
 
-/* A scene cuts a curved segment into stretches of 1, 2 or 4 quarters of [0, 1], each its own
- * reference, and the surface intersector searches only a reference's quarters: over the
- * stress pairs, with open and spherical caps, quarter bits 0 and 15 give the whole search's hit
- * bit for bit; a hit with one quarter lies in it (t, a cap only on its end's quarter); the
- * nearest of the four single quarters' hits, and of the two halves', is the whole search's (the
- * same s; a crossing on a quarter's boundary is found from either side), so that a scene's
- * closest hit over its references is the segment's own. */
-static void test_phantom_quarters_cover_the_segment(void **state)
-{
-    cl_env *e = *state;
-    brt_pairs p;
-    assert_int_equal(test_load_pairs(&p), 0);
-    const cl_uint n = (cl_uint)p.count;
-    brt_surface_hit *h = calloc(16 * (size_t)n, sizeof *h);
-    run_pairs(e, "t_phantom_quarters", p.rays, p.curves, h, 16 * (size_t)n * sizeof *h, n);
-    size_t hits = 0, split = 0, caps = 0;
-    for (cl_uint i = 0; i < n; ++i) {
-        for (int c = 0; c < 2; ++c) {
-            const brt_surface_hit *v = &h[16 * (size_t)i + 8 * (size_t)c];
-            const brt_surface_hit *all = &v[0];
-            assert_memory_equal(&v[1], all, sizeof *all);
-            const int hit = (all->flags & BRT_SURFACE_HIT) != 0;
-            hits += (size_t)hit;
-            caps += (size_t)(hit && (all->flags & BRT_SURFACE_CAP));
-            /* The nearest of the single quarters (v[2..5]) and of the halves (v[6], v[7]). */
-            const int groups[2][2] = {{2, 6}, {6, 8}};
-            for (int g = 0; g < 2; ++g) {
-                int best = -1;
-                for (int m = groups[g][0]; m < groups[g][1]; ++m) {
-                    if (!(v[m].flags & BRT_SURFACE_HIT))
-                        continue;
-                    const double lo = g ? (m - 6) * 0.5 : (m - 2) * 0.25, hi = lo + (g ? 0.5 : 0.25);
-                    if (!(v[m].t >= lo && v[m].t <= hi))
-                        fail_msg("pair line %zu caps %d: mask %d hit at t %.9g outside [%g, %g]",
-                                 p.line[i], c, m, (double)v[m].t, lo, hi);
-                    if (best < 0 || v[m].s < v[best].s)
-                        best = m;
-                }
-                if ((best >= 0) != hit)
-                    fail_msg("pair line %zu caps %d: the whole segment %s, its %s %s", p.line[i],
-                             c, hit ? "hits" : "misses", g ? "halves" : "quarters",
-                             best >= 0 ? "hit" : "miss");
-                if (hit && v[best].s != all->s)
-                    fail_msg("pair line %zu caps %d: nearest %s hit at s %.9g, the whole "
-                             "segment's at %.9g",
-                             p.line[i], c, g ? "half" : "quarter", (double)v[best].s,
-                             (double)all->s);
-                split += (size_t)(hit && g == 0 && best != 2 + (int)fmin(3, all->t * 4));
-            }
-        }
-    }
-    print_message("quarters: %zu of %u hits (%zu on caps) the nearest of their quarters' and "
-                  "halves' (%zu found off their t's quarter, at a boundary)\n",
-                  hits, 2 * n, caps, split);
-    assert_true(hits > n);
-    assert_true(caps > 0);
-    free(h);
-    brt_pairs_free(&p);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -785,7 +725,6 @@ int main(void)
         cmocka_unit_test(test_ridders_step),
         cmocka_unit_test(test_linear_depth_formula),
         cmocka_unit_test(test_embedded_intersector_matches_library),
-        cmocka_unit_test(test_phantom_quarters_cover_the_segment),
     };
     return cmocka_run_group_tests_name("kernels", tests, group_setup, group_teardown);
 }
