@@ -68,14 +68,19 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
     return select((float8)(INFINITY), enter, (enter <= leave) & used);
 }
 
-/* Pushes a child (first, count) with its entry distance when the ray enters its box. */
-BRT_INLINE void brt_bvh_push(uint *st_first, uint *st_count, float *st_enter, int *sp,
-                             uint first, uint count, float enter)
+/* Pushes a child (first, count) with its entry distance when the ray enters its box. A stack
+ * entry is (first, count) in one 64-bit word, count in the high half, and the entry distance
+ * in an array of its own: two stores a push, two loads a pop, two moves a step of the sort
+ * (three separate arrays: 2.5-3% slower on fur, curly and straight in 9 of 9 runs of one
+ * program holding both versions over the same tree; two builds of the library in one process,
+ * each with its own tree, within their +-3% noise; one 16-byte entry, or one 64-bit word with
+ * the distance's bits over a packed index, slower). */
+BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
+                             float enter)
 {
     if (enter == INFINITY)
         return;
-    st_first[*sp] = first;
-    st_count[*sp] = count;
+    st_node[*sp] = (ulong)first | (ulong)count << 32;
     st_enter[*sp] = enter;
     ++*sp;
 }
@@ -104,15 +109,15 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     const float3 inv = 1.0f / dir;
     const float org1 = fabs(org.x) + fabs(org.y) + fabs(org.z); /* for oriented nodes' pad */
     const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
-    uint st_first[BRT_BVH_STACK], st_count[BRT_BVH_STACK];
+    ulong st_node[BRT_BVH_STACK];
     float st_enter[BRT_BVH_STACK];
     int sp = 0;
-    brt_bvh_push(st_first, st_count, st_enter, &sp, 0u, 0u, tmin); /* the root, inner */
+    brt_bvh_push(st_node, st_enter, &sp, 0u, 0u, tmin); /* the root, inner */
     while (sp > 0) {
         --sp;
         if (st_enter[sp] > best_s)
             continue;
-        const uint first = st_first[sp], count = st_count[sp];
+        const uint first = (uint)st_node[sp], count = (uint)(st_node[sp] >> 32);
         if (count == 0u) {
             __global const brt_bvh8_node *nd = &nodes[first];
             __global const uint *nu = (__global const uint *)nd;
@@ -132,28 +137,26 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             }
             const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, cf, cc);
             const int base = sp;
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s0, cc.s0, e.s0);
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s1, cc.s1, e.s1);
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s2, cc.s2, e.s2);
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s3, cc.s3, e.s3);
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s4, cc.s4, e.s4);
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s5, cc.s5, e.s5);
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s6, cc.s6, e.s6);
-            brt_bvh_push(st_first, st_count, st_enter, &sp, cf.s7, cc.s7, e.s7);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s0, cc.s0, e.s0);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s1, cc.s1, e.s1);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s2, cc.s2, e.s2);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s3, cc.s3, e.s3);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s4, cc.s4, e.s4);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s5, cc.s5, e.s5);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s6, cc.s6, e.s6);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s7, cc.s7, e.s7);
             /* Farthest at the bottom, nearest on top: an insertion sort of at most eight (most
              * nodes enter one to three). */
             for (int i = base + 1; i < sp; ++i) {
-                const uint kf = st_first[i], kc = st_count[i];
+                const ulong kn = st_node[i];
                 const float ke = st_enter[i];
                 int j = i - 1;
                 while (j >= base && st_enter[j] < ke) {
-                    st_first[j + 1] = st_first[j];
-                    st_count[j + 1] = st_count[j];
+                    st_node[j + 1] = st_node[j];
                     st_enter[j + 1] = st_enter[j];
                     --j;
                 }
-                st_first[j + 1] = kf;
-                st_count[j + 1] = kc;
+                st_node[j + 1] = kn;
                 st_enter[j + 1] = ke;
             }
             continue;
