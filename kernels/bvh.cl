@@ -68,6 +68,25 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
     return select((float8)(INFINITY), enter, (enter <= leave) & used);
 }
 
+/* BRT_PREFETCH (default: BRT_POCL_CPU, which host/program.c defines for PoCL's CPU devices;
+ * -DBRT_PREFETCH=0 in the build options turns it off): a pushed child's node, or its leaf's
+ * first segment, is asked of memory when it is pushed, so that the loads of the several
+ * children a node enters overlap rather than each waiting for the one before. clang's
+ * __builtin_prefetch (PoCL's compiler; OpenCL's prefetch() is a no-op in PoCL 3.1). Elsewhere
+ * a push touches no memory but the stack: unmeasured there. */
+#ifndef BRT_PREFETCH
+#ifdef BRT_POCL_CPU
+#define BRT_PREFETCH BRT_POCL_CPU
+#else
+#define BRT_PREFETCH 0
+#endif
+#endif
+#if BRT_PREFETCH
+#define BRT_PREFETCH_LINE(p) __builtin_prefetch(p)
+#else
+#define BRT_PREFETCH_LINE(p) ((void)(p))
+#endif
+
 /* Pushes a child (first, count) with its entry distance when the ray enters its box. A stack
  * entry is (first, count) in one 64-bit word, count in the high half, and the entry distance
  * in an array of its own: two stores a push, two loads a pop, two moves a step of the sort
@@ -76,10 +95,21 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
  * each with its own tree, within their +-3% noise; one 16-byte entry, or one 64-bit word with
  * the distance's bits over a packed index, slower). */
 BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
-                             float enter)
+                             float enter, __global const brt_bvh8_node *nodes,
+                             __global const brt_curve *curves)
 {
     if (enter == INFINITY)
         return;
+    if (count == 0u) {
+        __global const float4 *p = (__global const float4 *)&nodes[first];
+        BRT_PREFETCH_LINE(p); /* 320 bytes: five 64-byte lines */
+        BRT_PREFETCH_LINE(p + 4);
+        BRT_PREFETCH_LINE(p + 8);
+        BRT_PREFETCH_LINE(p + 12);
+        BRT_PREFETCH_LINE(p + 16);
+    } else {
+        BRT_PREFETCH_LINE(&curves[first]);
+    }
     st_node[*sp] = (ulong)first | (ulong)count << 32;
     st_enter[*sp] = enter;
     ++*sp;
@@ -112,7 +142,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     ulong st_node[BRT_BVH_STACK];
     float st_enter[BRT_BVH_STACK];
     int sp = 0;
-    brt_bvh_push(st_node, st_enter, &sp, 0u, 0u, tmin); /* the root, inner */
+    brt_bvh_push(st_node, st_enter, &sp, 0u, 0u, tmin, nodes, curves); /* the root, inner */
     while (sp > 0) {
         --sp;
         if (st_enter[sp] > best_s)
@@ -137,14 +167,14 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
             }
             const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, cf, cc);
             const int base = sp;
-            brt_bvh_push(st_node, st_enter, &sp, cf.s0, cc.s0, e.s0);
-            brt_bvh_push(st_node, st_enter, &sp, cf.s1, cc.s1, e.s1);
-            brt_bvh_push(st_node, st_enter, &sp, cf.s2, cc.s2, e.s2);
-            brt_bvh_push(st_node, st_enter, &sp, cf.s3, cc.s3, e.s3);
-            brt_bvh_push(st_node, st_enter, &sp, cf.s4, cc.s4, e.s4);
-            brt_bvh_push(st_node, st_enter, &sp, cf.s5, cc.s5, e.s5);
-            brt_bvh_push(st_node, st_enter, &sp, cf.s6, cc.s6, e.s6);
-            brt_bvh_push(st_node, st_enter, &sp, cf.s7, cc.s7, e.s7);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s0, cc.s0, e.s0, nodes, curves);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s1, cc.s1, e.s1, nodes, curves);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s2, cc.s2, e.s2, nodes, curves);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s3, cc.s3, e.s3, nodes, curves);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s4, cc.s4, e.s4, nodes, curves);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s5, cc.s5, e.s5, nodes, curves);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s6, cc.s6, e.s6, nodes, curves);
+            brt_bvh_push(st_node, st_enter, &sp, cf.s7, cc.s7, e.s7, nodes, curves);
             /* Farthest at the bottom, nearest on top: an insertion sort of at most eight (most
              * nodes enter one to three). */
             for (int i = base + 1; i < sp; ++i) {

@@ -939,6 +939,79 @@ static void test_render_matches_trace(void **state)
     free(c);
 }
 
+/* The prefetch at a traversal push (kernels/bvh.cl, on by default on PoCL's CPU devices) is a
+ * hint only: with it off, every method's closest and any hits on a soup are the same, bit for
+ * bit. The default context's options name it exactly where the library sets it. */
+static void test_prefetch_changes_no_hit(void **state)
+{
+    brt_context *ctx = *state, *off = NULL;
+    brt_context_info info;
+    assert_int_equal(brt_context_get_info(ctx, &info), BRT_OK);
+    const int pocl = strstr(info.platform, "Portable Computing Language") != NULL;
+    if (pocl && (strstr(info.device, "pthread") || strstr(info.device, "cpu")))
+        assert_non_null(strstr(info.build_options, "-DBRT_POCL_CPU=1"));
+    if (!pocl)
+        assert_null(strstr(info.build_options, "BRT_POCL_CPU"));
+    const brt_context_desc desc = {NULL, NULL, "", "-DBRT_PREFETCH=0"};
+    assert_int_equal(brt_context_create(&desc, &off), BRT_OK);
+    rng = test_seed(77) | 1;
+    enum { NSEG = 4000, NRAY = 3000 };
+    brt_curve *c = random_soup(NSEG, 1.0f, 0.2f, 0.01f);
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    for (int i = 0; i < NRAY; ++i) {
+        rays[i].org_x = frand(-1.5f, 1.5f);
+        rays[i].org_y = frand(-1.5f, 1.5f);
+        rays[i].org_z = 3.0f;
+        rays[i].dir_x = frand(-0.3f, 0.3f);
+        rays[i].dir_y = frand(-0.3f, 0.3f);
+        rays[i].dir_z = -1.0f;
+        rays[i].tmin = 0.0f;
+        rays[i].tmax = INFINITY;
+    }
+    brt_scene *a = NULL, *b = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &a), BRT_OK);
+    assert_int_equal(brt_scene_create(off, c, NULL, NSEG, &b), BRT_OK);
+    brt_hit *ha = calloc(NRAY, sizeof *ha), *hb = calloc(NRAY, sizeof *hb);
+    brt_surface_hit *sa = calloc(NRAY, sizeof *sa), *sb = calloc(NRAY, sizeof *sb);
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m)
+        for (int q = 0; q < 2; ++q) {
+            const brt_query query = q ? BRT_QUERY_ANY : BRT_QUERY_CLOSEST;
+            int hits = 0;
+            if (brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE) {
+                assert_int_equal(brt_scene_intersect_surface(a, (brt_method)m, BRT_CAPS_SPHERE,
+                                                             query, rays, sa, NRAY, NULL),
+                                 BRT_OK);
+                assert_int_equal(brt_scene_intersect_surface(b, (brt_method)m, BRT_CAPS_SPHERE,
+                                                             query, rays, sb, NRAY, NULL),
+                                 BRT_OK);
+                assert_memory_equal(sa, sb, NRAY * sizeof *sa);
+                for (int i = 0; i < NRAY; ++i)
+                    hits += sa[i].segment != BRT_NO_HIT;
+            } else {
+                assert_int_equal(brt_scene_intersect(a, (brt_method)m, query, rays, ha, NRAY,
+                                                     NULL),
+                                 BRT_OK);
+                assert_int_equal(brt_scene_intersect(b, (brt_method)m, query, rays, hb, NRAY,
+                                                     NULL),
+                                 BRT_OK);
+                assert_memory_equal(ha, hb, NRAY * sizeof *ha);
+                for (int i = 0; i < NRAY; ++i)
+                    hits += ha[i].segment != BRT_NO_HIT;
+            }
+            assert_true(hits > NRAY / 10);
+        }
+    print_message("prefetch (%s): the same hits with it off\n", info.build_options);
+    free(ha);
+    free(hb);
+    free(sa);
+    free(sb);
+    brt_scene_release(a);
+    brt_scene_release(b);
+    brt_context_release(off);
+    free(rays);
+    free(c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -952,6 +1025,7 @@ int main(void)
         cmocka_unit_test(test_scene_argument_errors),
         cmocka_unit_test(test_camera),
         cmocka_unit_test(test_render_matches_trace),
+        cmocka_unit_test(test_prefetch_changes_no_hit),
     };
     return cmocka_run_group_tests_name("bvh", tests, test_context_setup, test_context_teardown);
 }
