@@ -191,16 +191,17 @@ static uint32_t segment_pieces(const brt_curve *c)
 }
 
 /* Oriented frames. A wide node over at most FRAME_REFS references (the lower tree, where
- * neighbouring hairs run alike) gets the frame whose third axis is their segments' mean
- * direction when its children's boxes in that frame have at most FRAME_GAIN times the surface
- * area of their world boxes (both summed). The device then tests the ray, moved into the
- * frame, against those boxes grown by FRAME_PAD * (|o|_1 + base): o the ray's origin, base
- * = |m|_1 + |c|_1 + 2 |B|_1 (m the frame's offset, c and B the centre and extent of the
- * node's world box). That covers the rounding of the ray's transform (4 eps (|o|_1 + |m|_1)
- * for the origin, 3 eps |d|_1 a unit of s for the direction, s |d| below |o - c| + 2 |B|
- * inside any box of the node) and of the slab test itself, with room to spare. The binary
- * build below FRAME_REFS references also bins in such a frame, its node's own (frame_split),
- * and keeps that split where its children's boxes are the smaller there. */
+ * neighbouring hairs run alike) gets a frame whose third axis is a mean direction of segments:
+ * of all its own, or of one child's (where hairs of two directions cross, the mean of all
+ * suits neither), whichever gives its children's boxes the least surface area, when that is
+ * at most FRAME_GAIN times the area of their world boxes (both summed). The device then tests
+ * the ray, moved into the frame, against those boxes grown by FRAME_PAD * (|o|_1 + base): o
+ * the ray's origin, base = |m|_1 + |c|_1 + 2 |B|_1 (m the frame's offset, c and B the centre
+ * and extent of the node's world box). That covers the rounding of the ray's transform (4 eps
+ * (|o|_1 + |m|_1) for the origin, 3 eps |d|_1 a unit of s for the direction, s |d| below |o -
+ * c| + 2 |B| inside any box of the node) and of the slab test itself, with room to spare. The
+ * binary build below FRAME_REFS references also bins in such a frame, its node's own
+ * (frame_split), and keeps that split where its children's boxes are the smaller there. */
 #define FRAME_REFS 4096
 #define FRAME_GAIN 0.8
 #define FRAME_PAD (32 * FLT_EPSILON)
@@ -716,6 +717,30 @@ static int orient_node(const brt__bvh *b, const brt_curve *curves, uint32_t i,
         frame_box(b, curves, kids[j], &f, &fb[j]);
         world += box_area(&kb[j]);
         oriented += box_area(&fb[j]);
+    }
+    /* The children's own mean directions, about the node's centre; a candidate stops once its
+     * sum passes the best so far. curly: 83,383 -> 136,061 oriented nodes of 186,180, build
+     * 7.9 -> 11.0 s, frames ~5% faster; fur 76,871 -> 78,031, level. */
+    const box bi = {{n2[i].min_x, n2[i].min_y, n2[i].min_z},
+                    {n2[i].max_x, n2[i].max_y, n2[i].max_z}};
+    for (int c = 0; c < k; ++c) {
+        double z[3] = {0, 0, 0};
+        for (uint32_t r = b->range[2 * kids[c]]; r < b->range[2 * kids[c] + 1]; ++r)
+            chord_add(&curves[b->pre_seg[r]], z);
+        frame g;
+        if (!frame_make(z, &bi, &g))
+            continue;
+        box gb[BRT_BVH_WIDTH];
+        double area = 0.0;
+        for (int j = 0; j < k && area < oriented; ++j) {
+            frame_box(b, curves, kids[j], &g, &gb[j]);
+            area += box_area(&gb[j]);
+        }
+        if (area < oriented) {
+            oriented = area;
+            f = g;
+            memcpy(fb, gb, (size_t)k * sizeof *fb);
+        }
     }
     if (!(oriented < FRAME_GAIN * world))
         return 0;

@@ -488,6 +488,59 @@ static void test_oriented_nodes_match_brute_force(void **state)
     oriented_patch(*state, 1e4, 32);
 }
 
+/* Two bundles of straight hairs crossing at right angles, along (1, 1, 1) and (1, -1, 0),
+ * interleaved 0.05 apart along their common normal: the mean direction of all suits neither,
+ * so a node's frame comes from one child's own hairs; every device node is oriented (with the
+ * mean of all alone, 1 of 3 were), and traversal matches brute force. */
+static void test_crossed_bundles_get_frames(void **state)
+{
+    brt_context *ctx = *state;
+    enum { NSEG = 16, NRAY = 400 };
+    brt_curve c[NSEG];
+    const double a[3] = {1 / sqrt(3.0), 1 / sqrt(3.0), 1 / sqrt(3.0)};
+    const double b[3] = {1 / sqrt(2.0), -1 / sqrt(2.0), 0};
+    const double n[3] = {1 / sqrt(6.0), 1 / sqrt(6.0), -2 / sqrt(6.0)};
+    for (int i = 0; i < NSEG; ++i)
+        for (int p = 0; p < 4; ++p) {
+            for (int k = 0; k < 3; ++k)
+                c[i].cp[p][k] = (float)(0.05 * i * n[k] + (i % 2 ? b : a)[k] * (p / 3.0 - 0.5));
+            c[i].cp[p][3] = 0.01f;
+        }
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    brt_bvh_info info;
+    assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
+    print_message("crossed bundles: %u of %u device nodes oriented\n", info.oriented_nodes,
+                  info.device_nodes);
+    assert_true(info.device_nodes > 1);
+    assert_int_equal(info.oriented_nodes, info.device_nodes);
+    rng = test_seed(31) | 1;
+    brt_ray rays[NRAY];
+    int cls[NRAY];
+    for (int i = 0; i < NRAY; ++i) {
+        /* From a random direction, 3 away, through a point of a random hair's axis. */
+        const brt_curve *h = &c[(int)frand(0, NSEG - 0.01f)];
+        const float t = frand(0, 1);
+        float d[3] = {frand(-1, 1), frand(-1, 1), frand(-1, 1)};
+        const float dl = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        float o[3];
+        for (int k = 0; k < 3; ++k) {
+            d[k] /= dl;
+            o[k] = h->cp[0][k] + t * (h->cp[3][k] - h->cp[0][k]) - 3.0f * d[k];
+        }
+        rays[i] = (brt_ray){o[0], o[1], o[2], 0, d[0], d[1], d[2], INFINITY};
+        cls[i] = 0;
+    }
+    int hits[BRT_METHOD_COUNT][MAX_CLASSES];
+    match_brute_force(ctx, sc, c, NSEG, rays, NRAY, cls, hits);
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        print_message("crossed bundles %s: %d of %d rays hit, all as brute force\n",
+                      brt_method_name((brt_method)m), hits[m][0], NRAY);
+        assert_true(hits[m][0] >= NRAY * 9 / 10);
+    }
+    brt_scene_release(sc);
+}
+
 /* Loops cut into stretches: 48 planar self-crossing segments (P1 and P2 far out on either
  * side of the chord, mirror images about its middle, so that the loop crosses itself at t* and
  * 1 - t*, t* about 0.1), each turned at random and 20 apart, so that each of their rays meets
@@ -1019,6 +1072,7 @@ int main(void)
         cmocka_unit_test(test_deep_tree_within_stack),
         cmocka_unit_test(test_traversal_matches_brute_force),
         cmocka_unit_test(test_oriented_nodes_match_brute_force),
+        cmocka_unit_test(test_crossed_bundles_get_frames),
         cmocka_unit_test(test_cut_loops_match_brute_force),
         cmocka_unit_test(test_strand_joints_no_gap_no_double),
         cmocka_unit_test(test_surface_rays_inside_strands),
