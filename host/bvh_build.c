@@ -285,16 +285,15 @@ static int frame_make(const double zs[3], const box *bb, frame *f)
     return 1;
 }
 
-/* Binary node i's candidate frame: third axis the mean of its references' segment chords,
- * origin the centre of its box. 0 where they have none. */
-static int node_frame(const brt__bvh *b, const brt_curve *curves, uint32_t i, frame *f)
+/* A candidate frame: third axis the mean of binary node j's references' segment chords,
+ * origin the centre of box bb. 0 where they have none. */
+static int chords_frame(const brt__bvh *b, const brt_curve *curves, uint32_t j, const box *bb,
+                        frame *f)
 {
     double z[3] = {0, 0, 0};
-    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k)
+    for (uint32_t k = b->range[2 * j]; k < b->range[2 * j + 1]; ++k)
         chord_add(&curves[b->pre_seg[k]], z);
-    const brt_bvh_node *nd = &b->nodes[i];
-    const box bb = {{nd->min_x, nd->min_y, nd->min_z}, {nd->max_x, nd->max_y, nd->max_z}};
-    return frame_make(z, &bb, f);
+    return frame_make(z, bb, f);
 }
 
 /* Leaves hold each segment once: references of one segment that met in a leaf are merged (the
@@ -707,28 +706,23 @@ static int orient_node(const brt__bvh *b, const brt_curve *curves, uint32_t i,
     memset(w->frame, 0, sizeof w->frame);
     for (int a = 0; a < 3; ++a)
         w->frame[a][a] = 1.0f;
-    frame f;
-    if (n2[i].count != 0 || b->range[2 * i + 1] - b->range[2 * i] > FRAME_REFS ||
-        !node_frame(b, curves, i, &f))
+    if (n2[i].count != 0 || b->range[2 * i + 1] - b->range[2 * i] > FRAME_REFS)
         return 0;
-    box fb[BRT_BVH_WIDTH];
-    double world = 0.0, oriented = 0.0;
-    for (int j = 0; j < k; ++j) {
-        frame_box(b, curves, kids[j], &f, &fb[j]);
-        world += box_area(&kb[j]);
-        oriented += box_area(&fb[j]);
-    }
-    /* The children's own mean directions, about the node's centre; a candidate stops once its
-     * sum passes the best so far. curly: 83,383 -> 136,061 oriented nodes of 186,180, build
-     * 7.9 -> 11.0 s, frames ~5% faster; fur 76,871 -> 78,031, level. */
+    /* The candidates: the mean direction of all the node's segments (c = -1), then each
+     * child's own, about the node's centre; the children's boxes' summed area in each, a
+     * candidate dropped once its sum reaches the best so far. Against the mean of all alone,
+     * curly: 83,383 -> 136,061 oriented nodes of 186,180, build 40-70% longer, frames 2-7%
+     * faster; fur 76,871 -> 78,031, frames 1-9% faster. */
     const box bi = {{n2[i].min_x, n2[i].min_y, n2[i].min_z},
                     {n2[i].max_x, n2[i].max_y, n2[i].max_z}};
-    for (int c = 0; c < k; ++c) {
-        double z[3] = {0, 0, 0};
-        for (uint32_t r = b->range[2 * kids[c]]; r < b->range[2 * kids[c] + 1]; ++r)
-            chord_add(&curves[b->pre_seg[r]], z);
+    double world = 0.0, oriented = INFINITY;
+    for (int j = 0; j < k; ++j)
+        world += box_area(&kb[j]);
+    frame f;
+    box fb[BRT_BVH_WIDTH];
+    for (int c = -1; c < k; ++c) {
         frame g;
-        if (!frame_make(z, &bi, &g))
+        if (!chords_frame(b, curves, c < 0 ? i : kids[c], &bi, &g))
             continue;
         box gb[BRT_BVH_WIDTH];
         double area = 0.0;
