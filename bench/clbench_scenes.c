@@ -579,6 +579,24 @@ static int more_frames(unsigned long k, unsigned long repeat, const double *time
     return sum < FRAME_BUDGET_NS;
 }
 
+/* The method the others' frame times are paired with, round by round: phantom when it runs
+ * (the surface semantics' intersector, the one that embree-round is measured against), else
+ * the first. */
+static int paired_ref_index(const int *methods, int nm)
+{
+    for (int i = 0; i < nm; ++i)
+        if (methods[i] == BRT_METHOD_PHANTOM)
+            return i;
+    return 0;
+}
+
+/* The median of the n values v[0..n) (sorted in place). */
+static double median_of(double *v, size_t n)
+{
+    qsort(v, n, sizeof *v, brt_bench_cmp_double);
+    return v[n / 2];
+}
+
 /* One frame of method m over the scene's camera rays, its time in *ns: Embree's (e, on
  * `threads` host threads) or ours; surface-semantics hits into shits, the others into hits. */
 static int run_frame(brt_context *ctx, const scene_run *r, int m, brt_embree *e, int threads,
@@ -606,6 +624,12 @@ typedef struct row {
     size_t segments, rays, tests;
     double ns_per_test, ns_per_ray, mrays_per_s, build_ms;
     unsigned long frames; /* timed frames behind ns_per_ray (their median) */
+    double frame_ms_min, frame_ms_median, frame_ms_max; /* over those frames */
+    /* The median over the timed rounds of this method's frame time over paired_ref's in the
+     * same round: a ratio that a drift of load during the run moves less than the ratio of
+     * the two medians. */
+    const char *paired_ref;
+    double paired_ratio;
     frame_score fs;
     int semantics;               /* BRT_SEMANTICS_SURFACE: scored against the surface reference */
     brt_surface_score ss;        /* those rows' score */
@@ -775,6 +799,12 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
         json_number(f, "ns_per_ray", r->ns_per_ray);
         json_number(f, "mrays_per_s", r->mrays_per_s);
         fprintf(f, ", \"frames\": %lu", r->frames);
+        json_number(f, "frame_ms_min", r->frame_ms_min);
+        json_number(f, "frame_ms_median", r->frame_ms_median);
+        json_number(f, "frame_ms_max", r->frame_ms_max);
+        fprintf(f, ", \"paired_ref\": ");
+        brt_bench_json_string(f, r->paired_ref);
+        json_number(f, "paired_ratio_median", r->paired_ratio);
         json_number(f, "build_ms", r->build_ms);
         json_number(f, "bvh_bytes_per_segment", r->bvh_bytes_per_segment);
         json_number(f, "bvh_refs_per_segment", r->bvh_refs_per_segment);
@@ -1013,15 +1043,31 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                 more |= more_frames(frames + 1, repeat, &times[(size_t)mi * stride]);
             }
         }
+        /* Each method's frames against the reference's of the same round (before the sort
+         * below takes the rounds apart). */
+        const int ref = paired_ref_index(methods, nm);
+        double *ratio = malloc(stride * sizeof *ratio);
+        if (!ratio)
+            rc = 1;
+        for (int mi = 0; mi < nm && !rc; ++mi) {
+            for (unsigned long k = 1; k < frames; ++k)
+                ratio[k - 1] = times[(size_t)mi * stride + k] / times[(size_t)ref * stride + k];
+            mrow[mi].paired_ref = mrow[ref].method;
+            mrow[mi].paired_ratio = median_of(ratio, frames - 1);
+        }
+        free(ratio);
         for (int mi = 0; mi < nm && !rc; ++mi) {
             row *rw = &mrow[mi];
             const int srow = rw->semantics == BRT_SEMANTICS_SURFACE;
             double *mt = &times[(size_t)mi * stride];
             /* The median of the timed frames (the first is the warm-up). */
             rw->frames = frames - 1;
-            qsort(mt + 1, rw->frames, sizeof *mt, brt_bench_cmp_double);
-            rw->ns_per_ray = mt[1 + rw->frames / 2] / (double)r.nrays;
-            rw->mrays_per_s = (double)r.nrays / mt[1 + rw->frames / 2] * 1e3;
+            const double med = median_of(mt + 1, rw->frames);
+            rw->frame_ms_min = mt[1] * 1e-6;
+            rw->frame_ms_median = med * 1e-6;
+            rw->frame_ms_max = mt[rw->frames] * 1e-6;
+            rw->ns_per_ray = med / (double)r.nrays;
+            rw->mrays_per_s = (double)r.nrays / med * 1e3;
             rw->peak_rss_mb = peak_rss_mb();
             /* The hits scored: one more frame of this method's, untimed. */
             double untimed;
@@ -1115,6 +1161,15 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                    x->fs.dist_rel_max, x->fs.t_max, x->fs.false_hits, x->fs.false_misses,
                    x->fs.wrong_segment);
         }
+        printf("\n%-12s %-13s %7s %9s %9s %9s %12s\n", "scene", "method", "frames", "min ms",
+               "median ms", "max ms", "paired");
+        for (int i = 0; i < nrows; ++i)
+            printf("%-12s %-13s %7lu %9.2f %9.2f %9.2f %11.3fx\n", rows[i].scene, rows[i].method,
+                   rows[i].frames, rows[i].frame_ms_min, rows[i].frame_ms_median,
+                   rows[i].frame_ms_max, rows[i].paired_ratio);
+        printf("frames: the timed whole frames, in rounds of one frame a method; paired: the "
+               "median over the rounds of the frame's time over %s's in the same round\n",
+               nrows ? rows[0].paired_ref : "-");
         printf("\n%-12s %10s %12s %12s %12s %12s %12s %12s %6s %14s\n", "scene", "segments",
                "read ms", "BVH build ms", "BVH refs/seg", "BVH B/segment", "device nodes",
                "oriented", "stack", "peak RSS MiB");
@@ -1152,7 +1207,8 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                        "other_crossing,s_err_avg_radii,s_err_max_radii,normal_err_avg_deg,"
                        "normal_err_max_deg,frames,scene_read_ms,bvh_build_ms,bvh_refs_per_segment,"
                        "bvh_bytes_per_segment,bvh_device_nodes,bvh_oriented_nodes,"
-                       "bvh_stack_need,peak_rss_mb\n");
+                       "bvh_stack_need,peak_rss_mb,frame_ms_min,frame_ms_median,frame_ms_max,"
+                       "paired_ref,paired_ratio_median\n");
             for (int i = 0; i < nrows; ++i) {
                 const row *x = &rows[i];
                 fprintf(f,
@@ -1172,10 +1228,12 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                         sr ? q->s_err_max : 0.0,
                         sr && q->scored ? q->n_err_sum / (double)q->scored : 0.0,
                         sr ? q->n_err_max : 0.0);
-                fprintf(f, "%lu,%.6g,%.6g,%.6g,%.6g,%u,%u,%u,%.6g\n", x->frames, x->read_ms,
+                fprintf(f, "%lu,%.6g,%.6g,%.6g,%.6g,%u,%u,%u,%.6g,", x->frames, x->read_ms,
                         x->bvh_build_ms, x->bvh_refs_per_segment, x->bvh_bytes_per_segment,
                         x->bvh_device_nodes, x->bvh_oriented_nodes, x->bvh_stack_need,
                         x->peak_rss_mb);
+                fprintf(f, "%.6g,%.6g,%.6g,%s,%.6g\n", x->frame_ms_min, x->frame_ms_median,
+                        x->frame_ms_max, x->paired_ref, x->paired_ratio);
             }
             rc = brt_bench_close_atomic(f, tmp, csv) ? 1 : 0;
         }

@@ -133,6 +133,13 @@ assert all(r["bvh_device_nodes"] >= 1 and r["bvh_oriented_nodes"] <= r["bvh_devi
 assert any(r["bvh_oriented_nodes"] > 0 for r in rows), rows
 # 48x48 frames add up to far less than the 0.3 s budget: each row gets the most frames, 64.
 assert all(r["frames"] == 64 for r in rows), [r["frames"] for r in rows]
+# Each row's frames: their range holds the median that Mrays/s comes from, and each is paired
+# round by round with the first method's (phantom is not among them): budan's own ratio is 1.
+for r in rows:
+    assert 0 < r["frame_ms_min"] <= r["frame_ms_median"] <= r["frame_ms_max"], r
+    assert abs(r["mrays_per_s"] - r["rays"] / (r["frame_ms_median"] * 1e3)) <= 1e-4 * r["mrays_per_s"], r
+    assert r["paired_ref"] == "budan" and r["paired_ratio_median"] > 0, r
+assert all(r["paired_ratio_median"] == 1 for r in rows if r["method"] == "budan"), rows
 budan = [r for r in rows if r["method"] == "budan"]
 assert all(r["false_hits"] == 0 and r["false_misses"] == 0 for r in budan), budan
 # Embree: no per-test time; round is another definition, scored by agreement and |ds|.
@@ -156,11 +163,13 @@ for j, c in zip(rows, cr):
     assert c["scene"] == j["scene"] and c["method"] == j["method"], (c, j)
     for k in ("frames", "bvh_device_nodes", "bvh_oriented_nodes", "bvh_stack_need"):
         assert int(c[k]) == j[k], (k, c[k], j[k])
+    assert c["paired_ref"] == j["paired_ref"], (c, j)
     for k in ("scene_read_ms", "bvh_refs_per_segment", "bvh_bytes_per_segment", "bvh_build_ms",
-              "peak_rss_mb"):
+              "peak_rss_mb", "frame_ms_min", "frame_ms_median", "frame_ms_max",
+              "paired_ratio_median"):
         assert abs(float(c[k]) - j[k]) <= 1e-5 * max(1.0, abs(j[k])), (k, c[k], j[k])
 PY
-then ok "scenes: CSV frames and BVH columns as in the JSON"; else bad "scenes CSV columns"; fi
+then ok "scenes: CSV frames, pairing and BVH columns as in the JSON"; else bad "scenes CSV columns"; fi
 "$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 
@@ -200,6 +209,9 @@ for r in ph + rd:
 for r in ph:
     assert r["false_hits"] == 0 and r["false_misses"] == 0 and r["ns_per_test"] > 0, r
 assert all(r["semantics"] == "distance" for r in rows if r["method"] == "budan")
+# With phantom among the methods, every frame is paired with phantom's of the same round.
+assert all(r["paired_ref"] == "phantom" for r in rows), rows
+assert all(r["paired_ratio_median"] == 1 for r in ph), ph
 PY
 then ok "scenes --semantics all: surface rows beside distance rows"; else bad "scenes --semantics all (exit $rc)"; cat "$TMP/stderr"; fi
 "$CLBENCH" scenes --scenes "$TMP/scenes" --semantics surface --methods budan 2> "$TMP/stderr"; rc=$?
