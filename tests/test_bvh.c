@@ -888,6 +888,65 @@ static void test_scene_argument_errors(void **state)
     brt_scene_release(sc);
 }
 
+/* Rays that cannot hit miss, through the whole traversal and under every method, query and
+ * semantics: [tmin, tmax] reversed, too short or beyond the scene, NaN in the origin, tmin or
+ * tmax, a zero direction, tmin = tmax = infinity. Each bad ray is a variant of one aimed at a
+ * segment's centreline point C(1/2), which every method hits. */
+static void test_rays_that_cannot_hit(void **state)
+{
+    enum { NSEG = 200, AIM = 8, VARIANTS = 9 };
+    brt_context *ctx = *state;
+    brt_curve *c = random_soup(NSEG, 1.0f, 0.2f, 0.01f);
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    brt_ray rays[AIM * VARIANTS];
+    for (int a = 0; a < AIM; ++a) {
+        const brt_curve *g = &c[a * (NSEG / AIM)];
+        float m[2];
+        for (int k = 0; k < 2; ++k)
+            m[k] = (g->cp[0][k] + 3 * g->cp[1][k] + 3 * g->cp[2][k] + g->cp[3][k]) / 8;
+        const brt_ray aimed = {m[0], m[1], 3, 0, 0, 0, -1, INFINITY};
+        for (int v = 0; v < VARIANTS; ++v)
+            rays[v * AIM + a] = aimed;
+        rays[1 * AIM + a].tmin = 6; /* reversed: the hits lie at s in [1.8, 4.2] */
+        rays[1 * AIM + a].tmax = 4;
+        rays[2 * AIM + a].tmax = 0.5f; /* short of the scene */
+        rays[3 * AIM + a].tmin = 10; /* beyond it */
+        rays[4 * AIM + a].org_x = NAN;
+        rays[5 * AIM + a].dir_z = 0; /* a zero direction */
+        rays[6 * AIM + a].tmin = NAN;
+        rays[7 * AIM + a].tmax = NAN;
+        rays[8 * AIM + a].tmin = INFINITY;
+    }
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m)
+        for (int q = 0; q < 2; ++q) {
+            uint32_t seg[AIM * VARIANTS];
+            if (brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE) {
+                brt_surface_hit h[AIM * VARIANTS];
+                assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                             (brt_query)q, rays, h,
+                                                             AIM * VARIANTS, NULL),
+                                 BRT_OK);
+                for (int i = 0; i < AIM * VARIANTS; ++i)
+                    seg[i] = h[i].segment;
+            } else {
+                brt_hit h[AIM * VARIANTS];
+                assert_int_equal(brt_scene_intersect(sc, (brt_method)m, (brt_query)q, rays, h,
+                                                     AIM * VARIANTS, NULL),
+                                 BRT_OK);
+                for (int i = 0; i < AIM * VARIANTS; ++i)
+                    seg[i] = h[i].segment;
+            }
+            for (int i = 0; i < AIM * VARIANTS; ++i) {
+                if ((i < AIM) != (seg[i] != BRT_NO_HIT))
+                    fail_msg("method %d, query %d: ray %d (variant %d) %s", m, q, i, i / AIM,
+                             i < AIM ? "missed" : "hit");
+            }
+        }
+    brt_scene_release(sc);
+    free(c);
+}
+
 /* The camera: the centre pixel looks at `look`, rays made on the device agree with the
  * camera's formula, and bad cameras are refused. */
 static void test_camera(void **state)
@@ -1077,6 +1136,7 @@ int main(void)
         cmocka_unit_test(test_strand_joints_no_gap_no_double),
         cmocka_unit_test(test_surface_rays_inside_strands),
         cmocka_unit_test(test_scene_argument_errors),
+        cmocka_unit_test(test_rays_that_cannot_hit),
         cmocka_unit_test(test_camera),
         cmocka_unit_test(test_render_matches_trace),
         cmocka_unit_test(test_prefetch_changes_no_hit),
