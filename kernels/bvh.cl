@@ -190,15 +190,29 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     float best_s = tmax;
     const float3 inv = 1.0f / dir;
     const float org1 = fabs(org.x) + fabs(org.y) + fabs(org.z); /* for oriented nodes' pad */
-    const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
     ulong st_node[BRT_BVH_STACK];
     float st_enter[BRT_BVH_STACK];
     int sp = 0;
     /* The root before the loop rather than pushed and popped: its loads then wait on nothing
      * but the ray, and a ray that enters none of its boxes never starts the loop (frames of
-     * the small scenes 10-30% faster, the large ones level; every pixel the same). */
+     * the small scenes 10-30% faster, the large ones level; every pixel the same). Then
+     * inner nodes alone until a leaf is on top: a ray that reaches none never makes the
+     * intersectors' frame (a square root and three divisions; for rays that miss the root's
+     * boxes, single hair's frames 0.56-0.58x again, lock's and curls' 0.76-0.82x, fur's
+     * 0.95-0.99x; for those that miss every leaf, lock and curls 0.92-0.96x, fur 0.95-1.0x).
+     * No hit is known yet, so nothing on the stack lies beyond best_s. */
     brt_bvh_node_step(nodes, curves, 0u, org, dir, inv, org1, tmin, best_s, st_node, st_enter,
                       &sp);
+    for (;;) {
+        if (sp == 0)
+            return best;
+        if ((uint)(st_node[sp - 1] >> 32) != 0u)
+            break; /* a leaf */
+        --sp;
+        brt_bvh_node_step(nodes, curves, (uint)st_node[sp], org, dir, inv, org1, tmin, best_s,
+                          st_node, st_enter, &sp);
+    }
+    const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
     while (sp > 0) {
         --sp;
         if (st_enter[sp] > best_s)
