@@ -195,7 +195,7 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     int sp = 0;
     /* The root before the loop rather than pushed and popped: its loads then wait on nothing
      * but the ray, and a ray that enters none of its boxes never starts the loop (frames of
-     * the small scenes 10-30% faster, the large ones level; every pixel the same). Then
+     * the small scenes 10-23% faster, the large ones level; every pixel the same). Then
      * inner nodes alone until a leaf is on top: a ray that reaches none never makes the
      * intersectors' frame (a square root and three divisions; for rays that miss the root's
      * boxes, single hair's frames 0.56-0.58x again, lock's and curls' 0.76-0.82x, fur's
