@@ -272,8 +272,9 @@ test-install:
 	BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache $(BUILD)/stage/example
 	@echo "test-install: ok"
 
+# The lines changed since HEAD, in the C sources and headers (the kernels are laid out by hand).
 format:
-	clang-format -i include/*.h host/*.c host/*.h bench/*.c bench/*.h tests/*.c tests/*.h
+	git clang-format -f --extensions c,h HEAD -- include host bench tests scenes
 
 clean:
 	rm -rf $(BUILD)

@@ -581,8 +581,8 @@ static int cmd_pairs(int argc, char **argv)
                 const size_t n = brt_bench_category_range(&p, c, &first);
                 brt_pair_hit *tmp = malloc((n ? n : 1) * sizeof *tmp);
                 if (!tmp || !n ||
-                    brt_bench_run_pairs(ctx, m->method, p.rays + first, p.curves + first, n, &opt, tmp,
-                               &m->cat_ns[c]))
+                    brt_bench_run_pairs(ctx, m->method, p.rays + first, p.curves + first, n, &opt,
+                                        tmp, &m->cat_ns[c]))
                     m->cat_ns[c] = NAN;
                 free(tmp);
             }

@@ -180,7 +180,8 @@ static double score_pixel(const brt_scene_data *sd, const brt_ray *ray, const br
         brt_ref_result rr;
         const unsigned ends = sd->ends[h->segment];
         brt_ref_intersect(ray, &sd->curves[h->segment], ends, &rr);
-        if (!rr.hit || fabs(rr.min.s - r->min.s) * rr.dlen > BRT_BAND_ABS * rr.L + 1e-6 * rr.min.width) {
+        if (!rr.hit ||
+            fabs(rr.min.s - r->min.s) * rr.dlen > BRT_BAND_ABS * rr.L + 1e-6 * rr.min.width) {
             fs->wrong_segment++;
             *cls = 3;
             return -1;
@@ -314,7 +315,8 @@ static int scene_prepare(brt_context *ctx, const char *path, int w, int h, int w
     }
     if (verbose)
         fprintf(stderr, "clbench: %s: %zu segments, building the BVH\n", r->sd.name, r->sd.nseg);
-    brt_status st = brt_scene_create(ctx, r->sd.curves, r->sd.ends, (uint32_t)r->sd.nseg, &r->scene);
+    brt_status st =
+        brt_scene_create(ctx, r->sd.curves, r->sd.ends, (uint32_t)r->sd.nseg, &r->scene);
     if (st == BRT_OK)
         st = brt_scene_get_bvh(r->scene, NULL, NULL, &r->bvh);
     if (st != BRT_OK) {
@@ -822,7 +824,8 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
                     q->false_hits, q->false_misses, q->far, q->band);
             json_number(f, "s_err_avg_radii", q->scored ? q->s_err_sum / (double)q->scored : 0.0);
             json_number(f, "s_err_max_radii", q->s_err_max);
-            json_number(f, "normal_err_avg_deg", q->scored ? q->n_err_sum / (double)q->scored : 0.0);
+            json_number(f, "normal_err_avg_deg",
+                        q->scored ? q->n_err_sum / (double)q->scored : 0.0);
             json_number(f, "normal_err_max_deg", q->n_err_max);
             fprintf(f, ", \"hits\": %zu, \"ref_hits\": %zu}", q->hits, q->ref_hits);
             continue;
@@ -836,7 +839,8 @@ static void write_json(FILE *f, const char *device, const row *rows, int n)
             json_number(f, "ds_radii_avg", r->ds_n ? r->ds_sum / (double)r->ds_n : 0.0);
             json_number(f, "ds_radii_max", r->ds_max);
         } else {
-            json_number(f, "dist_err_avg", r->fs.scored ? r->fs.dist_sum / (double)r->fs.scored : 0.0);
+            json_number(f, "dist_err_avg",
+                        r->fs.scored ? r->fs.dist_sum / (double)r->fs.scored : 0.0);
             json_number(f, "dist_err_max", r->fs.dist_max);
             json_number(f, "dist_err_max_radii", r->fs.dist_rel_max);
             json_number(f, "t_err_max", r->fs.t_max);
@@ -1095,7 +1099,8 @@ int brt_bench_cmd_scenes(int argc, char **argv)
                 char path[4600];
                 const char *base = strrchr(paths[si], '/');
                 snprintf(path, sizeof path, "%s/%.*s%s.png", images,
-                         (int)(strrchr(base ? base + 1 : paths[si], '.') - (base ? base + 1 : paths[si])),
+                         (int)(strrchr(base ? base + 1 : paths[si], '.') -
+                               (base ? base + 1 : paths[si])),
                          base ? base + 1 : paths[si], srow ? "-surface" : "");
                 if (!rgb) {
                     rc = 1;
@@ -1239,8 +1244,10 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         }
     }
     if (!rc && chart) {
-        brt_chart_point *avg = calloc((size_t)nrows, sizeof *avg), *mx = calloc((size_t)nrows, sizeof *mx);
-        brt_chart_point *fr = calloc((size_t)nrows, sizeof *fr), *sf = calloc((size_t)nrows, sizeof *sf);
+        brt_chart_point *avg = calloc((size_t)nrows, sizeof *avg),
+                        *mx = calloc((size_t)nrows, sizeof *mx);
+        brt_chart_point *fr = calloc((size_t)nrows, sizeof *fr),
+                        *sf = calloc((size_t)nrows, sizeof *sf);
         const char *series[MAX_METHODS];
         for (int m = 0; m < nm; ++m)
             series[m] = methods[m] == METHOD_EMBREE_ROUND && !sem_surface
@@ -1256,9 +1263,9 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             const int sr = x->semantics == BRT_SEMANTICS_SURFACE;
             /* Rows without a per-test time (Embree) go only into the whole-frame panels. */
             if (!sr) {
-                avg[na] = (brt_chart_point){isfinite(x->ns_per_test) ? x->ns_per_test : 0,
-                                            x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0,
-                                            si, x->scene};
+                avg[na] = (brt_chart_point){
+                    isfinite(x->ns_per_test) ? x->ns_per_test : 0,
+                    x->fs.scored ? x->fs.dist_sum / (double)x->fs.scored : 0, si, x->scene};
                 mx[na] = avg[na];
                 mx[na].y = x->fs.dist_max;
                 ++na;
@@ -1273,13 +1280,15 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         char title[600], err[512];
         snprintf(title, sizeof title, "Scenes: ns per ray-segment test against distance error\n%s, "
                  "%lux%lu camera rays, %d scenes", device, w, h, ns);
-        brt_chart_panel panels[4] = {
-            {"Average distance error", "kernel time per test (ns)", "avg |dist - dist*| (scene units)", avg, na},
-            {"Maximum distance error", "kernel time per test (ns)", "max |dist - dist*| (scene units)", mx, na},
-            {"Whole frames", "time per ray (ns), traversal included",
-             "max error in radii (dist, or s for the surface)", fr, nf},
-            {"Surface semantics, whole frames", "time per ray (ns), traversal included",
-             "max |s - s*| in radii", sf, nsf}};
+        brt_chart_panel panels[4] = {{"Average distance error", "kernel time per test (ns)",
+                                      "avg |dist - dist*| (scene units)", avg, na},
+                                     {"Maximum distance error", "kernel time per test (ns)",
+                                      "max |dist - dist*| (scene units)", mx, na},
+                                     {"Whole frames", "time per ray (ns), traversal included",
+                                      "max error in radii (dist, or s for the surface)", fr, nf},
+                                     {"Surface semantics, whole frames",
+                                      "time per ray (ns), traversal included",
+                                      "max |s - s*| in radii", sf, nsf}};
         const int np_panels = nsf ? (na ? 4 : 2) : 3;
         const brt_chart_panel *pp = na ? panels : panels + 2;
         if (!avg || !mx || !fr || !sf ||

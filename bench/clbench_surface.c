@@ -216,7 +216,8 @@ int brt_bench_cmd_pairs_surface(int argc, char **argv)
         srun *r = &runs[k];
         r->m = ms[k];
         r->hits = malloc(p.count * sizeof *r->hits);
-        if (!r->hits || run_method(ctx, r->m, caps, &p, 0, p.count, &opt, threads, r->hits, &r->ns)) {
+        if (!r->hits ||
+            run_method(ctx, r->m, caps, &p, 0, p.count, &opt, threads, r->hits, &r->ns)) {
             rc = 1;
             break;
         }

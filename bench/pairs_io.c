@@ -109,7 +109,8 @@ int brt_pairs_parse(FILE *f, const char *name, brt_pairs *out, char *err, size_t
         int n = 0;
         const char *why = NULL;
         char *save = NULL;
-        for (char *tok = strtok_r(s, " \t\r\n", &save); tok; tok = strtok_r(NULL, " \t\r\n", &save)) {
+        for (char *tok = strtok_r(s, " \t\r\n", &save); tok;
+             tok = strtok_r(NULL, " \t\r\n", &save)) {
             if (n >= BRT_PAIRS_FIELDS) {
                 snprintf(err, errcap, "%s:%zu: more than %d numbers ('%.32s' is field %d)", name,
                          lineno, BRT_PAIRS_FIELDS, tok, n + 1);

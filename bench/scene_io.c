@@ -303,7 +303,8 @@ static int read_hair(FILE *f, const char *path, brt_scene_data *s, char *err, si
         return ERR("%s: cannot seek in the file", path);
     {
         const char *names[5] = {"segments", "points", "thickness", "transparency", "color"};
-        const uint64_t sizes[5] = {2ull * nhair, 12ull * npts, 4ull * npts, 4ull * npts, 12ull * npts};
+        const uint64_t sizes[5] = {2ull * nhair, 12ull * npts, 4ull * npts, 4ull * npts,
+                                   12ull * npts};
         uint64_t at = 128;
         for (int a = 0; a < 5; ++a) {
             if (!(bits & (1u << a)))

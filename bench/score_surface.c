@@ -143,8 +143,9 @@ void brt_surface_score_add(brt_surface_score *sc, const brt_ray *ray, const brt_
     const double cx = hit->ny * ref->normal[2] - hit->nz * ref->normal[1];
     const double cy = hit->nz * ref->normal[0] - hit->nx * ref->normal[2];
     const double cz = hit->nx * ref->normal[1] - hit->ny * ref->normal[0];
-    const double n_err =
-        nl > 0 ? atan2(sqrt(cx * cx + cy * cy + cz * cz) / nl, dot) * 57.295779513082321 /* degrees per radian */ : 180;
+    const double n_err = nl > 0 ? atan2(sqrt(cx * cx + cy * cy + cz * cz) / nl, dot) *
+                                      57.295779513082321 /* degrees per radian */
+                                : 180;
     ++sc->scored;
     sc->s_err_sum += s_err;
     if (s_err > sc->s_err_max || sc->scored == 1) {

@@ -60,7 +60,8 @@ static void make_frame(const brt_ray *r, ray_frame *f)
  * the rounding of this double test on the safe side. */
 static int can_hit(const ray_frame *f, const brt_curve *c, double smin, double smax)
 {
-    double rmax = 0, lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double rmax = 0, lo[3] = {INFINITY, INFINITY, INFINITY},
+           hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     double mag = 0;
     for (int i = 0; i < 4; ++i) {
         double v[3] = {c->cp[i][0] - f->o[0], c->cp[i][1] - f->o[1], c->cp[i][2] - f->o[2]};
@@ -193,7 +194,8 @@ void brt_ref_trace(const brt_scene_view *v, const brt_ray *ray, brt_ref_scene_hi
     distance_visit d = {out, ray->tmax, INFINITY};
     visit_candidates(v, ray, &d.best_s, visit_distance, &d);
     /* A second accepted minimum within the band in s of the best is a tie. */
-    if (out->hit && (d.tie_s - out->min.s) * out->dlen <= BRT_BAND_ABS * out->L + 1e-6 * out->min.width)
+    if (out->hit &&
+        (d.tie_s - out->min.s) * out->dlen <= BRT_BAND_ABS * out->L + 1e-6 * out->min.width)
         out->ambiguous = 1;
 }
 

@@ -76,7 +76,8 @@ static int contains_nocase(const char *hay, const char *needle)
     size_t n = strlen(needle);
     for (; *hay; ++hay) {
         size_t i = 0;
-        while (i < n && hay[i] && tolower((unsigned char)hay[i]) == tolower((unsigned char)needle[i]))
+        while (i < n && hay[i] &&
+               tolower((unsigned char)hay[i]) == tolower((unsigned char)needle[i]))
             ++i;
         if (i == n)
             return 1;
@@ -359,10 +360,11 @@ brt_status brt__check_alloc(brt_context *ctx, const char *what, size_t bytes, si
                          what, bytes, ctx->info.device, (unsigned long long)ctx->max_alloc,
                          ctx->limited ? ", lowered by BRT_DEVICE_MEMORY_LIMIT" : "");
     if (total > ctx->global_mem)
-        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY,
-                         "%s: %zu bytes in all; the device '%s' has %llu (CL_DEVICE_GLOBAL_MEM_SIZE%s)",
-                         what, total, ctx->info.device, (unsigned long long)ctx->global_mem,
-                         ctx->limited ? ", lowered by BRT_DEVICE_MEMORY_LIMIT" : "");
+        return brt__fail(
+            ctx, BRT_ERR_OUT_OF_MEMORY,
+            "%s: %zu bytes in all; the device '%s' has %llu (CL_DEVICE_GLOBAL_MEM_SIZE%s)", what,
+            total, ctx->info.device, (unsigned long long)ctx->global_mem,
+            ctx->limited ? ", lowered by BRT_DEVICE_MEMORY_LIMIT" : "");
     return BRT_OK;
 }
 

@@ -140,11 +140,11 @@ BRT_API brt_status brt_context_get_info(const brt_context *ctx, brt_context_info
 
 /* brt_intersect_pairs() :
  * Intersects `count` independent pairs: ray rays[i] against segment curves[i], with `method`
- * (a distance-semantics method: budan, linear or uniform), under the distance semantics (see brt_pair_hit), both curve ends counting as possible minima.
- * Writes hits[i]. Blocks until `hits` is filled. Device buffers are kept in the context and
- * reused by the next call of the same or smaller size.
- * kernel_ns: if not NULL, receives the kernel's execution time from OpenCL profiling events
- * (upload and read-back excluded).
+ * (a distance-semantics method: budan, linear or uniform), under the distance semantics (see
+ * brt_pair_hit), both curve ends counting as possible minima. Writes hits[i]. Blocks until `hits`
+ * is filled. Device buffers are kept in the context and reused by the next call of the same or
+ * smaller size. kernel_ns: if not NULL, receives the kernel's execution time from OpenCL profiling
+ * events (upload and read-back excluded).
  * @return BRT_OK; BRT_ERR_INVALID_ARG for a NULL pointer, count == 0 or an unknown method;
  *         BRT_ERR_OUT_OF_MEMORY or BRT_ERR_OPENCL from the device. */
 BRT_API brt_status brt_intersect_pairs(brt_context *ctx,

@@ -73,8 +73,8 @@ BRT_INLINE void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
 
 /* The part of the setup that the slab test needs: translate (before projecting, so that curves
  * far from the world origin keep their digits), build the frame, project the quadratic q, and
- * the culling width. `dlen` is |d| > 0, dh = d / |d|. The power-basis vectors A0..A3 are returned for
- * brt_budan_setup_rest(), which runs only when the slab leaves something to search. */
+ * the culling width. `dlen` is |d| > 0, dh = d / |d|. The power-basis vectors A0..A3 are
+ * returned for brt_budan_setup_rest(), which runs only when the slab leaves something to search. */
 BRT_INLINE void brt_budan_setup_q(float3 org, float3 dh, float dlen, float4 p0, float4 p1,
                                   float4 p2, float4 p3, brt_budan_seg *g, float3 *ex, float3 *ey,
                                   float3 A[4])

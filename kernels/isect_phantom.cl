@@ -101,8 +101,9 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
                                 int end_lo, int end_hi, float t, int far, float zmin, float zmax,
                                 brt_surface_x *best)
 {
-    float tp = t, dp = 0.0f;                    /* the previous step */
-    float ta = 0.0f, da = 0.0f, tb = 0.0f, db = 0.0f; /* a bracket: dt(ta), dt(tb) of opposite sign */
+    float tp = t, dp = 0.0f; /* the previous step */
+    /* A bracket: dt(ta) and dt(tb) of opposite sign. */
+    float ta = 0.0f, da = 0.0f, tb = 0.0f, db = 0.0f;
     int bracket = 0;
     for (int it = 0; it < BRT_PHANTOM_ITERS; ++it) {
         float z;

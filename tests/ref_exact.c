@@ -470,7 +470,8 @@ int brt_ref_surface(const brt_ray *ray, const brt_curve *cv, unsigned caps, unsi
     S.dd = S.d[0] * S.d[0] + S.d[1] * S.d[1] + S.d[2] * S.d[2];
 
     /* The domain: D(t) - r(t)^2 <= 0, a sextic in t (fwd expansion). */
-    poly q2 = pmul(&f.fwd.q, &f.fwd.q), c2 = pmul(&f.fwd.c, &f.fwd.c), r2 = pmul(&f.fwd.r, &f.fwd.r);
+    poly q2 = pmul(&f.fwd.q, &f.fwd.q), c2 = pmul(&f.fwd.c, &f.fwd.c),
+         r2 = pmul(&f.fwd.r, &f.fwd.r);
     poly D = padd(&q2, &c2);
     for (int k = 0; k <= r2.deg; ++k)
         r2.c[k] = -r2.c[k];

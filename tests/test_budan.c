@@ -62,8 +62,9 @@ static void test_budan_matches_reference_per_category(void **state)
         print_message("%-13s %5zu %5zu %5zu %5zu %10.3g %10.3g %10.3g\n", p.names[c], s->pairs,
                       s->hits, brt_score_wrong(s), s->band, mean, s->dist_err_max, s->t_err_max);
         if (brt_score_wrong(s) != 0) {
-            print_error("%s: %zu false hits, %zu false misses, %zu farther minima outside the band\n",
-                        p.names[c], s->false_hits, s->false_misses, s->far);
+            print_error(
+                "%s: %zu false hits, %zu false misses, %zu farther minima outside the band\n",
+                p.names[c], s->false_hits, s->false_misses, s->far);
             ++failures;
         }
         if (thin ? s->dist_err_max > THIN_MAX

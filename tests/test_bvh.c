@@ -776,7 +776,9 @@ static void test_surface_rays_inside_strands(void **state)
     brt_ray *rays = calloc(NRAY, sizeof *rays);
     brt_surface_hit *hits = calloc(NRAY, sizeof *hits);
     for (int pass = 0; pass < 3; ++pass) {
-        const unsigned caps = pass == 0 ? BRT_CAPS_OPEN : pass == 1 ? BRT_CAPS_SPHERE : BRT_CAPS_FLAT;
+        const unsigned caps = pass == 0   ? BRT_CAPS_OPEN
+                              : pass == 1 ? BRT_CAPS_SPHERE
+                                          : BRT_CAPS_FLAT;
         for (int i = 0; i < NRAY; ++i) {
             const size_t k = (size_t)i % sd.nstrands;
             const brt_curve *first = &sd.curves[sd.strand_first[k]];

@@ -94,7 +94,8 @@ static int group_setup(void **state)
             }
         }
     }
-    if (pick >= np || clGetDeviceIDs(plats[pick], CL_DEVICE_TYPE_ALL, 1, &e->dev, NULL) != CL_SUCCESS) {
+    if (pick >= np ||
+        clGetDeviceIDs(plats[pick], CL_DEVICE_TYPE_ALL, 1, &e->dev, NULL) != CL_SUCCESS) {
         free(e);
         return -1;
     }
@@ -274,7 +275,8 @@ static void test_frame_orthonormal_and_kills_cubic(void **state)
     double worst_orth = 0, worst_cubic = 0;
     for (int i = 0; i < N; ++i) {
         const float *ex = out[2 * i].s, *ey = out[2 * i + 1].s, *d = in[2 * i].s;
-        double dd[3] = {d[0], d[1], d[2]}, exd[3] = {ex[0], ex[1], ex[2]}, eyd[3] = {ey[0], ey[1], ey[2]};
+        double dd[3] = {d[0], d[1], d[2]}, exd[3] = {ex[0], ex[1], ex[2]},
+               eyd[3] = {ey[0], ey[1], ey[2]};
         double checks[5] = {fabs(dot3f(ex, exd) - 1), fabs(dot3f(ey, eyd) - 1), fabs(dot3f(ex, dd)),
                             fabs(dot3f(ey, dd)), fabs(dot3f(ex, eyd))};
         for (int k = 0; k < 5; ++k)
@@ -390,7 +392,8 @@ static void test_slab_intervals(void **state)
             for (int j = 0; j < k; ++j)
                 inside |= t >= iv[2 * j] && t <= iv[2 * j + 1];
             if (v < W - tol && !inside)
-                fail_msg("item %d: t %g has |q| %g < W %g but lies outside the intervals", i, t, v, W);
+                fail_msg("item %d: t %g has |q| %g < W %g but lies outside the intervals", i, t, v,
+                         W);
             if (v > W + tol && inside)
                 fail_msg("item %d: t %g has |q| %g > W %g but lies inside an interval", i, t, v, W);
         }
@@ -585,9 +588,10 @@ static void test_vag_vector_equals_bernstein(void **state)
 static void test_sign_changes_skip_zeros(void **state)
 {
     cl_env *e = *state;
-    static const float v[][8] = {
-        {1, -1, 1, -1, 1, -1}, {1, 0, 0, 0, 0, -1}, {0, 0, 0, 0, 0, 0}, {1, 2, 3, 0, -1, 0},
-        {-1, 0, 2, 0, -3, 4},  {0, -1, 0, 0, 0, 0},  {5, 4, 3, 2, 1, 1}, {-0.0f, 1, -1e-30f, 0, 0, 1e30f}};
+    static const float v[][8] = {{1, -1, 1, -1, 1, -1}, {1, 0, 0, 0, 0, -1},
+                                 {0, 0, 0, 0, 0, 0},    {1, 2, 3, 0, -1, 0},
+                                 {-1, 0, 2, 0, -3, 4},  {0, -1, 0, 0, 0, 0},
+                                 {5, 4, 3, 2, 1, 1},    {-0.0f, 1, -1e-30f, 0, 0, 1e30f}};
     static const int want[] = {5, 1, 0, 1, 3, 0, 0, 2};
     enum { N = sizeof want / sizeof want[0] };
     cl_int out[N];

@@ -60,14 +60,15 @@ static void test_uncategorized_default(void **state)
 static void test_too_few_numbers(void **state)
 {
     (void)state;
-    expect_error("# category x\n" GOOD "0 0 -5 0 0 1 0 1\n", "in.txt:3:", "field 9, p0x, is missing");
+    expect_error("# category x\n" GOOD "0 0 -5 0 0 1 0 1\n",
+                 "in.txt:3:", "field 9, p0x, is missing");
 }
 
 static void test_too_many_numbers(void **state)
 {
     (void)state;
-    expect_error("0 0 -5 0 0 1 0 1e30 -1 0 0 0.1 -0.3 0 0 0.1 0.3 0 0 0.1 1 0 0 0.1 7\n", "in.txt:1:",
-                 "more than 24 numbers");
+    expect_error("0 0 -5 0 0 1 0 1e30 -1 0 0 0.1 -0.3 0 0 0.1 0.3 0 0 0.1 1 0 0 0.1 7\n",
+                 "in.txt:1:", "more than 24 numbers");
 }
 
 static void test_word(void **state)

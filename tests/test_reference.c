@@ -141,7 +141,8 @@ static void test_reference_crossing_and_end_policy(void **state)
 {
     (void)state;
     brt_ray ray = {0, 0, -1, 0, 0, 0, 1, 10};
-    brt_curve c = {{{-1, 0, 0, 0.1f}, {-1.0f / 3, 0, 0, 0.1f}, {1.0f / 3, 0, 0, 0.1f}, {1, 0, 0, 0.1f}}};
+    brt_curve c = {
+        {{-1, 0, 0, 0.1f}, {-1.0f / 3, 0, 0, 0.1f}, {1.0f / 3, 0, 0, 0.1f}, {1, 0, 0, 0.1f}}};
     brt_ref_result r;
     assert_int_equal(brt_ref_intersect(&ray, &c, BRT_END_T0 | BRT_END_T1, &r), 0);
     assert_int_equal(r.hit, 1);
@@ -151,7 +152,8 @@ static void test_reference_crossing_and_end_policy(void **state)
     assert_true(fabs(r.min.s - 1.0) < 1e-15);
 
     /* Shift the segment so the crossing falls beyond t = 1: the minimum is the end t = 1. */
-    brt_curve d = {{{-3, 0, 0, 0.1f}, {-2.5f, 0, 0, 0.1f}, {-2.0f, 0, 0, 0.1f}, {-0.05f, 0, 0, 0.1f}}};
+    brt_curve d = {
+        {{-3, 0, 0, 0.1f}, {-2.5f, 0, 0, 0.1f}, {-2.0f, 0, 0, 0.1f}, {-0.05f, 0, 0, 0.1f}}};
     assert_int_equal(brt_ref_intersect(&ray, &d, BRT_END_T0 | BRT_END_T1, &r), 0);
     assert_int_equal(r.hit, 1);
     assert_true(r.min.t == 1.0);

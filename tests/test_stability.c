@@ -357,7 +357,8 @@ static void gen_curve_behind_ray(int i, brt_ray *ray, brt_curve *c)
 /* pbrt's depth for the pair, in double, in the kernel's frame (brt_chord_frame). */
 static int linear_depth(const brt_ray *ray, const brt_curve *c)
 {
-    vec3 d = unit(v3(ray->dir_x, ray->dir_y, ray->dir_z)), o = v3(ray->org_x, ray->org_y, ray->org_z);
+    vec3 d = unit(v3(ray->dir_x, ray->dir_y, ray->dir_z)),
+         o = v3(ray->org_x, ray->org_y, ray->org_z);
     vec3 P[4];
     double rmax = 0;
     for (int i = 0; i < 4; ++i) {
@@ -460,7 +461,8 @@ static void run_case(void **state, const char *name, case_fn gen, unsigned long 
                             ref[i].min.dist / w, i);
             }
             if (s->scored > before.scored) {
-                double err = fabs(brt_ref_distance(&rays[i], &curves[i], hits[i].t) - ref[i].min.dist);
+                double err =
+                    fabs(brt_ref_distance(&rays[i], &curves[i], hits[i].t) - ref[i].min.dist);
                 if (err > 8 * eps) {
                     ++res->linear_violations;
                     print_error("  %s linear: distance error %.3g of the radius (pair %d)\n", name,
@@ -723,7 +725,8 @@ static void test_degenerate_geometry_no_nan(void **state)
                 continue;
             }
             assert_true(isfinite(hits[i].t) && hits[i].t >= 0 && hits[i].t <= 1);
-            assert_true(isfinite(hits[i].s) && hits[i].s >= rays[i].tmin && hits[i].s <= rays[i].tmax);
+            assert_true(isfinite(hits[i].s) && hits[i].s >= rays[i].tmin &&
+                        hits[i].s <= rays[i].tmax);
             assert_true(isfinite(hits[i].dist) && hits[i].dist >= 0);
         }
         if (m != BRT_METHOD_BUDAN)
@@ -763,5 +766,6 @@ int main(void)
         cmocka_unit_test(test_surface_past_open_tip),
         cmocka_unit_test(test_degenerate_geometry_no_nan),
     };
-    return cmocka_run_group_tests_name("stability", tests, test_context_setup, test_context_teardown);
+    return cmocka_run_group_tests_name("stability", tests, test_context_setup,
+                                       test_context_teardown);
 }
