@@ -61,7 +61,7 @@ BRT_INLINE float brt_phantom_cone(float4 c0, float4 c1, float4 c2, float4 c3, fl
     if (Cq > 0.0f) {
         const float disc = B * B - A * Cq;
         *real = disc >= 0.0f;
-        const float root = sqrt(fmax(disc, 0.0f));
+        const float root = sqrt(disc > 0.0f ? disc : 0.0f);
         x = (B - root) / Cq;
         if (far || P.z + x < zmin)
             x = (B + root) / Cq;
@@ -115,7 +115,7 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
                 return 0;
             /* One more cone step at the converged t: its crossing is second-order closer. */
             if (BRT_PHANTOM_POLISH) {
-                const float tp2 = clamp(t + dt, lo, hi);
+                const float tp2 = brt_clampf(t + dt, lo, hi);
                 float z2;
                 int real2;
                 const float dt2 = brt_phantom_cone(c0, c1, c2, c3, tp2, zmin, far, &z2, &real2);
@@ -129,7 +129,7 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
                 (end_hi && t + dt > hi + BRT_PHANTOM_END_SLACK))
                 return 0;
             best->z = z;
-            best->t = clamp(t + dt, lo, hi);
+            best->t = brt_clampf(t + dt, lo, hi);
             best->n = brt_phantom_normal(c0, c1, c2, c3, best->t, z);
             best->flags = BRT_SURFACE_HIT | (best->n.z > 0.0f ? BRT_SURFACE_INSIDE : 0u);
             return 1;
@@ -167,10 +167,10 @@ BRT_INLINE int brt_phantom_pass(float4 c0, float4 c1, float4 c2, float4 c3, floa
             t = ((it & 3) == 3) ? 0.5f * (ta + tb) : (ta * db - tb * da) / (db - da);
         } else {
             /* Clamped to half the domain; a step past an end lands on it once, then leaves. */
-            const float tn = t + clamp(dt, -0.5f, 0.5f);
+            const float tn = t + brt_clampf(dt, -0.5f, 0.5f);
             if ((tn < lo && t == lo) || (tn > hi && t == hi))
                 return 0;
-            t = clamp(tn, lo, hi);
+            t = brt_clampf(tn, lo, hi);
         }
     }
     return 0;
@@ -210,7 +210,7 @@ BRT_INLINE void brt_phantom_cap(float4 c0, float4 c1, float4 c2, float4 c3, int 
     const float4 P = e ? c3 : c0;
     const float3 T = brt_phantom_end_axis(c0, c1, c2, c3, e);
     const float r = P.w;
-    const float lim = fmin(zmax, best->z);
+    const float lim = brt_minf(zmax, best->z);
     float z = INFINITY;
     float3 n = (float3)(0.0f);
     if (caps == BRT_CAPS_SPHERE) {
@@ -342,7 +342,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     float whole_z_lo;
     if (!brt_phantom_hull_live(c0, c1, c2, c3, zmin, zmax, &whole_z_lo))
         return out;
-    const float rmax = fmax(fmax(c0.w, c1.w), fmax(c2.w, c3.w));
+    const float rmax = brt_maxf(brt_maxf(c0.w, c1.w), brt_maxf(c2.w, c3.w));
     brt_surface_x best;
     best.z = INFINITY;
     best.t = NAN;
@@ -393,7 +393,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
      * strand through a wall, that crossing is nearer) or an open strand end's. Only then are
      * the cone's far crossings followed, in every piece (the ray may run inside from one piece
      * into the next). */
-    const float zhi4 = fmax(fmax(c0.z, c1.z), fmax(c2.z, c3.z));
+    const float zhi4 = brt_maxf(brt_maxf(c0.z, c1.z), brt_maxf(c2.z, c3.z));
     const int far_all = (zmin >= whole_z_lo && zmin <= zhi4 + rmax) ||
                         ((open || !(ends & BRT_END_T0)) &&
                          brt_phantom_through_end(c0, c1, c2, c3, 0, zmin, zmax)) ||
@@ -416,9 +416,9 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
         const int end_hi = k + 1 == BRT_PHANTOM_PIECES && (ends & BRT_END_T1);
         for (int far = 0; far <= far_all; ++far)
             if (!brt_phantom_pass(c0, c1, c2, c3, a, b, end_lo, end_hi, t0, far, zmin,
-                                  fmin(zmax, best.z), &best))
+                                  brt_minf(zmax, best.z), &best))
                 brt_phantom_pass(c0, c1, c2, c3, a, b, end_lo, end_hi, t1, far, zmin,
-                                 fmin(zmax, best.z), &best);
+                                 brt_minf(zmax, best.z), &best);
     }
     if (!open) {
         if (ends & BRT_END_T0)
