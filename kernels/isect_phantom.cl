@@ -19,8 +19,17 @@
 #ifndef BRT_PHANTOM_PIECES
 #define BRT_PHANTOM_PIECES 4
 #endif
-#if BRT_PHANTOM_PIECES != 1 && BRT_PHANTOM_PIECES != 2 && BRT_PHANTOM_PIECES != 4 && \
-    BRT_PHANTOM_PIECES != 8 && BRT_PHANTOM_PIECES != 16
+#if BRT_PHANTOM_PIECES == 1
+#define BRT_PHANTOM_HALVINGS 0
+#elif BRT_PHANTOM_PIECES == 2
+#define BRT_PHANTOM_HALVINGS 1
+#elif BRT_PHANTOM_PIECES == 4
+#define BRT_PHANTOM_HALVINGS 2
+#elif BRT_PHANTOM_PIECES == 8
+#define BRT_PHANTOM_HALVINGS 3
+#elif BRT_PHANTOM_PIECES == 16
+#define BRT_PHANTOM_HALVINGS 4
+#else
 #error "BRT_PHANTOM_PIECES must be 1, 2, 4, 8 or 16 (the pieces are made by halving)"
 #endif
 /* A last cone step at the converged parameter (1) or not (0). */
@@ -374,10 +383,18 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     pz_lo[BRT_PHANTOM_PIECES / 2] = hz[1];
 #endif
 #if BRT_PHANTOM_PIECES > 2
-    for (int n = 2; n < BRT_PHANTOM_PIECES; n *= 2) /* n pieces at q[3i .. 3i + 3] */
-        for (int i = n - 1; i >= 0; --i)              /* the last first: in place */
+    /* Loops with constant trip counts, unrolled, so that every index of q is a constant and q
+     * can live in registers (indexed by a variable, as it was in the piece loop below, PoCL
+     * keeps it in memory: 13 KB more stack a work-group, 3% more instructions on fur). */
+#pragma unroll
+    for (int level = 1; level < BRT_PHANTOM_HALVINGS; ++level) {
+        const int n = 1 << level; /* n pieces at q[3i .. 3i + 3] */
+#pragma unroll
+        for (int i = n - 1; i >= 0; --i) /* the last first: in place */
             brt_phantom_halve(q[3 * i], q[3 * i + 1], q[3 * i + 2], q[3 * i + 3], &q[6 * i]);
+    }
     live = 0u;
+#pragma unroll
     for (int k = 0; k < BRT_PHANTOM_PIECES; ++k)
         if ((live2 >> (2 * k / BRT_PHANTOM_PIECES)) & 1u)
             live |= (uint)brt_phantom_hull_live(q[3 * k], q[3 * k + 1], q[3 * k + 2],
@@ -386,6 +403,11 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
 #endif
     if (!live)
         return out;
+    /* Bit k: piece k's end at b is the nearer to the ray origin (its first pass starts there). */
+    uint from_b = 0u;
+#pragma unroll
+    for (int k = 0; k < BRT_PHANTOM_PIECES; ++k)
+        from_b |= (uint)(q[3 * k + 3].z < q[3 * k].z) << k;
     const int open = caps == BRT_CAPS_OPEN;
     /* The ray can be inside this segment's tube before its first crossing with it only if it
      * starts inside (its start within the hull's depth range: the cull above has the rest) or
@@ -411,7 +433,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
         if (!((live >> k) & 1u) || pz_lo[k] > best.z)
             continue;
         const float a = (float)k * h, b = (k + 1 == BRT_PHANTOM_PIECES) ? 1.0f : (float)(k + 1) * h;
-        const float t0 = q[3 * k + 3].z < q[3 * k].z ? b : a, t1 = a + b - t0;
+        const float t0 = ((from_b >> k) & 1u) ? b : a, t1 = a + b - t0;
         const int end_lo = k == 0 && (ends & BRT_END_T0);
         const int end_hi = k + 1 == BRT_PHANTOM_PIECES && (ends & BRT_END_T1);
         for (int far = 0; far <= far_all; ++far)
