@@ -81,25 +81,36 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
 #define BRT_PREFETCH 0
 #endif
 #endif
+/* BRT_MOVMSK (default: on PoCL's CPU devices with AVX; -DBRT_MOVMSK=0 turns it off): which of
+ * a node's eight children the ray enters, as the bits of one movmskps (clang's x86 builtin), so
+ * that a child not entered costs the test of its bit rather than the extraction and compare of
+ * its distance (fur: 1.1% fewer instructions a ray, frames 0.94-1.01x in five runs; every pixel
+ * the same). Elsewhere the portable code: a compare of each lane's distance. */
+#ifndef BRT_MOVMSK
+#if defined(BRT_POCL_CPU) && defined(__AVX__)
+#define BRT_MOVMSK 1
+#else
+#define BRT_MOVMSK 0
+#endif
+#endif
 #if BRT_PREFETCH
 #define BRT_PREFETCH_LINE(p) __builtin_prefetch(p)
 #else
 #define BRT_PREFETCH_LINE(p) ((void)(p))
 #endif
 
-/* Pushes a child (first, count) with its entry distance when the ray enters its box. A stack
+/* Pushes a child (first, count) that the ray enters, with its entry distance. A stack
  * entry is (first, count) in one 64-bit word, count in the high half, and the entry distance
  * in an array of its own: two stores a push, two loads a pop, two moves a step of the sort
  * (three separate arrays: 2.5-3% slower on fur, curly and straight in 9 of 9 runs of one
  * program holding both versions over the same tree; two builds of the library in one process,
  * each with its own tree, within their +-3% noise; one 16-byte entry, or one 64-bit word with
  * the distance's bits over a packed index, slower). */
-BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
-                             float enter, __global const brt_bvh8_node *nodes,
-                             __global const brt_curve *curves)
+BRT_INLINE void brt_bvh_push_entered(ulong *st_node, float *st_enter, int *sp, uint first,
+                                     uint count, float enter,
+                                     __global const brt_bvh8_node *nodes,
+                                     __global const brt_curve *curves)
 {
-    if (enter == INFINITY)
-        return;
     if (count == 0u) {
         __global const float4 *p = (__global const float4 *)&nodes[first];
         BRT_PREFETCH_LINE(p); /* 320 bytes: five 64-byte lines */
@@ -113,6 +124,14 @@ BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint firs
     st_node[*sp] = (ulong)first | (ulong)count << 32;
     st_enter[*sp] = enter;
     ++*sp;
+}
+/* The same, when the ray enters the child's box (enter is not INFINITY). */
+BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
+                             float enter, __global const brt_bvh8_node *nodes,
+                             __global const brt_curve *curves)
+{
+    if (enter != INFINITY)
+        brt_bvh_push_entered(st_node, st_enter, sp, first, count, enter, nodes, curves);
 }
 
 /* The inner node `first` of brt_bvh_trace(): the ray (org + s dir, inv = 1 / dir, org1 its
@@ -142,6 +161,21 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
     }
     const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, cf, cc);
     const int base = sp;
+#if BRT_MOVMSK
+    const uint m = (uint)__builtin_ia32_movmskps256(as_float8(e < (float8)(INFINITY)));
+#define BRT_PUSH_LANE(k, sk)                                                                     \
+    if (m & (1u << k))                                                                           \
+        brt_bvh_push_entered(st_node, st_enter, &sp, cf.sk, cc.sk, e.sk, nodes, curves);
+    BRT_PUSH_LANE(0, s0)
+    BRT_PUSH_LANE(1, s1)
+    BRT_PUSH_LANE(2, s2)
+    BRT_PUSH_LANE(3, s3)
+    BRT_PUSH_LANE(4, s4)
+    BRT_PUSH_LANE(5, s5)
+    BRT_PUSH_LANE(6, s6)
+    BRT_PUSH_LANE(7, s7)
+#undef BRT_PUSH_LANE
+#else
     brt_bvh_push(st_node, st_enter, &sp, cf.s0, cc.s0, e.s0, nodes, curves);
     brt_bvh_push(st_node, st_enter, &sp, cf.s1, cc.s1, e.s1, nodes, curves);
     brt_bvh_push(st_node, st_enter, &sp, cf.s2, cc.s2, e.s2, nodes, curves);
@@ -150,6 +184,7 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
     brt_bvh_push(st_node, st_enter, &sp, cf.s5, cc.s5, e.s5, nodes, curves);
     brt_bvh_push(st_node, st_enter, &sp, cf.s6, cc.s6, e.s6, nodes, curves);
     brt_bvh_push(st_node, st_enter, &sp, cf.s7, cc.s7, e.s7, nodes, curves);
+#endif
     /* Farthest at the bottom, nearest on top: an insertion sort of at most eight (most
      * nodes enter one to three). */
     for (int i = base + 1; i < sp; ++i) {

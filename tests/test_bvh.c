@@ -1053,10 +1053,12 @@ static void test_render_matches_trace(void **state)
     free(c);
 }
 
-/* The prefetch at a traversal push (kernels/bvh.cl, on by default on PoCL's CPU devices) is a
- * hint only: with it off, every method's closest and any hits on a soup are the same, bit for
- * bit. The default context's options name it exactly where the library sets it. */
-static void test_prefetch_changes_no_hit(void **state)
+/* The two traversal paths that only PoCL's CPU devices take by default (kernels/bvh.cl): the
+ * prefetch at a push, a hint, and the entered children as the bits of one movmskps. With both
+ * off (the portable code that other devices compile), every method's closest and any hits on a
+ * soup are the same, bit for bit. The default context's options name BRT_POCL_CPU exactly where
+ * the library sets it. */
+static void test_cpu_paths_change_no_hit(void **state)
 {
     brt_context *ctx = *state, *off = NULL;
     brt_context_info info;
@@ -1066,7 +1068,7 @@ static void test_prefetch_changes_no_hit(void **state)
         assert_non_null(strstr(info.build_options, "-DBRT_POCL_CPU=1"));
     if (!pocl)
         assert_null(strstr(info.build_options, "BRT_POCL_CPU"));
-    const brt_context_desc desc = {NULL, NULL, "", "-DBRT_PREFETCH=0"};
+    const brt_context_desc desc = {NULL, NULL, "", "-DBRT_PREFETCH=0 -DBRT_MOVMSK=0"};
     assert_int_equal(brt_context_create(&desc, &off), BRT_OK);
     rng = test_seed(77) | 1;
     enum { NSEG = 4000, NRAY = 3000 };
@@ -1114,7 +1116,8 @@ static void test_prefetch_changes_no_hit(void **state)
             }
             assert_true(hits > NRAY / 10);
         }
-    print_message("prefetch (%s): the same hits with it off\n", info.build_options);
+    print_message("prefetch and movmskps (%s): the same hits with both off\n",
+                  info.build_options);
     free(ha);
     free(hb);
     free(sa);
@@ -1141,7 +1144,7 @@ int main(void)
         cmocka_unit_test(test_rays_that_cannot_hit),
         cmocka_unit_test(test_camera),
         cmocka_unit_test(test_render_matches_trace),
-        cmocka_unit_test(test_prefetch_changes_no_hit),
+        cmocka_unit_test(test_cpu_paths_change_no_hit),
     };
     return cmocka_run_group_tests_name("bvh", tests, test_context_setup, test_context_teardown);
 }
