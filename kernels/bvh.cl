@@ -125,7 +125,8 @@ BRT_INLINE void brt_bvh_push_entered(ulong *st_node, float *st_enter, int *sp, u
     st_enter[*sp] = enter;
     ++*sp;
 }
-/* The same, when the ray enters the child's box (enter is not INFINITY). */
+/* brt_bvh_push_entered() for a child whose box the ray may miss: pushed only if it enters
+ * (enter is not INFINITY). */
 BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
                              float enter, __global const brt_bvh8_node *nodes,
                              __global const brt_curve *curves)
