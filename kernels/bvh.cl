@@ -106,10 +106,9 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
  * program holding both versions over the same tree; two builds of the library in one process,
  * each with its own tree, within their +-3% noise; one 16-byte entry, or one 64-bit word with
  * the distance's bits over a packed index, slower). */
-BRT_INLINE void brt_bvh_push_entered(ulong *st_node, float *st_enter, int *sp, uint first,
-                                     uint count, float enter,
-                                     __global const brt_bvh8_node *nodes,
-                                     __global const brt_curve *curves)
+BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
+                             float enter, __global const brt_bvh8_node *nodes,
+                             __global const brt_curve *curves)
 {
     if (count == 0u) {
         __global const float4 *p = (__global const float4 *)&nodes[first];
@@ -124,15 +123,6 @@ BRT_INLINE void brt_bvh_push_entered(ulong *st_node, float *st_enter, int *sp, u
     st_node[*sp] = (ulong)first | (ulong)count << 32;
     st_enter[*sp] = enter;
     ++*sp;
-}
-/* brt_bvh_push_entered() for a child whose box the ray may miss: pushed only if it enters
- * (enter is not INFINITY). */
-BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
-                             float enter, __global const brt_bvh8_node *nodes,
-                             __global const brt_curve *curves)
-{
-    if (enter != INFINITY)
-        brt_bvh_push_entered(st_node, st_enter, sp, first, count, enter, nodes, curves);
 }
 
 /* The inner node `first` of brt_bvh_trace(): the ray (org + s dir, inv = 1 / dir, org1 its
@@ -162,11 +152,17 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
     }
     const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, cf, cc);
     const int base = sp;
+    /* Child k is entered when its distance is not INFINITY: with BRT_MOVMSK, bit k of one
+     * movmskps of that test. */
 #if BRT_MOVMSK
     const uint m = (uint)__builtin_ia32_movmskps256(as_float8(e < (float8)(INFINITY)));
+#define BRT_ENTERED(k, sk) (m & (1u << k))
+#else
+#define BRT_ENTERED(k, sk) (e.sk != INFINITY)
+#endif
 #define BRT_PUSH_LANE(k, sk)                                                                     \
-    if (m & (1u << k))                                                                           \
-        brt_bvh_push_entered(st_node, st_enter, &sp, cf.sk, cc.sk, e.sk, nodes, curves);
+    if (BRT_ENTERED(k, sk))                                                                      \
+        brt_bvh_push(st_node, st_enter, &sp, cf.sk, cc.sk, e.sk, nodes, curves);
     BRT_PUSH_LANE(0, s0)
     BRT_PUSH_LANE(1, s1)
     BRT_PUSH_LANE(2, s2)
@@ -176,16 +172,7 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
     BRT_PUSH_LANE(6, s6)
     BRT_PUSH_LANE(7, s7)
 #undef BRT_PUSH_LANE
-#else
-    brt_bvh_push(st_node, st_enter, &sp, cf.s0, cc.s0, e.s0, nodes, curves);
-    brt_bvh_push(st_node, st_enter, &sp, cf.s1, cc.s1, e.s1, nodes, curves);
-    brt_bvh_push(st_node, st_enter, &sp, cf.s2, cc.s2, e.s2, nodes, curves);
-    brt_bvh_push(st_node, st_enter, &sp, cf.s3, cc.s3, e.s3, nodes, curves);
-    brt_bvh_push(st_node, st_enter, &sp, cf.s4, cc.s4, e.s4, nodes, curves);
-    brt_bvh_push(st_node, st_enter, &sp, cf.s5, cc.s5, e.s5, nodes, curves);
-    brt_bvh_push(st_node, st_enter, &sp, cf.s6, cc.s6, e.s6, nodes, curves);
-    brt_bvh_push(st_node, st_enter, &sp, cf.s7, cc.s7, e.s7, nodes, curves);
-#endif
+#undef BRT_ENTERED
     /* Farthest at the bottom, nearest on top: an insertion sort of at most eight (most
      * nodes enter one to three). */
     for (int i = base + 1; i < sp; ++i) {
