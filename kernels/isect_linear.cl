@@ -97,7 +97,7 @@ BRT_INLINE brt_pair_hit brt_linear_intersect_frame(const brt_ray_frame *f, float
         return best;
     const float dlen = f->dlen;
     best.s = INFINITY;
-    const float zlo = tmin * dlen, zhi = tmax * dlen, inv_dlen = 1.0f / dlen;
+    const float zlo = tmin * dlen, zhi = tmax * dlen, inv_dlen = f->inv_dlen;
     const float rmax = fmax(fmax(p0.w, p1.w), fmax(p2.w, p3.w));
     us[0][0] = 0.0f;
     us[0][1] = 1.0f;
@@ -154,10 +154,9 @@ BRT_INLINE brt_pair_hit brt_uniform_intersect_frame(const brt_ray_frame *f, floa
     float4 c[4];
     if (!brt_chord_space(f, p0, p1, p2, p3, c))
         return best;
-    const float dlen = f->dlen;
     best.s = INFINITY;
     const float4 c0 = c[0], c1 = c[1], c2 = c[2], c3 = c[3];
-    const float inv_dlen = 1.0f / dlen;
+    const float inv_dlen = f->inv_dlen;
     float4 a = c0;
     for (int i = 1; i <= BRT_UNIFORM_N; ++i) {
         const float4 b = (i == BRT_UNIFORM_N) ? c3

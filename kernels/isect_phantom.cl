@@ -66,21 +66,24 @@ BRT_INLINE float brt_phantom_cone(float4 c0, float4 c1, float4 c2, float4 c3, fl
     const float cz = P.x * D.y - P.y * D.x; /* (C x C')_z */
     const float B = D.z * (r * dr - p);
     const float A = 2.0f * r * dr * p + cz * cz + (P.x * P.x + P.y * P.y) * D.z * D.z - dd * r * r;
+    /* Reciprocals made beside the square root, so that no division waits on it. */
+    const float idd = 1.0f / dd;
     float x;
-    if (Cq > 0.0f) {
+    if (Cq > FLT_MIN) {
+        const float iq = 1.0f / Cq;
         const float disc = B * B - A * Cq;
         *real = disc >= 0.0f;
         const float root = sqrt(disc > 0.0f ? disc : 0.0f);
-        x = (B - root) / Cq;
+        x = (B - root) * iq;
         if (far || P.z + x < zmin)
-            x = (B + root) / Cq;
+            x = (B + root) * iq;
     } else {
         /* The ray runs along the axis: the circles face it; linear in x. */
         *real = B != 0.0f;
         x = *real ? 0.5f * A / B : 0.0f;
     }
     *z = P.z + x;
-    return (x * D.z - p) / dd;
+    return (x * D.z - p) * idd;
 }
 
 /* The unit outward normal at the crossing of depth z with the circle of t: the ray point minus
@@ -337,7 +340,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
      * its error e (two-sum and two-product), so that a ray far from the world origin is not
      * moved sideways by the rounding of o2. */
     const float3 mid = 0.25f * ((p0.xyz + p3.xyz) + (p1.xyz + p2.xyz));
-    const float s0 = dot(mid - org, dh) / dlen;
+    const float s0 = dot(mid - org, dh) * f->inv_dlen;
     float3 e;
     const float3 o2 = brt_anchor(org, dir, s0, &e);
     const float4 c0 = brt_to_ray_space((float4)((p0.xyz - o2) - e, p0.w), 0.0f, ex, ey, dh);

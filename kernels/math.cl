@@ -117,7 +117,7 @@ BRT_INLINE float brt_length3(float3 v)
  * *_intersect_frame() forms when one ray meets many segments (a BVH leaf, a candidate list). */
 typedef struct brt_ray_frame {
     float3 org, dir, dh, bx, by;
-    float dlen;
+    float dlen, inv_dlen; /* |d| and 1 / |d|: 0 for a zero or non-finite direction */
 } brt_ray_frame;
 
 BRT_INLINE brt_ray_frame brt_ray_frame_make(float3 org, float3 dir)
@@ -127,10 +127,11 @@ BRT_INLINE brt_ray_frame brt_ray_frame_make(float3 org, float3 dir)
     f.dir = dir;
     f.dlen = brt_length3(dir);
     if (!(f.dlen > 0.0f) || !isfinite(f.dlen)) {
-        f.dlen = 0.0f;
+        f.dlen = f.inv_dlen = 0.0f;
         f.dh = f.bx = f.by = (float3)(0.0f);
         return f;
     }
+    f.inv_dlen = 1.0f / f.dlen;
     f.dh = dir / f.dlen;
     brt_basis_perp(f.dh, &f.bx, &f.by);
     return f;
