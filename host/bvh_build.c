@@ -828,9 +828,13 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
             w->first[j] = n4;
             stack[sp++] = (wide_task){kids[j], n4++, t.below + (uint32_t)k - 1};
         }
-        if (framed)
-            w->count[0] |= BRT_BVH_FRAMED;
     }
+    /* An oriented inner child marked in its parent's count (see brt_bvh8_node). */
+    for (uint32_t i = 0; i < n4; ++i)
+        for (int j = 0; j < BRT_BVH_WIDTH; ++j)
+            if (out[i].count[j] == 0 && out[i].first[j] != BRT_NO_HIT &&
+                out[out[i].first[j]].frame[3][3] != 0.0f)
+                out[i].count[j] = BRT_BVH_FRAMED;
     *nout = n4;
     *need = most;
     return 0;

@@ -51,18 +51,21 @@ typedef struct BRT_ALIGN16 brt_bvh_node {
 
 /* The device's BVH: BRT_BVH_WIDTH (8) children a node, tested together (one float8 per slab),
  * made from the brt_bvh_node tree by collapsing its subtrees (host/bvh_build.c). Rows: the
- * children's box bounds by axis, then per child `first` and `count`: count == 0 an inner child
- * (first: its node), count > 0 a leaf (references [first, first + count)); a slot with first
- * == BRT_NO_HIT and count == 0 is empty. Node 0 is the root; its children are the root's.
+ * children's box bounds by axis, then per child `first` and `count`: count 0 or BRT_BVH_FRAMED
+ * an inner child (first: its node), count in (0, BRT_BVH_FRAMED) a leaf (references
+ * [first, first + count)); a slot with first == BRT_NO_HIT and count == 0 is empty. Node 0
+ * is the root; its children are the root's.
  * The boxes are in the node's own frame, x' = M x + m: the identity in the upper tree, and
  * where the children's hairs share a direction, a frame whose third axis is that direction, in
  * which their boxes are far tighter (an oriented box each, one transform of the ray for all
- * eight). BRT_BVH_FRAMED in count[0] marks such a node; its frame rows are M's three columns,
- * with .w of the first the pad base b, then (m, scale): the boxes are tested grown by
- * scale * (|o|_1 + b), o the ray's origin, which covers the rounding of the ray's transform.
- * Other nodes' frame rows are unused (the identity, zero pad). */
+ * eight). Such a node's frame rows are M's three columns, with .w of the first the pad base b,
+ * then (m, scale), scale > 0: the boxes are tested grown by scale * (|o|_1 + b), o the ray's
+ * origin, which covers the rounding of the ray's transform. Other nodes' frame rows are the
+ * identity with zero pad and scale. An inner child whose node is oriented has count
+ * BRT_BVH_FRAMED instead of 0, so that the traversal knows it from the stack, before the node's
+ * loads; a leaf child's count is below it. */
 #define BRT_BVH_WIDTH 8
-#define BRT_BVH_FRAMED 0x80000000u /* in count[0]: the node's frame is not the identity */
+#define BRT_BVH_FRAMED 0x80000000u /* an inner child's count: its node's frame is oriented */
 typedef struct BRT_ALIGN16 brt_bvh8_node {
     float lo_x[BRT_BVH_WIDTH], hi_x[BRT_BVH_WIDTH];
     float lo_y[BRT_BVH_WIDTH], hi_y[BRT_BVH_WIDTH];

@@ -99,6 +99,9 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
 #define BRT_PREFETCH_LINE(p) ((void)(p))
 #endif
 
+/* Whether a child's count is a leaf's (an inner child's is 0 or BRT_BVH_FRAMED). */
+#define BRT_BVH_LEAF(count) ((int)(count) > 0)
+
 /* Pushes a child (first, count) that the ray enters, with its entry distance. A stack
  * entry is (first, count) in one 64-bit word, count in the high half, and the entry distance
  * in an array of its own: two stores a push, two loads a pop, two moves a step of the sort
@@ -110,7 +113,7 @@ BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint firs
                              float enter, __global const brt_bvh8_node *nodes,
                              __global const brt_curve *curves)
 {
-    if (count == 0u) {
+    if (!BRT_BVH_LEAF(count)) {
         __global const float4 *p = (__global const float4 *)&nodes[first];
         BRT_PREFETCH_LINE(p); /* 320 bytes: five 64-byte lines */
         BRT_PREFETCH_LINE(p + 4);
@@ -125,25 +128,27 @@ BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint firs
     ++*sp;
 }
 
-/* The inner node `first` of brt_bvh_trace(): the ray (org + s dir, inv = 1 / dir, org1 its
- * origin's 1-norm) against its eight children's boxes within [tmin, best_s], and those it
- * enters pushed onto the stack (st_node, st_enter; *psp entries), nearest on top. */
+/* The inner node `first` of brt_bvh_trace() (oriented when `framed`): the ray (org + s dir,
+ * inv = 1 / dir, org1 its origin's 1-norm) against its eight children's boxes within
+ * [tmin, best_s], and those it enters pushed onto the stack (st_node, st_enter; *psp entries),
+ * nearest on top. */
 BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
-                                  __global const brt_curve *curves, uint first, float3 org,
-                                  float3 dir, float3 inv, float org1, float tmin, float best_s,
-                                  ulong *st_node, float *st_enter, int *psp)
+                                  __global const brt_curve *curves, uint first, int framed,
+                                  float3 org, float3 dir, float3 inv, float org1, float tmin,
+                                  float best_s, ulong *st_node, float *st_enter, int *psp)
 {
     int sp = *psp;
     __global const brt_bvh8_node *nd = &nodes[first];
     __global const uint *nu = (__global const uint *)nd;
-    const uint8 cf = vload8(6, nu), craw = vload8(7, nu);
-    const uint8 cc = craw & (uint8)(~BRT_BVH_FRAMED);
+    const uint8 cf = vload8(6, nu), cc = vload8(7, nu);
     /* The ray in the node's frame (bezierrt_types.h): s is the same there, so entry
-     * distances compare across nodes. The world frame costs nothing. */
+     * distances compare across nodes. The world frame costs nothing. Whether the node is
+     * oriented comes from its parent's count (from the stack), so that this branch waits on no
+     * load of the node (fur 2-3% faster than a bit in its own count row). */
     __global const float *nf = (__global const float *)nd;
     float3 fo = org, fi = inv;
     float pad = 0.0f;
-    if (craw.s0 & BRT_BVH_FRAMED) {
+    if (framed) {
         const float4 c0 = vload4(16, nf), c1 = vload4(17, nf), c2 = vload4(18, nf);
         const float4 mt = vload4(19, nf);
         fo = c0.xyz * org.x + c1.xyz * org.y + c2.xyz * org.z + mt.xyz;
@@ -224,16 +229,17 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
      * boxes, single hair's frames 0.56-0.58x again, lock's and curls' 0.76-0.82x, fur's
      * 0.95-0.99x; for those that miss every leaf, lock and curls 0.92-0.96x, fur 0.95-1.0x).
      * No hit is known yet, so nothing on the stack lies beyond best_s. */
-    brt_bvh_node_step(nodes, curves, 0u, org, dir, inv, org1, tmin, best_s, st_node, st_enter,
-                      &sp);
+    const int root_framed = nodes[0].frame[3][3] != 0.0f; /* its scale: no parent to say */
+    brt_bvh_node_step(nodes, curves, 0u, root_framed, org, dir, inv, org1, tmin, best_s,
+                      st_node, st_enter, &sp);
     for (;;) {
         if (sp == 0)
             return best;
-        if ((uint)(st_node[sp - 1] >> 32) != 0u)
-            break; /* a leaf */
+        if (BRT_BVH_LEAF((uint)(st_node[sp - 1] >> 32)))
+            break;
         --sp;
-        brt_bvh_node_step(nodes, curves, (uint)st_node[sp], org, dir, inv, org1, tmin, best_s,
-                          st_node, st_enter, &sp);
+        brt_bvh_node_step(nodes, curves, (uint)st_node[sp], (int)(st_node[sp] >> 63), org, dir,
+                          inv, org1, tmin, best_s, st_node, st_enter, &sp);
     }
     const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
     while (sp > 0) {
@@ -241,9 +247,9 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
         if (st_enter[sp] > best_s)
             continue;
         const uint first = (uint)st_node[sp], count = (uint)(st_node[sp] >> 32);
-        if (count == 0u) {
-            brt_bvh_node_step(nodes, curves, first, org, dir, inv, org1, tmin, best_s, st_node,
-                              st_enter, &sp);
+        if (!BRT_BVH_LEAF(count)) {
+            brt_bvh_node_step(nodes, curves, first, count != 0u, org, dir, inv, org1, tmin,
+                              best_s, st_node, st_enter, &sp);
             continue;
         }
         for (uint k = first; k < first + count; ++k) {
