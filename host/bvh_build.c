@@ -805,8 +805,9 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
         *nframes += (uint32_t)framed;
         for (int j = 0; j < BRT_BVH_WIDTH; ++j) {
             if (j >= k) {
-                w->lo_x[j] = w->lo_y[j] = w->lo_z[j] = 0.0f;
-                w->hi_x[j] = w->hi_y[j] = w->hi_z[j] = 0.0f;
+                /* NaN bounds: no ray enters an empty slot (brt_box8_enter). */
+                w->lo_x[j] = w->lo_y[j] = w->lo_z[j] = NAN;
+                w->hi_x[j] = w->hi_y[j] = w->hi_z[j] = NAN;
                 w->first[j] = BRT_NO_HIT;
                 w->count[j] = 0;
                 continue;

@@ -43,15 +43,19 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
 
 /* Entry distances of the ray org + s / inv (in the node's frame) into the eight boxes of wide
  * node nd, each grown by pad, within [tmin, tmax] (one float8 per slab); INFINITY for a box
- * missed and an empty slot. A zero direction component gives an infinite reciprocal: a ray
- * strictly between that axis's planes gets (-inf, inf), one outside them an empty interval,
- * and one exactly in a plane the NaN of 0 * inf, which the compare-selects turn into an empty
+ * missed and an empty slot. An empty slot's bounds are NaN (host/bvh_build.c), and so are all
+ * its slab distances: a compare-select a < b ? a : b gives b when either is NaN, so with the
+ * slot's values second in the selects below (and NaN in both operands before that) its entry
+ * distance is NaN and fails the final test. That order drops a NaN tmin: the caller makes sure
+ * that tmin <= tmax. A zero direction component gives an infinite reciprocal: a ray strictly
+ * between that axis's planes gets (-inf, inf), one outside them an empty interval, and one
+ * exactly in a plane the NaN of 0 * inf, which the compare-selects turn into an empty
  * interval: a miss, harmless, because every box is widened by a few ulps past what it bounds
  * (host/bvh_build.c), so nothing in it touches its faces. A NaN ray misses. Plain
  * compare-selects are one instruction each on x86 (fmin's NaN rule costs three): 5% of a frame
  * on fur. */
 BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, float tmax,
-                                 __global const brt_bvh8_node *nd, uint8 first, uint8 count)
+                                 __global const brt_bvh8_node *nd)
 {
     __global const float *f = (__global const float *)nd;
     const float8 ax = (vload8(0, f) - pad - org.x) * inv.x;
@@ -61,11 +65,10 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
     const float8 az = (vload8(4, f) - pad - org.z) * inv.z;
     const float8 bz = (vload8(5, f) + pad - org.z) * inv.z;
     const float8 enter = brt_max8(brt_max8(brt_min8(ax, bx), brt_min8(ay, by)),
-                                  brt_max8(brt_min8(az, bz), (float8)(tmin)));
+                                  brt_max8((float8)(tmin), brt_min8(az, bz)));
     const float8 leave = brt_min8(brt_min8(brt_max8(ax, bx), brt_max8(ay, by)),
                                   brt_min8(brt_max8(az, bz), (float8)(tmax)));
-    const int8 used = (first != (uint8)(BRT_NO_HIT)) | (count != (uint8)(0u));
-    return select((float8)(INFINITY), enter, (enter <= leave) & used);
+    return select((float8)(INFINITY), enter, enter <= leave);
 }
 
 /* BRT_PREFETCH (default: BRT_POCL_CPU, which host/program.c defines for PoCL's CPU devices;
@@ -155,7 +158,7 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
         fi = 1.0f / (c0.xyz * dir.x + c1.xyz * dir.y + c2.xyz * dir.z);
         pad = mt.w * (org1 + c0.w);
     }
-    const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, cf, cc);
+    const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd);
     const int base = sp;
     /* Child k is entered when its distance is not INFINITY: with BRT_MOVMSK, bit k of one
      * movmskps of that test. */
@@ -215,6 +218,9 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     best.flags = 0u;
     best.segment = BRT_NO_HIT;
     best.n = (float3)(NAN);
+    /* [tmin, tmax] empty or NaN: no hit (brt_box8_enter drops a NaN tmin). */
+    if (!(tmin <= tmax))
+        return best;
     float best_s = tmax;
     const float3 inv = 1.0f / dir;
     const float org1 = fabs(org.x) + fabs(org.y) + fabs(org.z); /* for oriented nodes' pad */
