@@ -761,6 +761,7 @@ static int orient_node(const brt__bvh *b, const brt_curve *curves, uint32_t i,
 
 typedef struct wide_task {
     uint32_t n2, n4, below; /* below: traversal stack entries under this node's children */
+    uint32_t parent, slot;  /* where the parent holds it (parent UINT32_MAX: the root) */
 } wide_task;
 
 /* The device tree from the binary one (children after their parent, as brt__bvh_build makes
@@ -783,7 +784,7 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
                                                 ? height[n2[i].first]
                                                 : height[n2[i].first + 1]);
     uint32_t n4 = 1, sp = 0, most = 1;
-    stack[sp++] = (wide_task){0, 0, 0};
+    stack[sp++] = (wide_task){0, 0, 0, UINT32_MAX, 0};
     while (sp > 0) {
         const wide_task t = stack[--sp];
         uint32_t kids[BRT_BVH_WIDTH];
@@ -827,15 +828,12 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
             if (n4 >= cap || sp >= WIDE_STACK)
                 return -1; /* cannot happen: see brt__bvh_widen */
             w->first[j] = n4;
-            stack[sp++] = (wide_task){kids[j], n4++, t.below + (uint32_t)k - 1};
+            stack[sp++] = (wide_task){kids[j], n4++, t.below + (uint32_t)k - 1, t.n4, (uint32_t)j};
         }
+        /* An oriented node is marked in its parent's count (see brt_bvh8_node). */
+        if (framed && t.parent != UINT32_MAX)
+            out[t.parent].count[t.slot] = BRT_BVH_FRAMED;
     }
-    /* An oriented inner child marked in its parent's count (see brt_bvh8_node). */
-    for (uint32_t i = 0; i < n4; ++i)
-        for (int j = 0; j < BRT_BVH_WIDTH; ++j)
-            if (out[i].count[j] == 0 && out[i].first[j] != BRT_NO_HIT &&
-                out[out[i].first[j]].frame[3][3] != 0.0f)
-                out[i].count[j] = BRT_BVH_FRAMED;
     *nout = n4;
     *need = most;
     return 0;
