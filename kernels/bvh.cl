@@ -241,11 +241,12 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     for (;;) {
         if (sp == 0)
             return best;
-        if (BRT_BVH_LEAF((uint)(st_node[sp - 1] >> 32)))
+        const uint count = (uint)(st_node[sp - 1] >> 32);
+        if (BRT_BVH_LEAF(count))
             break;
         --sp;
-        brt_bvh_node_step(nodes, curves, (uint)st_node[sp], (int)(st_node[sp] >> 63), org, dir,
-                          inv, org1, tmin, best_s, st_node, st_enter, &sp);
+        brt_bvh_node_step(nodes, curves, (uint)st_node[sp], count != 0u, org, dir, inv, org1,
+                          tmin, best_s, st_node, st_enter, &sp);
     }
     const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
     while (sp > 0) {
