@@ -78,7 +78,7 @@ $(BUILD)/host/%.o: host/%.c Makefile
 
 $(LIB): $(HOST_OBJ) $(BUILD)/kernel_source.o host/exports.map
 	$(CC) -shared $(LDFLAGS) -Wl,-soname,libbezierrt.so.$(SOMAJOR) \
-	      -Wl,--version-script=host/exports.map -o $@ $(HOST_OBJ) $(BUILD)/kernel_source.o $(CL_LIBS) -lm
+	      -Wl,--version-script=host/exports.map -o $@ $(HOST_OBJ) $(BUILD)/kernel_source.o $(CL_LIBS) -lm -lpthread
 	ln -sf libbezierrt.so $(BUILD)/libbezierrt.so.$(SOMAJOR)
 
 $(BUILD)/tests/%.o: tests/%.c Makefile

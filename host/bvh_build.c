@@ -9,8 +9,11 @@
  * (brt__bvh_widen), each node's boxes in an oriented frame where its hairs share a direction. */
 #include <float.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "internal.h"
 
@@ -423,79 +426,79 @@ typedef struct task {
     uint32_t node, begin, end, depth;
 } task;
 
-brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
+/* The first node down each path with at most max(JOB_REFS, m / JOB_SHARE) of the m references
+ * is the root of a job: its subtree is built by whichever thread takes the job (build_worker),
+ * after the nodes above the jobs are built in the calling thread (fur: 53 jobs of at most 11,972
+ * references; the nodes above them take 0.15 s). Each node's split depends on its own references
+ * alone, so the tree is the same however the jobs are shared out, and build_assemble numbers it as
+ * one thread building it all would: the same tree, bit for bit, on any number of threads. */
+#define JOB_REFS 4096
+#define JOB_SHARE 32
+
+/* What every task of a build reads, and the references' order with its scratch (each task
+ * rearranges only its own range [begin, end) of them). */
+typedef struct build_in {
+    const brt_curve *curves;
+    const box *boxes;
+    float (*cent)[3];
+    const uint32_t *ref_seg;
+    const uint8_t *ref_piece;
+    uint32_t *order, *tmp;
+} build_in;
+
+/* A part of the tree under construction: its nodes and their ranges (range[2 i], range[2 i +
+ * 1]), nnodes of them used; tasks of at most `defer` references (0: none) set aside in
+ * deferred[0..ndeferred) instead of built (room for cap_deferred); the part's leaf count and
+ * depth; a worker's scratch (the task stack, a node's references in its frame). */
+typedef struct build_part {
+    brt_bvh_node *nodes;
+    uint32_t *range;
+    uint32_t nnodes, leaves, depth_max;
+    uint32_t defer, ndeferred, cap_deferred;
+    task *deferred;
+    task *stack;
+    box *fbox;
+    float (*fcent)[3];
+} build_part;
+
+/* Appends t to p's deferred tasks; 0 when out of memory. */
+static int defer_task(build_part *p, task t)
 {
-    memset(out, 0, sizeof *out);
-    const double t0 = brt__now_ms();
-    /* The references: pieces[i] stretches of segment i. */
-    uint8_t *pieces = malloc((size_t)n);
-    if (!pieces)
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u segments", n);
-    uint64_t m64 = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        pieces[i] = (uint8_t)segment_pieces(&curves[i]);
-        m64 += pieces[i];
+    if (p->ndeferred == p->cap_deferred) {
+        const uint32_t cap = p->cap_deferred ? 2 * p->cap_deferred : 256;
+        task *d = realloc(p->deferred, (size_t)cap * sizeof *d);
+        if (!d)
+            return 0;
+        p->deferred = d;
+        p->cap_deferred = cap;
     }
-    if (m64 > UINT32_MAX / 2) {
-        free(pieces);
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
-                         "brt_scene_create: BVH of %u segments: %llu references, more than "
-                         "32-bit node indices hold",
-                         n, (unsigned long long)m64);
-    }
-    const uint32_t m = (uint32_t)m64;
-    box *boxes = malloc((size_t)m * sizeof *boxes);
-    float (*cent)[3] = malloc((size_t)m * sizeof *cent);
-    uint32_t *order = malloc((size_t)m * sizeof *order);
-    uint32_t *tmp = malloc((size_t)m * sizeof *tmp);
-    uint32_t *ref_seg = malloc((size_t)m * sizeof *ref_seg);
-    uint8_t *ref_piece = malloc((size_t)m);
-    brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)m) * sizeof *nodes);
-    uint32_t *range = malloc((size_t)(4 * (size_t)m) * sizeof *range);
-    uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
-    uint8_t *pre_piece = malloc((size_t)m);
-    task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
-    box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
-    float (*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
-    if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
-        !pre_seg || !pre_piece || !stack || !fbox || !fcent) {
-        free(fbox);
-        free(fcent);
-        free(ref_piece);
-        free(range);
-        free(pre_seg);
-        free(pre_piece);
-        free(pieces);
-        free(boxes);
-        free(cent);
-        free(order);
-        free(tmp);
-        free(ref_seg);
-        free(nodes);
-        free(stack);
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
-                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
-    }
-    for (uint32_t i = 0, j = 0; i < n; ++i) {
-        for (uint32_t p = 0; p < pieces[i]; ++p, ++j) {
-            if (pieces[i] == 1)
-                segment_box(&curves[i], &boxes[j]);
-            else
-                piece_box(&curves[i], (double)p / pieces[i], (double)(p + 1) / pieces[i],
-                          &boxes[j]);
-            for (int k = 0; k < 3; ++k)
-                cent[j][k] = 0.5f * (boxes[j].lo[k] + boxes[j].hi[k]);
-            ref_seg[j] = i;
-            ref_piece[j] = (uint8_t)(p | (uint32_t)pieces[i] << 4);
-            order[j] = j;
-        }
-    }
-    free(pieces);
-    uint32_t nnodes = 1, sp = 0, leaves = 0, depth_max = 0, leaf_max = 0;
-    stack[sp++] = (task){0, 0, m, 0};
+    p->deferred[p->ndeferred++] = t;
+    return 1;
+}
+
+/* Builds task root's subtree into part p (root.node one of p's nodes, counted in p->nnodes):
+ * binned SAH splits, top down. Returns 0 when out of memory. */
+static int build_tasks(const build_in *in, build_part *p, task root)
+{
+    const brt_curve *curves = in->curves;
+    const box *boxes = in->boxes;
+    float(*cent)[3] = in->cent;
+    const uint32_t *ref_seg = in->ref_seg;
+    const uint8_t *ref_piece = in->ref_piece;
+    uint32_t *order = in->order, *tmp = in->tmp;
+    brt_bvh_node *nodes = p->nodes;
+    uint32_t *range = p->range;
+    task *stack = p->stack;
+    uint32_t sp = 0;
+    stack[sp++] = root;
     while (sp > 0) {
         const task t = stack[--sp];
         const uint32_t count = t.end - t.begin;
+        if (count <= p->defer) {
+            if (!defer_task(p, t))
+                return 0;
+            continue;
+        }
         range[2 * t.node] = t.begin;
         range[2 * t.node + 1] = t.end;
         box bounds, cb;
@@ -514,8 +517,8 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         nd->max_x = bounds.hi[0];
         nd->max_y = bounds.hi[1];
         nd->max_z = bounds.hi[2];
-        if (t.depth > depth_max)
-            depth_max = t.depth;
+        if (t.depth > p->depth_max)
+            p->depth_max = t.depth;
 
         /* The best binned SAH split over the world's axes, and in the lower tree over those of
          * the frame of the node's own hairs (the frame brt__bvh_widen may give a wide node
@@ -535,7 +538,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         if (count > 1 && count <= FRAME_REFS && t.depth < MAX_DEPTH) {
             double farea;
             const split fs = frame_split(curves, ref_seg, ref_piece, order + t.begin, count,
-                                         &bounds, fbox, fcent, &fcb, &farea);
+                                         &bounds, p->fbox, p->fcent, &fcb, &farea);
             if (fs.axis >= 0 && farea > 0 && SAH_TRAVERSAL + fs.cost / farea < split_cost) {
                 best = fs;
                 split_cost = SAH_TRAVERSAL + fs.cost / farea;
@@ -551,8 +554,8 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
             uint32_t *left = tmp + t.begin;
             uint32_t nl = 0, nr = 0;
             for (uint32_t i = t.begin; i < t.end; ++i) {
-                const float c = in_frame ? fcent[i - t.begin][best.axis]
-                                         : cent[order[i]][best.axis];
+                const float c =
+                    in_frame ? p->fcent[i - t.begin][best.axis] : cent[order[i]][best.axis];
                 if (split_bin(c, sb, best.axis) < best.bin)
                     left[nl++] = order[i];
                 else
@@ -570,14 +573,390 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         if (make_leaf) {
             nd->first = t.begin;
             nd->count = count;
-            ++leaves;
+            ++p->leaves;
             continue;
         }
-        nd->first = nnodes;
+        nd->first = p->nnodes;
         nd->count = 0;
-        stack[sp++] = (task){nnodes + 1, mid, t.end, t.depth + 1};
-        stack[sp++] = (task){nnodes, t.begin, mid, t.depth + 1};
-        nnodes += 2;
+        stack[sp++] = (task){p->nnodes + 1, mid, t.end, t.depth + 1};
+        stack[sp++] = (task){p->nnodes, t.begin, mid, t.depth + 1};
+        p->nnodes += 2;
+    }
+    return 1;
+}
+
+/* The jobs of a build (the tasks its first part deferred) and what each left: its nodes
+ * (node 0 the job's task's node) and ranges, node and leaf counts and depth. Workers take
+ * jobs in turn by `next`; `failed` is set when one runs out of memory. */
+typedef struct build_jobs {
+    const build_in *in;
+    const task *task;
+    uint32_t count;
+    brt_bvh_node **nodes;
+    uint32_t **range;
+    uint32_t *nnodes, *leaves, *depth_max;
+    atomic_uint next;
+    atomic_int failed;
+} build_jobs;
+
+/* A worker: builds jobs until none is left (or one fails), each into arrays of its own, with
+ * scratch of its own. */
+static void *build_worker(void *arg)
+{
+    build_jobs *J = arg;
+    build_part p;
+    memset(&p, 0, sizeof p);
+    p.stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *p.stack);
+    p.fbox = malloc(FRAME_REFS * sizeof *p.fbox);
+    p.fcent = malloc(FRAME_REFS * sizeof *p.fcent);
+    int ok = p.stack && p.fbox && p.fcent;
+    while (ok && !atomic_load(&J->failed)) {
+        const uint32_t j = atomic_fetch_add(&J->next, 1u);
+        if (j >= J->count)
+            break;
+        const task t = J->task[j];
+        const size_t cap = 2 * (size_t)(t.end - t.begin) - 1; /* a binary tree's nodes */
+        p.nodes = malloc(cap * sizeof *p.nodes);
+        p.range = malloc(2 * cap * sizeof *p.range);
+        p.nnodes = 1;
+        p.leaves = 0;
+        p.depth_max = 0;
+        ok = p.nodes && p.range && build_tasks(J->in, &p, (task){0, t.begin, t.end, t.depth});
+        if (!ok) {
+            free(p.nodes);
+            free(p.range);
+            break;
+        }
+        /* Room was made for 2 count - 1 nodes; keep what the job used. */
+        brt_bvh_node *fit = realloc(p.nodes, (size_t)p.nnodes * sizeof *fit);
+        uint32_t *rfit = realloc(p.range, (size_t)p.nnodes * 2 * sizeof *rfit);
+        J->nodes[j] = fit ? fit : p.nodes;
+        J->range[j] = rfit ? rfit : p.range;
+        J->nnodes[j] = p.nnodes;
+        J->leaves[j] = p.leaves;
+        J->depth_max[j] = p.depth_max;
+    }
+    if (!ok)
+        atomic_store(&J->failed, 1);
+    free(p.stack);
+    free(p.fbox);
+    free(p.fcent);
+    return NULL;
+}
+
+/* How many threads build a tree's jobs: $BRT_BUILD_THREADS (1-256), else the processors
+ * online (at most 64); 0 and a message on a bad value. */
+static int build_threads(void)
+{
+    const char *e = getenv("BRT_BUILD_THREADS");
+    if (e && *e) {
+        char *end = NULL;
+        const long v = strtol(e, &end, 10);
+        if (*end || v < 1 || v > 256) {
+            brt__fail(NULL, BRT_ERR_INVALID_ARG,
+                      "BRT_BUILD_THREADS '%s': expected a number of threads from 1 to 256", e);
+            return 0;
+        }
+        return (int)v;
+    }
+    const long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : n > 64 ? 64 : (int)n;
+}
+
+/* Runs fn(arg) on `threads` threads, the calling one among them (fewer where threads cannot
+ * be made: the calling thread's share then grows, since fn takes work until none is left). */
+static void run_threads(int threads, void *(*fn)(void *), void *arg)
+{
+    pthread_t tid[256];
+    int started = 0;
+    for (; started + 1 < threads && started < 256; ++started)
+        if (pthread_create(&tid[started], NULL, fn, arg) != 0)
+            break;
+    fn(arg);
+    for (int i = 0; i < started; ++i)
+        pthread_join(tid[i], NULL);
+}
+
+/* A loop over [0, n) in chunks of PAR_CHUNK, each taken by one thread: fn(arg, begin, end)
+ * writes only what belongs to its range, so the result is the same on any number of threads. */
+#define PAR_CHUNK 4096u
+typedef struct par_loop {
+    void (*fn)(void *arg, uint32_t begin, uint32_t end);
+    void *arg;
+    uint32_t n;
+    atomic_uint next;
+} par_loop;
+
+static void *par_worker(void *arg)
+{
+    par_loop *L = arg;
+    for (;;) {
+        const uint64_t b = (uint64_t)atomic_fetch_add(&L->next, 1u) * PAR_CHUNK;
+        if (b >= L->n)
+            return NULL;
+        L->fn(L->arg, (uint32_t)b, b + PAR_CHUNK < L->n ? (uint32_t)(b + PAR_CHUNK) : L->n);
+    }
+}
+
+static void par_for(int threads, uint32_t n, void (*fn)(void *, uint32_t, uint32_t), void *arg)
+{
+    par_loop L;
+    L.fn = fn;
+    L.arg = arg;
+    L.n = n;
+    atomic_init(&L.next, 0u);
+    const uint32_t chunks = (n + PAR_CHUNK - 1) / PAR_CHUNK;
+    run_threads((uint32_t)threads < chunks ? threads : (int)chunks, par_worker, &L);
+}
+
+/* count_pieces' and make_refs' arguments: the segments, pieces[i] stretches of segment i, the
+ * first reference of chunk c (segments c PAR_CHUNK onwards) first[c], and the references'
+ * arrays to fill. */
+typedef struct refs_in {
+    const brt_curve *curves;
+    uint8_t *pieces;
+    const uint32_t *first;
+    box *boxes;
+    float (*cent)[3];
+    uint32_t *ref_seg, *order;
+    uint8_t *ref_piece;
+} refs_in;
+
+/* How many stretches segments [begin, end) get (segment_pieces). */
+static void count_pieces(void *arg, uint32_t begin, uint32_t end)
+{
+    refs_in *r = arg;
+    for (uint32_t i = begin; i < end; ++i)
+        r->pieces[i] = (uint8_t)segment_pieces(&r->curves[i]);
+}
+
+/* The references of segments [begin, end), a chunk: their boxes, centroids, segments and
+ * stretches, and the identity order. */
+static void make_refs(void *arg, uint32_t begin, uint32_t end)
+{
+    refs_in *r = arg;
+    const uint8_t *pieces = r->pieces;
+    for (uint32_t i = begin, j = r->first[begin / PAR_CHUNK]; i < end; ++i) {
+        for (uint32_t p = 0; p < pieces[i]; ++p, ++j) {
+            if (pieces[i] == 1)
+                segment_box(&r->curves[i], &r->boxes[j]);
+            else
+                piece_box(&r->curves[i], (double)p / pieces[i], (double)(p + 1) / pieces[i],
+                          &r->boxes[j]);
+            for (int k = 0; k < 3; ++k)
+                r->cent[j][k] = 0.5f * (r->boxes[j].lo[k] + r->boxes[j].hi[k]);
+            r->ref_seg[j] = i;
+            r->ref_piece[j] = (uint8_t)(p | (uint32_t)pieces[i] << 4);
+            r->order[j] = j;
+        }
+    }
+}
+
+/* One node of the tree being assembled: in the first part (part -1) or in job `part`, and its
+ * index in the finished tree. */
+typedef struct build_ref {
+    int32_t part;
+    uint32_t i, out;
+} build_ref;
+
+/* The first part's node i, or the job whose task's node it is (job_of[i] >= 0). */
+static build_ref build_resolve(const int32_t *job_of, uint32_t i, uint32_t out)
+{
+    return job_of[i] >= 0 ? (build_ref){job_of[i], 0, out} : (build_ref){-1, i, out};
+}
+
+/* The first part p1 and the jobs J as one tree in nodes and range (room for all their nodes
+ * but the jobs' roots, which are p1's), numbered as one thread building it all would: depth
+ * first, an inner node's children given the next two indices when it is reached, the left one
+ * reached first. stack: room for MAX_DEPTH + 2 entries. */
+static void build_assemble(const build_part *p1, const build_jobs *J, const int32_t *job_of,
+                           brt_bvh_node *nodes, uint32_t *range, build_ref *stack)
+{
+    uint32_t sp = 0, next = 1;
+    stack[sp++] = build_resolve(job_of, 0, 0);
+    while (sp > 0) {
+        const build_ref r = stack[--sp];
+        const brt_bvh_node *src = r.part < 0 ? &p1->nodes[r.i] : &J->nodes[r.part][r.i];
+        const uint32_t *sr = r.part < 0 ? &p1->range[2 * r.i] : &J->range[r.part][2 * r.i];
+        nodes[r.out] = *src;
+        range[2 * r.out] = sr[0];
+        range[2 * r.out + 1] = sr[1];
+        if (src->count)
+            continue;
+        const uint32_t a = src->first;
+        nodes[r.out].first = next;
+        if (r.part < 0) {
+            stack[sp++] = build_resolve(job_of, a + 1, next + 1);
+            stack[sp++] = build_resolve(job_of, a, next);
+        } else {
+            stack[sp++] = (build_ref){r.part, a + 1, next + 1};
+            stack[sp++] = (build_ref){r.part, a, next};
+        }
+        next += 2;
+    }
+}
+
+brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
+{
+    memset(out, 0, sizeof *out);
+    const double t0 = brt__now_ms();
+    const int threads = build_threads();
+    if (threads <= 0)
+        return BRT_ERR_INVALID_ARG;
+    /* The references: pieces[i] stretches of segment i, those of chunk c from first[c]. */
+    uint8_t *pieces = malloc((size_t)n);
+    const uint32_t chunks = (n + PAR_CHUNK - 1) / PAR_CHUNK;
+    uint32_t *first = malloc((size_t)chunks * sizeof *first);
+    if (!pieces || !first) {
+        free(pieces);
+        free(first);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u segments", n);
+    }
+    refs_in ri = {curves, pieces, first, NULL, NULL, NULL, NULL, NULL};
+    par_for(threads, n, count_pieces, &ri);
+    uint64_t m64 = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (i % PAR_CHUNK == 0)
+            first[i / PAR_CHUNK] = (uint32_t)(m64 < UINT32_MAX ? m64 : UINT32_MAX);
+        m64 += pieces[i];
+    }
+    if (m64 > UINT32_MAX / 2) {
+        free(first);
+        free(pieces);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments: %llu references, more than "
+                         "32-bit node indices hold",
+                         n, (unsigned long long)m64);
+    }
+    const uint32_t m = (uint32_t)m64;
+    box *boxes = malloc((size_t)m * sizeof *boxes);
+    float(*cent)[3] = malloc((size_t)m * sizeof *cent);
+    uint32_t *order = malloc((size_t)m * sizeof *order);
+    uint32_t *tmp = malloc((size_t)m * sizeof *tmp);
+    uint32_t *ref_seg = malloc((size_t)m * sizeof *ref_seg);
+    uint8_t *ref_piece = malloc((size_t)m);
+    brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)m) * sizeof *nodes);
+    uint32_t *range = malloc((size_t)(4 * (size_t)m) * sizeof *range);
+    uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
+    uint8_t *pre_piece = malloc((size_t)m);
+    task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
+    box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
+    float(*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
+    if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
+        !pre_seg || !pre_piece || !stack || !fbox || !fcent) {
+        free(fbox);
+        free(fcent);
+        free(ref_piece);
+        free(range);
+        free(pre_seg);
+        free(pre_piece);
+        free(first);
+        free(pieces);
+        free(boxes);
+        free(cent);
+        free(order);
+        free(tmp);
+        free(ref_seg);
+        free(nodes);
+        free(stack);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
+    }
+    ri.boxes = boxes;
+    ri.cent = cent;
+    ri.ref_seg = ref_seg;
+    ri.order = order;
+    ri.ref_piece = ref_piece;
+    par_for(threads, n, make_refs, &ri);
+    free(first);
+    free(pieces);
+    /* The nodes above the jobs here, then the jobs on the threads, then the parts as one. */
+    const build_in in = {curves, boxes, cent, ref_seg, ref_piece, order, tmp};
+    build_part p1;
+    memset(&p1, 0, sizeof p1);
+    p1.nodes = nodes;
+    p1.range = range;
+    p1.nnodes = 1;
+    p1.defer = m / JOB_SHARE > JOB_REFS ? m / JOB_SHARE : JOB_REFS;
+    p1.stack = stack;
+    p1.fbox = fbox;
+    p1.fcent = fcent;
+    int ok = build_tasks(&in, &p1, (task){0, 0, m, 0});
+    if (ok) { /* room was made for 2m - 1 nodes: keep the first part's */
+        brt_bvh_node *fit = realloc(nodes, (size_t)p1.nnodes * sizeof *fit);
+        uint32_t *rfit = realloc(range, (size_t)p1.nnodes * 2 * sizeof *rfit);
+        p1.nodes = nodes = fit ? fit : nodes;
+        p1.range = range = rfit ? rfit : range;
+    }
+    const uint32_t njobs = p1.ndeferred;
+    build_jobs J;
+    memset(&J, 0, sizeof J);
+    J.in = &in;
+    J.task = p1.deferred;
+    J.count = njobs;
+    J.nodes = calloc(njobs ? njobs : 1, sizeof *J.nodes);
+    J.range = calloc(njobs ? njobs : 1, sizeof *J.range);
+    J.nnodes = calloc(njobs ? njobs : 1, 3 * sizeof *J.nnodes);
+    int32_t *job_of = malloc((size_t)p1.nnodes * sizeof *job_of);
+    ok = ok && J.nodes && J.range && J.nnodes && job_of;
+    if (ok) {
+        J.leaves = J.nnodes + njobs;
+        J.depth_max = J.nnodes + 2 * (size_t)njobs;
+        atomic_init(&J.next, 0u);
+        atomic_init(&J.failed, 0);
+        run_threads((uint32_t)threads < njobs ? threads : (int)njobs, build_worker, &J);
+        ok = !atomic_load(&J.failed);
+    }
+    uint32_t nnodes = p1.nnodes, leaves = p1.leaves, depth_max = p1.depth_max, leaf_max = 0;
+    brt_bvh_node *tree = NULL;
+    uint32_t *tree_range = NULL;
+    if (ok) {
+        for (uint32_t i = 0; i < p1.nnodes; ++i)
+            job_of[i] = -1;
+        for (uint32_t j = 0; j < njobs; ++j) {
+            job_of[J.task[j].node] = (int32_t)j;
+            nnodes += J.nnodes[j] - 1;
+            leaves += J.leaves[j];
+            if (J.depth_max[j] > depth_max)
+                depth_max = J.depth_max[j];
+        }
+        tree = malloc((size_t)nnodes * sizeof *tree);
+        tree_range = malloc((size_t)nnodes * 2 * sizeof *tree_range);
+        build_ref *rs = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *rs);
+        ok = tree && tree_range && rs;
+        if (ok)
+            build_assemble(&p1, &J, job_of, tree, tree_range, rs);
+        free(rs);
+    }
+    for (uint32_t j = 0; J.nodes && j < njobs; ++j) {
+        free(J.nodes[j]);
+        free(J.range[j]);
+    }
+    free(J.nodes);
+    free(J.range);
+    free(J.nnodes);
+    free(job_of);
+    free(p1.deferred);
+    free(nodes);
+    free(range);
+    nodes = tree;
+    range = tree_range;
+    if (!ok) {
+        free(boxes);
+        free(cent);
+        free(order);
+        free(tmp);
+        free(ref_seg);
+        free(ref_piece);
+        free(pre_seg);
+        free(pre_piece);
+        free(stack);
+        free(fbox);
+        free(fcent);
+        free(nodes);
+        free(range);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
     }
     for (uint32_t k = 0; k < m; ++k) {
         pre_piece[k] = ref_piece[order[k]];
@@ -596,11 +975,9 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     free(stack);
     free(fbox);
     free(fcent);
-    /* Room was made for 2m - 1 nodes; keep what the tree uses. */
-    brt_bvh_node *fit = realloc(nodes, (size_t)nnodes * sizeof *fit);
-    out->nodes = fit ? fit : nodes;
-    uint32_t *rfit = realloc(range, (size_t)nnodes * 2 * sizeof *rfit);
-    out->range = rfit ? rfit : range;
+    out->nodes = nodes;
+    out->range = range;
+    out->threads = threads;
     out->pre_seg = pre_seg;
     out->pre_piece = pre_piece;
     out->order = order;
@@ -764,6 +1141,13 @@ typedef struct wide_task {
     uint32_t parent, slot;  /* where the parent holds it (parent UINT32_MAX: the root) */
 } wide_task;
 
+/* A wide node as make_wide lays it out, for orient_nodes to fill in: its binary node, its
+ * children's binary nodes, and where its parent holds it. */
+typedef struct wide_plan {
+    uint32_t n2, kids[BRT_BVH_WIDTH];
+    uint32_t parent, slot, k;
+} wide_plan;
+
 /* The device tree from the binary one (children after their parent, as brt__bvh_build makes
  * them). Traversal holds at most below + k stack entries at a node with `below` entries under
  * it and k children, and each child then has below + k - 1 under it. A node's children are
@@ -772,10 +1156,11 @@ typedef struct wide_task {
  * h its binary subtree's height. That bounds every path's need by BRT_BVH_STACK, and always
  * leaves a child room for two (its h is at least one less): where a deep tree would need more
  * stack with 8 children everywhere, the nodes near the top keep 8 and deep ones get fewer.
- * *need: the most entries any path holds. cost: collapse_costs of the binary tree. */
-static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
-                     brt_bvh8_node *out, uint32_t *nout, uint32_t *need, uint32_t *nframes,
-                     wide_task *stack, uint32_t *height, const float *cost)
+ * *need: the most entries any path holds. cost: collapse_costs of the binary tree. The nodes'
+ * frames and boxes are left to orient_nodes (plan[i]: what node i needs for them). */
+static int make_wide(const brt__bvh *b, uint32_t cap, brt_bvh8_node *out, wide_plan *plan,
+                     uint32_t *nout, uint32_t *need, wide_task *stack, uint32_t *height,
+                     const float *cost)
 {
     const brt_bvh_node *n2 = b->nodes;
     const uint32_t nn2 = b->info.nodes;
@@ -787,23 +1172,24 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
     stack[sp++] = (wide_task){0, 0, 0, UINT32_MAX, 0};
     while (sp > 0) {
         const wide_task t = stack[--sp];
-        uint32_t kids[BRT_BVH_WIDTH];
+        wide_plan *pl = &plan[t.n4];
         int k = 1;
         if (n2[t.n2].count == 0) {
             const int64_t room = (int64_t)BRT_BVH_STACK - t.below - height[t.n2];
             if (room < 2)
                 return -1; /* cannot happen: the parent's rule left room for two */
             const int width = room < BRT_BVH_WIDTH ? (int)room : BRT_BVH_WIDTH;
-            k = collapse_children(n2, cost, t.n2, width, kids);
+            k = collapse_children(n2, cost, t.n2, width, pl->kids);
         } else {
-            kids[0] = t.n2; /* the root is a leaf: one slot */
+            pl->kids[0] = t.n2; /* the root is a leaf: one slot */
         }
+        pl->n2 = t.n2;
+        pl->k = (uint32_t)k;
+        pl->parent = t.parent;
+        pl->slot = t.slot;
         brt_bvh8_node *w = &out[t.n4];
         if (t.below + (uint32_t)k > most)
             most = t.below + (uint32_t)k;
-        box kb[BRT_BVH_WIDTH];
-        const int framed = orient_node(b, curves, t.n2, kids, k, kb, w);
-        *nframes += (uint32_t)framed;
         for (int j = 0; j < BRT_BVH_WIDTH; ++j) {
             if (j >= k) {
                 /* NaN bounds: no ray enters an empty slot (brt_box8_enter). */
@@ -813,13 +1199,7 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
                 w->count[j] = 0;
                 continue;
             }
-            const brt_bvh_node *c = &n2[kids[j]];
-            w->lo_x[j] = kb[j].lo[0];
-            w->lo_y[j] = kb[j].lo[1];
-            w->lo_z[j] = kb[j].lo[2];
-            w->hi_x[j] = kb[j].hi[0];
-            w->hi_y[j] = kb[j].hi[1];
-            w->hi_z[j] = kb[j].hi[2];
+            const brt_bvh_node *c = &n2[pl->kids[j]];
             w->count[j] = c->count;
             if (c->count) {
                 w->first[j] = c->first;
@@ -828,15 +1208,42 @@ static int make_wide(const brt__bvh *b, const brt_curve *curves, uint32_t cap,
             if (n4 >= cap || sp >= WIDE_STACK)
                 return -1; /* cannot happen: see brt__bvh_widen */
             w->first[j] = n4;
-            stack[sp++] = (wide_task){kids[j], n4++, t.below + (uint32_t)k - 1, t.n4, (uint32_t)j};
+            stack[sp++] =
+                (wide_task){pl->kids[j], n4++, t.below + (uint32_t)k - 1, t.n4, (uint32_t)j};
         }
-        /* An oriented node is marked in its parent's count (see brt_bvh8_node). */
-        if (framed && t.parent != UINT32_MAX)
-            out[t.parent].count[t.slot] = BRT_BVH_FRAMED;
     }
     *nout = n4;
     *need = most;
     return 0;
+}
+
+/* orient_nodes' arguments: the trees, the plan, and a flag a node for an oriented frame. */
+typedef struct orient_in {
+    const brt__bvh *b;
+    const brt_curve *curves;
+    const wide_plan *plan;
+    brt_bvh8_node *out;
+    uint8_t *framed;
+} orient_in;
+
+/* Wide nodes [begin, end): their frames (orient_node) and their children's boxes in them. */
+static void orient_nodes(void *arg, uint32_t begin, uint32_t end)
+{
+    const orient_in *o = arg;
+    for (uint32_t i = begin; i < end; ++i) {
+        const wide_plan *pl = &o->plan[i];
+        brt_bvh8_node *w = &o->out[i];
+        box kb[BRT_BVH_WIDTH];
+        o->framed[i] = (uint8_t)orient_node(o->b, o->curves, pl->n2, pl->kids, (int)pl->k, kb, w);
+        for (uint32_t j = 0; j < pl->k; ++j) {
+            w->lo_x[j] = kb[j].lo[0];
+            w->lo_y[j] = kb[j].lo[1];
+            w->lo_z[j] = kb[j].lo[2];
+            w->hi_x[j] = kb[j].hi[0];
+            w->hi_y[j] = kb[j].hi[1];
+            w->hi_z[j] = kb[j].hi[2];
+        }
+    }
 }
 
 brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
@@ -849,7 +1256,9 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
     wide_task *stack = malloc(WIDE_STACK * sizeof *stack);
     uint32_t *height = malloc((size_t)nn2 * sizeof *height);
     float *cost = malloc((size_t)nn2 * BRT_BVH_WIDTH * sizeof *cost);
-    if (!b->wide || !stack || !height || !cost) {
+    wide_plan *plan = malloc((size_t)cap * sizeof *plan);
+    if (!b->wide || !stack || !height || !cost || !plan) {
+        free(plan);
         free(cost);
         free(height);
         free(stack);
@@ -860,16 +1269,36 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
     }
     uint32_t n4 = 0, need = 0, frames = 0;
     collapse_costs(b->nodes, nn2, cost);
-    const int rc =
-        make_wide(b, curves, cap, b->wide, &n4, &need, &frames, stack, height, cost);
+    int rc = make_wide(b, cap, b->wide, plan, &n4, &need, stack, height, cost);
     free(cost);
     free(height);
     free(stack);
+    uint8_t *framed = rc == 0 ? malloc(n4) : NULL;
+    if (rc == 0 && !framed)
+        rc = -2;
+    if (rc == 0) {
+        /* The frames, node by node on the threads; then each oriented node is marked in its
+         * parent's count (see brt_bvh8_node). */
+        orient_in o = {b, curves, plan, b->wide, framed};
+        par_for(b->threads, n4, orient_nodes, &o);
+        for (uint32_t i = 0; i < n4; ++i) {
+            frames += framed[i];
+            if (framed[i] && plan[i].parent != UINT32_MAX)
+                b->wide[plan[i].parent].count[plan[i].slot] = BRT_BVH_FRAMED;
+        }
+    }
+    free(framed);
+    free(plan);
     free(b->pre_seg);
     free(b->pre_piece);
     free(b->range);
     b->pre_seg = b->range = NULL;
     b->pre_piece = NULL;
+    if (rc == -2) {
+        free(b->wide);
+        b->wide = NULL;
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u nodes", nn2);
+    }
     if (rc != 0 || need > BRT_BVH_STACK) {
         free(b->wide);
         b->wide = NULL;

@@ -181,10 +181,13 @@ BRT_API brt_status brt_intersect_pairs_surface(brt_context *ctx,
  * for the curve ends of segment i that may count as end-point minima: the strand's own ends, so
  * that a joint shared by two segments of a (C1) strand never gives a double hit or a gap.
  * ends == NULL: every segment is a lone segment (both bits). Segments are reported by their
- * index in `curves`.
+ * index in `curves`. The tree is built on $BRT_BUILD_THREADS threads (1 to 256; unset: the
+ * processors online, at most 64), the calling one among them; it is the same, bit for bit, on
+ * any number of threads.
  * @return BRT_OK and *out; BRT_ERR_INVALID_ARG for NULL, count == 0, a non-finite coordinate or
- *         a negative radius (the message names the segment), or a tree deeper than
- *         BRT_BVH_STACK; BRT_ERR_OUT_OF_MEMORY / BRT_ERR_OPENCL from the device. */
+ *         a negative radius (the message names the segment), a bad $BRT_BUILD_THREADS (the
+ *         message names it), or a tree deeper than BRT_BVH_STACK; BRT_ERR_OUT_OF_MEMORY /
+ *         BRT_ERR_OPENCL from the device. */
 BRT_API brt_status brt_scene_create(brt_context *ctx,
                                     const brt_curve *curves,
                                     const uint8_t *ends,

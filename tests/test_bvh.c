@@ -1129,6 +1129,77 @@ static void test_cpu_paths_change_no_hit(void **state)
     free(c);
 }
 
+/* The tree is the same however many threads build it ($BRT_BUILD_THREADS): the binary nodes,
+ * the reference order and the counts, and so the hits; a bad value is refused, naming it. */
+static void test_build_threads_same_tree(void **state)
+{
+    brt_context *ctx = *state;
+    rng = 77;
+    enum { N = 12000, NRAY = 4096 };
+    brt_curve *c = random_soup(N, 4.0f, 0.3f, 0.01f);
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    for (int i = 0; i < NRAY; ++i) {
+        const float o[3] = {frand(-6, 6), frand(-6, 6), -9};
+        const float a[3] = {frand(-4, 4), frand(-4, 4), frand(-4, 4)};
+        rays[i] = (brt_ray){o[0], o[1], o[2], 0, a[0] - o[0], a[1] - o[1], a[2] - o[2], INFINITY};
+    }
+    static const char *const threads[] = {"1", "2", "5"};
+    brt_scene *sc[3] = {NULL, NULL, NULL};
+    const brt_bvh_node *nodes[3];
+    const uint32_t *order[3];
+    brt_bvh_info info[3];
+    brt_surface_hit *hits[3];
+    for (int k = 0; k < 3; ++k) {
+        setenv("BRT_BUILD_THREADS", threads[k], 1);
+        assert_int_equal(brt_scene_create(ctx, c, NULL, N, &sc[k]), BRT_OK);
+        assert_int_equal(brt_scene_get_bvh(sc[k], &nodes[k], &order[k], &info[k]), BRT_OK);
+        hits[k] = calloc(NRAY, sizeof *hits[k]);
+        assert_int_equal(brt_scene_intersect_surface(sc[k], BRT_METHOD_PHANTOM, BRT_CAPS_OPEN,
+                                                     BRT_QUERY_CLOSEST, rays, hits[k], NRAY, NULL),
+                         BRT_OK);
+        print_message("build threads %s: %u references, %u nodes, %u device nodes, %.1f ms\n",
+                      threads[k], info[k].references, info[k].nodes, info[k].device_nodes,
+                      info[k].build_ms);
+    }
+    unsetenv("BRT_BUILD_THREADS");
+    /* Enough references for several of the builder's jobs (host/bvh_build.c: JOB_REFS, 4096
+     * references, at most a job here). */
+    assert_true(info[0].references > 4 * 4096);
+    size_t nhit = 0;
+    for (int i = 0; i < NRAY; ++i)
+        nhit += hits[0][i].segment != BRT_NO_HIT;
+    assert_true(nhit > NRAY / 20);
+    for (int k = 1; k < 3; ++k) {
+        assert_int_equal(info[k].references, info[0].references);
+        assert_int_equal(info[k].nodes, info[0].nodes);
+        assert_int_equal(info[k].leaves, info[0].leaves);
+        assert_int_equal(info[k].depth, info[0].depth);
+        assert_int_equal(info[k].device_nodes, info[0].device_nodes);
+        assert_int_equal(info[k].oriented_nodes, info[0].oriented_nodes);
+        assert_int_equal(info[k].stack_need, info[0].stack_need);
+        assert_memory_equal(nodes[k], nodes[0], info[0].nodes * sizeof *nodes[0]);
+        assert_memory_equal(order[k], order[0], info[0].references * sizeof *order[0]);
+        assert_memory_equal(hits[k], hits[0], NRAY * sizeof *hits[0]);
+    }
+    for (int k = 0; k < 3; ++k) {
+        brt_scene_release(sc[k]);
+        free(hits[k]);
+    }
+    static const char *const bad[] = {"0", "257", "two", "2x", "-1"};
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
+        setenv("BRT_BUILD_THREADS", bad[k], 1);
+        brt_scene *s = (brt_scene *)&s;
+        assert_int_equal(brt_scene_create(ctx, c, NULL, 16, &s), BRT_ERR_INVALID_ARG);
+        assert_null(s);
+        char want[64];
+        snprintf(want, sizeof want, "BRT_BUILD_THREADS '%s'", bad[k]);
+        assert_non_null(strstr(brt_last_error(ctx), want));
+    }
+    unsetenv("BRT_BUILD_THREADS");
+    free(rays);
+    free(c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1145,6 +1216,7 @@ int main(void)
         cmocka_unit_test(test_camera),
         cmocka_unit_test(test_render_matches_trace),
         cmocka_unit_test(test_cpu_paths_change_no_hit),
+        cmocka_unit_test(test_build_threads_same_tree),
     };
     return cmocka_run_group_tests_name("bvh", tests, test_context_setup, test_context_teardown);
 }
