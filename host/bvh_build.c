@@ -638,6 +638,7 @@ static void *build_worker(void *arg)
     }
     if (!ok)
         atomic_store(&J->failed, 1);
+    free(p.deferred); /* none: a job's part defers no task (defer 0, and no task is empty) */
     free(p.stack);
     free(p.fbox);
     free(p.fcent);
@@ -1217,7 +1218,7 @@ static int make_wide(const brt__bvh *b, uint32_t cap, brt_bvh8_node *out, wide_p
     return 0;
 }
 
-/* orient_nodes' arguments: the trees, the plan, and a flag a node for an oriented frame. */
+/* orient_nodes' arguments: the trees, the plan, and a flag per node, 1 for an oriented frame. */
 typedef struct orient_in {
     const brt__bvh *b;
     const brt_curve *curves;
