@@ -427,7 +427,7 @@ typedef struct task {
 } task;
 
 /* The first node down each path with at most max(JOB_REFS, m / JOB_SHARE) of the m references
- * is the root of a job: its subtree is built by whichever thread takes the job (build_worker),
+ * is the root of a job: its subtree is built by whichever thread takes the job (build_job),
  * after the nodes above the jobs are built in the calling thread (fur: 53 jobs of at most 11,972
  * references; the nodes above them take 0.15 s). Each node's split depends on its own references
  * alone, so the tree is the same however the jobs are shared out, and build_assemble numbers it as
@@ -586,8 +586,8 @@ static int build_tasks(const build_in *in, build_part *p, task root)
 }
 
 /* The jobs of a build (the tasks its first part deferred) and what each left: its nodes
- * (node 0 the job's task's node) and ranges, node and leaf counts and depth. Workers take
- * jobs in turn by `next`; `failed` is set when one runs out of memory. */
+ * (node 0 the job's task's node) and ranges, node and leaf counts and depth; `failed` is set
+ * when one runs out of memory. */
 typedef struct build_jobs {
     const build_in *in;
     const task *task;
@@ -595,37 +595,35 @@ typedef struct build_jobs {
     brt_bvh_node **nodes;
     uint32_t **range;
     uint32_t *nnodes, *leaves, *depth_max;
-    atomic_uint next;
     atomic_int failed;
 } build_jobs;
 
-/* A worker: builds jobs until none is left (or one fails), each into arrays of its own, with
- * scratch of its own. */
-static void *build_worker(void *arg)
+/* Jobs [begin, end) (par_for's share), each into arrays of its own, with scratch of its own. */
+static void build_job(void *arg, uint32_t begin, uint32_t end)
 {
     build_jobs *J = arg;
-    build_part p;
-    memset(&p, 0, sizeof p);
-    p.stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *p.stack);
-    p.fbox = malloc(FRAME_REFS * sizeof *p.fbox);
-    p.fcent = malloc(FRAME_REFS * sizeof *p.fcent);
-    int ok = p.stack && p.fbox && p.fcent;
-    while (ok && !atomic_load(&J->failed)) {
-        const uint32_t j = atomic_fetch_add(&J->next, 1u);
-        if (j >= J->count)
-            break;
+    for (uint32_t j = begin; j < end && !atomic_load(&J->failed); ++j) {
         const task t = J->task[j];
         const size_t cap = 2 * (size_t)(t.end - t.begin) - 1; /* a binary tree's nodes */
+        build_part p;
+        memset(&p, 0, sizeof p);
+        p.stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *p.stack);
+        p.fbox = malloc(FRAME_REFS * sizeof *p.fbox);
+        p.fcent = malloc(FRAME_REFS * sizeof *p.fcent);
         p.nodes = malloc(cap * sizeof *p.nodes);
         p.range = malloc(2 * cap * sizeof *p.range);
         p.nnodes = 1;
-        p.leaves = 0;
-        p.depth_max = 0;
-        ok = p.nodes && p.range && build_tasks(J->in, &p, (task){0, t.begin, t.end, t.depth});
+        const int ok = p.stack && p.fbox && p.fcent && p.nodes && p.range &&
+                       build_tasks(J->in, &p, (task){0, t.begin, t.end, t.depth});
+        free(p.stack);
+        free(p.fbox);
+        free(p.fcent);
+        free(p.deferred); /* none: a job's part defers no task (defer 0, and no task is empty) */
         if (!ok) {
             free(p.nodes);
             free(p.range);
-            break;
+            atomic_store(&J->failed, 1);
+            return;
         }
         /* Room was made for 2 count - 1 nodes; keep what the job used. */
         brt_bvh_node *fit = realloc(p.nodes, (size_t)p.nnodes * sizeof *fit);
@@ -636,13 +634,6 @@ static void *build_worker(void *arg)
         J->leaves[j] = p.leaves;
         J->depth_max[j] = p.depth_max;
     }
-    if (!ok)
-        atomic_store(&J->failed, 1);
-    free(p.deferred); /* none: a job's part defers no task (defer 0, and no task is empty) */
-    free(p.stack);
-    free(p.fbox);
-    free(p.fcent);
-    return NULL;
 }
 
 /* How many threads build a tree's jobs: $BRT_BUILD_THREADS (1-256), else the processors
@@ -678,13 +669,13 @@ static void run_threads(int threads, void *(*fn)(void *), void *arg)
         pthread_join(tid[i], NULL);
 }
 
-/* A loop over [0, n) in chunks of PAR_CHUNK, each taken by one thread: fn(arg, begin, end)
- * writes only what belongs to its range, so the result is the same on any number of threads. */
-#define PAR_CHUNK 4096u
+/* A loop over [0, n) in chunks of `chunk`, each taken by the next thread free: fn(arg, begin,
+ * end) writes only what belongs to its range, so the result is the same on any number of
+ * threads. */
 typedef struct par_loop {
     void (*fn)(void *arg, uint32_t begin, uint32_t end);
     void *arg;
-    uint32_t n;
+    uint32_t n, chunk;
     atomic_uint next;
 } par_loop;
 
@@ -692,23 +683,28 @@ static void *par_worker(void *arg)
 {
     par_loop *L = arg;
     for (;;) {
-        const uint64_t b = (uint64_t)atomic_fetch_add(&L->next, 1u) * PAR_CHUNK;
+        const uint64_t b = (uint64_t)atomic_fetch_add(&L->next, 1u) * L->chunk;
         if (b >= L->n)
             return NULL;
-        L->fn(L->arg, (uint32_t)b, b + PAR_CHUNK < L->n ? (uint32_t)(b + PAR_CHUNK) : L->n);
+        L->fn(L->arg, (uint32_t)b, b + L->chunk < L->n ? (uint32_t)(b + L->chunk) : L->n);
     }
 }
 
-static void par_for(int threads, uint32_t n, void (*fn)(void *, uint32_t, uint32_t), void *arg)
+static void par_for(int threads, uint32_t n, uint32_t chunk, void (*fn)(void *, uint32_t, uint32_t),
+                    void *arg)
 {
     par_loop L;
     L.fn = fn;
     L.arg = arg;
     L.n = n;
+    L.chunk = chunk;
     atomic_init(&L.next, 0u);
-    const uint32_t chunks = (n + PAR_CHUNK - 1) / PAR_CHUNK;
+    const uint32_t chunks = (uint32_t)(((uint64_t)n + chunk - 1) / chunk);
     run_threads((uint32_t)threads < chunks ? threads : (int)chunks, par_worker, &L);
 }
+
+/* The chunk of the loops over segments (count_pieces, make_refs) and over wide nodes. */
+#define PAR_CHUNK 4096u
 
 /* count_pieces' and make_refs' arguments: the segments, pieces[i] stretches of segment i, the
  * first reference of chunk c (segments c PAR_CHUNK onwards) first[c], and the references'
@@ -814,7 +810,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
         return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u segments", n);
     }
     refs_in ri = {curves, pieces, first, NULL, NULL, NULL, NULL, NULL};
-    par_for(threads, n, count_pieces, &ri);
+    par_for(threads, n, PAR_CHUNK, count_pieces, &ri);
     uint64_t m64 = 0;
     for (uint32_t i = 0; i < n; ++i) {
         if (i % PAR_CHUNK == 0)
@@ -868,7 +864,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     ri.ref_seg = ref_seg;
     ri.order = order;
     ri.ref_piece = ref_piece;
-    par_for(threads, n, make_refs, &ri);
+    par_for(threads, n, PAR_CHUNK, make_refs, &ri);
     free(first);
     free(pieces);
     /* The nodes above the jobs here, then the jobs on the threads, then the parts as one. */
@@ -903,9 +899,8 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     if (ok) {
         J.leaves = J.nnodes + njobs;
         J.depth_max = J.nnodes + 2 * (size_t)njobs;
-        atomic_init(&J.next, 0u);
         atomic_init(&J.failed, 0);
-        run_threads((uint32_t)threads < njobs ? threads : (int)njobs, build_worker, &J);
+        par_for(threads, njobs, 1, build_job, &J);
         ok = !atomic_load(&J.failed);
     }
     uint32_t nnodes = p1.nnodes, leaves = p1.leaves, depth_max = p1.depth_max, leaf_max = 0;
@@ -1281,7 +1276,7 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
         /* The frames, node by node on the threads; then each oriented node is marked in its
          * parent's count (see brt_bvh8_node). */
         orient_in o = {b, curves, plan, b->wide, framed};
-        par_for(b->threads, n4, orient_nodes, &o);
+        par_for(b->threads, n4, PAR_CHUNK, orient_nodes, &o);
         for (uint32_t i = 0; i < n4; ++i) {
             frames += framed[i];
             if (framed[i] && plan[i].parent != UINT32_MAX)
