@@ -591,7 +591,6 @@ static int build_tasks(const build_in *in, build_part *p, task root)
 typedef struct build_jobs {
     const build_in *in;
     const task *task;
-    uint32_t count;
     brt_bvh_node **nodes;
     uint32_t **range;
     uint32_t *nnodes, *leaves, *depth_max;
@@ -636,8 +635,8 @@ static void build_job(void *arg, uint32_t begin, uint32_t end)
     }
 }
 
-/* How many threads build a tree's jobs: $BRT_BUILD_THREADS (1-256), else the processors
- * online (at most 64); 0 and a message on a bad value. */
+/* How many threads build a tree: $BRT_BUILD_THREADS (1-256), else the processors online (at
+ * most 64); 0 and a message on a bad value. */
 static int build_threads(void)
 {
     const char *e = getenv("BRT_BUILD_THREADS");
@@ -890,7 +889,6 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     memset(&J, 0, sizeof J);
     J.in = &in;
     J.task = p1.deferred;
-    J.count = njobs;
     J.nodes = calloc(njobs ? njobs : 1, sizeof *J.nodes);
     J.range = calloc(njobs ? njobs : 1, sizeof *J.range);
     J.nnodes = calloc(njobs ? njobs : 1, 3 * sizeof *J.nnodes);
