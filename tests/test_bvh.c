@@ -1162,8 +1162,8 @@ static void test_build_threads_same_tree(void **state)
                       info[k].build_ms);
     }
     unsetenv("BRT_BUILD_THREADS");
-    /* Enough references for several of the builder's jobs (host/bvh_build.c: JOB_REFS, 4096
-     * references, at most a job here). */
+    /* Enough references for several jobs (a job here holds at most JOB_REFS of them, 4096:
+     * host/bvh_build.c). */
     assert_true(info[0].references > 4 * 4096);
     size_t nhit = 0;
     for (int i = 0; i < NRAY; ++i)
