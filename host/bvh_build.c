@@ -585,15 +585,20 @@ static int build_tasks(const build_in *in, build_part *p, task root)
     return 1;
 }
 
-/* The jobs of a build (the tasks its first part deferred) and what each left: its nodes
- * (node 0 the job's task's node) and ranges, node and leaf counts and depth; `failed` is set
+/* What a job left: its nodes (node 0 the job's task's node) and their ranges, its node and
+ * leaf counts and its depth. */
+typedef struct job_out {
+    brt_bvh_node *nodes;
+    uint32_t *range;
+    uint32_t nnodes, leaves, depth_max;
+} job_out;
+
+/* The jobs of a build (the tasks its first part deferred) and what each left; `failed` is set
  * when one runs out of memory. */
 typedef struct build_jobs {
     const build_in *in;
     const task *task;
-    brt_bvh_node **nodes;
-    uint32_t **range;
-    uint32_t *nnodes, *leaves, *depth_max;
+    job_out *out;
     atomic_int failed;
 } build_jobs;
 
@@ -627,11 +632,8 @@ static void build_job(void *arg, uint32_t begin, uint32_t end)
         /* Room was made for 2 count - 1 nodes; keep what the job used. */
         brt_bvh_node *fit = realloc(p.nodes, (size_t)p.nnodes * sizeof *fit);
         uint32_t *rfit = realloc(p.range, (size_t)p.nnodes * 2 * sizeof *rfit);
-        J->nodes[j] = fit ? fit : p.nodes;
-        J->range[j] = rfit ? rfit : p.range;
-        J->nnodes[j] = p.nnodes;
-        J->leaves[j] = p.leaves;
-        J->depth_max[j] = p.depth_max;
+        J->out[j] = (job_out){fit ? fit : p.nodes, rfit ? rfit : p.range, p.nnodes, p.leaves,
+                              p.depth_max};
     }
 }
 
@@ -772,8 +774,8 @@ static void build_assemble(const build_part *p1, const build_jobs *J, const int3
     stack[sp++] = build_resolve(job_of, 0, 0);
     while (sp > 0) {
         const build_ref r = stack[--sp];
-        const brt_bvh_node *src = r.part < 0 ? &p1->nodes[r.i] : &J->nodes[r.part][r.i];
-        const uint32_t *sr = r.part < 0 ? &p1->range[2 * r.i] : &J->range[r.part][2 * r.i];
+        const brt_bvh_node *src = r.part < 0 ? &p1->nodes[r.i] : &J->out[r.part].nodes[r.i];
+        const uint32_t *sr = r.part < 0 ? &p1->range[2 * r.i] : &J->out[r.part].range[2 * r.i];
         nodes[r.out] = *src;
         range[2 * r.out] = sr[0];
         range[2 * r.out + 1] = sr[1];
@@ -889,14 +891,10 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
     memset(&J, 0, sizeof J);
     J.in = &in;
     J.task = p1.deferred;
-    J.nodes = calloc(njobs ? njobs : 1, sizeof *J.nodes);
-    J.range = calloc(njobs ? njobs : 1, sizeof *J.range);
-    J.nnodes = calloc(njobs ? njobs : 1, 3 * sizeof *J.nnodes);
+    J.out = calloc(njobs ? njobs : 1, sizeof *J.out);
     int32_t *job_of = malloc((size_t)p1.nnodes * sizeof *job_of);
-    ok = ok && J.nodes && J.range && J.nnodes && job_of;
+    ok = ok && J.out && job_of;
     if (ok) {
-        J.leaves = J.nnodes + njobs;
-        J.depth_max = J.nnodes + 2 * (size_t)njobs;
         atomic_init(&J.failed, 0);
         par_for(threads, njobs, 1, build_job, &J);
         ok = !atomic_load(&J.failed);
@@ -909,10 +907,10 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
             job_of[i] = -1;
         for (uint32_t j = 0; j < njobs; ++j) {
             job_of[J.task[j].node] = (int32_t)j;
-            nnodes += J.nnodes[j] - 1;
-            leaves += J.leaves[j];
-            if (J.depth_max[j] > depth_max)
-                depth_max = J.depth_max[j];
+            nnodes += J.out[j].nnodes - 1;
+            leaves += J.out[j].leaves;
+            if (J.out[j].depth_max > depth_max)
+                depth_max = J.out[j].depth_max;
         }
         tree = malloc((size_t)nnodes * sizeof *tree);
         tree_range = malloc((size_t)nnodes * 2 * sizeof *tree_range);
@@ -922,13 +920,11 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
             build_assemble(&p1, &J, job_of, tree, tree_range, rs);
         free(rs);
     }
-    for (uint32_t j = 0; J.nodes && j < njobs; ++j) {
-        free(J.nodes[j]);
-        free(J.range[j]);
+    for (uint32_t j = 0; J.out && j < njobs; ++j) {
+        free(J.out[j].nodes);
+        free(J.out[j].range);
     }
-    free(J.nodes);
-    free(J.range);
-    free(J.nnodes);
+    free(J.out);
     free(job_of);
     free(p1.deferred);
     free(nodes);
