@@ -632,8 +632,8 @@ static void build_job(void *arg, uint32_t begin, uint32_t end)
         /* Room was made for 2 count - 1 nodes; keep what the job used. */
         brt_bvh_node *fit = realloc(p.nodes, (size_t)p.nnodes * sizeof *fit);
         uint32_t *rfit = realloc(p.range, (size_t)p.nnodes * 2 * sizeof *rfit);
-        J->out[j] = (job_out){fit ? fit : p.nodes, rfit ? rfit : p.range, p.nnodes, p.leaves,
-                              p.depth_max};
+        J->out[j] =
+            (job_out){fit ? fit : p.nodes, rfit ? rfit : p.range, p.nnodes, p.leaves, p.depth_max};
     }
 }
 
