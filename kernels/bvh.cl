@@ -41,12 +41,13 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
     return out;
 }
 
-/* Entry distances of the ray org + s / inv (in the node's frame) into the eight boxes of wide
- * node nd, each grown by pad, within [tmin, tmax] (one float8 per slab); INFINITY for a box
- * missed and an empty slot. An empty slot's bounds are NaN (host/bvh_build.c), and so are all
- * its slab distances: a compare-select a < b ? a : b gives b when either is NaN, so with the
- * slot's values second in the selects below (and NaN in both operands before that) its entry
- * distance is NaN and fails the final test. That order drops a NaN tmin: the caller makes sure
+/* Entry distances of the ray org + s / inv (in the boxes' frame) into eight boxes given slab by
+ * slab (a row of eight lower or upper bounds each, as in brt_bvh8_node), each grown by pad,
+ * within [tmin, tmax] (one float8 per slab); INFINITY for a box missed and an empty slot. An
+ * empty slot's bounds are NaN (host/bvh_build.c), and so are all its slab distances: a
+ * compare-select a < b ? a : b gives b when either is NaN, so with the slot's values second in
+ * the selects below (and NaN in both operands before that) its entry distance is NaN and fails
+ * the final test. That order drops a NaN tmin: the caller makes sure
  * that tmin <= tmax. A zero direction component gives an infinite reciprocal: a ray strictly
  * between that axis's planes gets (-inf, inf), one outside them an empty interval, and one
  * exactly in a plane the NaN of 0 * inf, which the compare-selects turn into an empty
@@ -54,21 +55,30 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
  * (host/bvh_build.c), so nothing in it touches its faces. A NaN ray misses. Plain
  * compare-selects are one instruction each on x86 (fmin's NaN rule costs three): 5% of a frame
  * on fur. */
-BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, float tmax,
-                                 __global const brt_bvh8_node *nd)
+BRT_INLINE float8 brt_box8_rows(float3 org, float3 inv, float pad, float tmin, float tmax,
+                                float8 lo_x, float8 hi_x, float8 lo_y, float8 hi_y, float8 lo_z,
+                                float8 hi_z)
 {
-    __global const float *f = (__global const float *)nd;
-    const float8 ax = (vload8(0, f) - pad - org.x) * inv.x;
-    const float8 bx = (vload8(1, f) + pad - org.x) * inv.x;
-    const float8 ay = (vload8(2, f) - pad - org.y) * inv.y;
-    const float8 by = (vload8(3, f) + pad - org.y) * inv.y;
-    const float8 az = (vload8(4, f) - pad - org.z) * inv.z;
-    const float8 bz = (vload8(5, f) + pad - org.z) * inv.z;
+    const float8 ax = (lo_x - pad - org.x) * inv.x;
+    const float8 bx = (hi_x + pad - org.x) * inv.x;
+    const float8 ay = (lo_y - pad - org.y) * inv.y;
+    const float8 by = (hi_y + pad - org.y) * inv.y;
+    const float8 az = (lo_z - pad - org.z) * inv.z;
+    const float8 bz = (hi_z + pad - org.z) * inv.z;
     const float8 enter = brt_max8(brt_max8(brt_min8(ax, bx), brt_min8(ay, by)),
                                   brt_max8((float8)(tmin), brt_min8(az, bz)));
     const float8 leave = brt_min8(brt_min8(brt_max8(ax, bx), brt_max8(ay, by)),
                                   brt_min8(brt_max8(az, bz), (float8)(tmax)));
     return select((float8)(INFINITY), enter, enter <= leave);
+}
+
+/* ... of the eight boxes of wide node nd. */
+BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, float tmax,
+                                 __global const brt_bvh8_node *nd)
+{
+    __global const float *f = (__global const float *)nd;
+    return brt_box8_rows(org, inv, pad, tmin, tmax, vload8(0, f), vload8(1, f), vload8(2, f),
+                         vload8(3, f), vload8(4, f), vload8(5, f));
 }
 
 /* BRT_PREFETCH (default: BRT_POCL_CPU, which host/program.c defines for PoCL's CPU devices;
@@ -131,34 +141,14 @@ BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint firs
     ++*sp;
 }
 
-/* The inner node `first` of brt_bvh_trace() (oriented when `framed`): the ray (org + s dir,
- * inv = 1 / dir, org1 its origin's 1-norm) against its eight children's boxes within
- * [tmin, best_s], and those it enters pushed onto the stack (st_node, st_enter; *psp entries),
- * nearest on top. */
-BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
-                                  __global const brt_curve *curves, uint first, int framed,
-                                  float3 org, float3 dir, float3 inv, float org1, float tmin,
-                                  float best_s, ulong *st_node, float *st_enter, int *psp)
+/* Pushes the children (first and count rows cf, cc) whose entry distances e are not
+ * INFINITY onto the stack (st_node, st_enter; *psp entries), nearest on top. */
+BRT_INLINE void brt_bvh_push_entered(float8 e, uint8 cf, uint8 cc, ulong *st_node,
+                                     float *st_enter, int *psp,
+                                     __global const brt_bvh8_node *nodes,
+                                     __global const brt_curve *curves)
 {
     int sp = *psp;
-    __global const brt_bvh8_node *nd = &nodes[first];
-    __global const uint *nu = (__global const uint *)nd;
-    const uint8 cf = vload8(6, nu), cc = vload8(7, nu);
-    /* The ray in the node's frame (bezierrt_types.h): s is the same there, so entry
-     * distances compare across nodes. The world frame costs nothing. Whether the node is
-     * oriented comes from its parent's count (from the stack), so that this branch waits on no
-     * load of the node (fur 2-3% faster than a bit in its own count row). */
-    __global const float *nf = (__global const float *)nd;
-    float3 fo = org, fi = inv;
-    float pad = 0.0f;
-    if (framed) {
-        const float4 c0 = vload4(16, nf), c1 = vload4(17, nf), c2 = vload4(18, nf);
-        const float4 mt = vload4(19, nf);
-        fo = c0.xyz * org.x + c1.xyz * org.y + c2.xyz * org.z + mt.xyz;
-        fi = 1.0f / (c0.xyz * dir.x + c1.xyz * dir.y + c2.xyz * dir.z);
-        pad = mt.w * (org1 + c0.w);
-    }
-    const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd);
     const int base = sp;
     /* Child k is entered when its distance is not INFINITY: with BRT_MOVMSK, bit k of one
      * movmskps of that test. */
@@ -198,18 +188,64 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
     *psp = sp;
 }
 
-/* brt_bvh_trace() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of the
- * ray o + s d, s in [tmin, tmax], among the scene's segments, with `method` (and `caps` for the
- * surface semantics). nodes: the 8-wide tree (brt_bvh8_node). Each node's box is tested by its
- * parent, the eight together, and the stack keeps a child's (first, count) with its entry
+/* The inner node `first` of brt_bvh_trace() (oriented when `framed`): the ray (org + s dir,
+ * inv = 1 / dir, org1 its origin's 1-norm) against its eight children's boxes within
+ * [tmin, best_s], and those it enters pushed onto the stack (st_node, st_enter; *psp entries),
+ * nearest on top. */
+BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
+                                  __global const brt_curve *curves, uint first, int framed,
+                                  float3 org, float3 dir, float3 inv, float org1, float tmin,
+                                  float best_s, ulong *st_node, float *st_enter, int *psp)
+{
+    __global const brt_bvh8_node *nd = &nodes[first];
+    __global const uint *nu = (__global const uint *)nd;
+    const uint8 cf = vload8(6, nu), cc = vload8(7, nu);
+    /* The ray in the node's frame (bezierrt_types.h): s is the same there, so entry
+     * distances compare across nodes. The world frame costs nothing. Whether the node is
+     * oriented comes from its parent's count (from the stack), so that this branch waits on no
+     * load of the node (fur 2-3% faster than a bit in its own count row). */
+    __global const float *nf = (__global const float *)nd;
+    float3 fo = org, fi = inv;
+    float pad = 0.0f;
+    if (framed) {
+        const float4 c0 = vload4(16, nf), c1 = vload4(17, nf), c2 = vload4(18, nf);
+        const float4 mt = vload4(19, nf);
+        fo = c0.xyz * org.x + c1.xyz * org.y + c2.xyz * org.z + mt.xyz;
+        fi = 1.0f / (c0.xyz * dir.x + c1.xyz * dir.y + c2.xyz * dir.z);
+        pad = mt.w * (org1 + c0.w);
+    }
+    const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd);
+    brt_bvh_push_entered(e, cf, cc, st_node, st_enter, psp, nodes, curves);
+}
+
+/* A start shared by a work-group's rays (kernels/camera.cl, brt_tile_front_make): at most eight
+ * entries of the tree in place of the root, laid out as the first rows of a brt_bvh8_node: their
+ * world boxes slab by slab (NaN in the slots unused), first and count. */
+typedef struct brt_tile_front {
+    float lo_x[BRT_BVH_WIDTH], hi_x[BRT_BVH_WIDTH];
+    float lo_y[BRT_BVH_WIDTH], hi_y[BRT_BVH_WIDTH];
+    float lo_z[BRT_BVH_WIDTH], hi_z[BRT_BVH_WIDTH];
+    uint first[BRT_BVH_WIDTH], count[BRT_BVH_WIDTH];
+} brt_tile_front;
+
+/* brt_bvh_trace_from() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of
+ * the ray o + s d, s in [tmin, tmax], among the scene's segments, with `method` (and `caps` for
+ * the surface semantics). nodes: the 8-wide tree (brt_bvh8_node). Each node's box is tested by
+ * its parent, the eight together, and the stack keeps a child's (first, count) with its entry
  * distance: a popped entry farther than the closest hit so far is dropped without touching
- * the node. The children entered are pushed nearest on top. The host keeps the stack's need
- * within BRT_BVH_STACK. An oriented node's boxes are tested with the ray moved into its frame. */
-BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
-                                      __global const uint *ids,
-                                      __global const brt_bvh8_node *nodes, float3 org,
-                                      float3 dir, float tmin, float tmax, int any_hit,
-                                      int method, uint caps)
+ * the node. The children entered are pushed nearest on top. An oriented node's boxes are tested
+ * with the ray moved into its frame. The walk starts at the root, or, where `front` is not 0,
+ * at the entries of a front (brt_tile_front_make) that holds every leaf this ray can reach:
+ * their boxes are tested as a node's would be, so the same leaves are reached; they may come in
+ * another order, which can change only which of two segments meeting at the same s is kept.
+ * The host keeps every path's stack need within BRT_BVH_STACK; a front's entries, at most
+ * BRT_BVH_WIDTH - 1 of them under the one popped, come on top of that, hence the larger stack. */
+BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
+                                           __global const uint *ends, __global const uint *ids,
+                                           __global const brt_bvh8_node *nodes, float3 org,
+                                           float3 dir, float tmin, float tmax, int any_hit,
+                                           int method, uint caps,
+                                           __local const brt_tile_front *front)
 {
     brt_leaf_hit best;
     best.s = NAN;
@@ -224,20 +260,30 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
     float best_s = tmax;
     const float3 inv = 1.0f / dir;
     const float org1 = fabs(org.x) + fabs(org.y) + fabs(org.z); /* for oriented nodes' pad */
-    ulong st_node[BRT_BVH_STACK];
-    float st_enter[BRT_BVH_STACK];
+    ulong st_node[BRT_BVH_STACK + BRT_BVH_WIDTH];
+    float st_enter[BRT_BVH_STACK + BRT_BVH_WIDTH];
     int sp = 0;
-    /* The root before the loop rather than pushed and popped: its loads then wait on nothing
-     * but the ray, and a ray that enters none of its boxes never starts the loop (frames of
-     * the small scenes 10-23% faster, the large ones level; every pixel the same). Then
+    /* The root (or the front) before the loop rather than pushed and popped: its loads then
+     * wait on nothing but the ray, and a ray that enters none of its boxes never starts the
+     * loop (frames of the small scenes 10-23% faster, the large ones level). Then
      * inner nodes alone until a leaf is on top: a ray that reaches none never makes the
      * intersectors' frame (a square root and three divisions; for rays that miss the root's
      * boxes, single hair's frames 0.56-0.58x again, lock's and curls' 0.76-0.82x, fur's
      * 0.95-0.99x; for those that miss every leaf, lock and curls 0.92-0.96x, fur 0.95-1.0x).
      * No hit is known yet, so nothing on the stack lies beyond best_s. */
-    const int root_framed = nodes[0].frame[3][3] != 0.0f; /* its scale: no parent to say */
-    brt_bvh_node_step(nodes, curves, 0u, root_framed, org, dir, inv, org1, tmin, best_s,
-                      st_node, st_enter, &sp);
+    if (front) {
+        __local const float *lf = (__local const float *)front;
+        __local const uint *lu = (__local const uint *)front;
+        const float8 e = brt_box8_rows(org, inv, 0.0f, tmin, best_s, vload8(0, lf),
+                                       vload8(1, lf), vload8(2, lf), vload8(3, lf),
+                                       vload8(4, lf), vload8(5, lf));
+        brt_bvh_push_entered(e, vload8(6, lu), vload8(7, lu), st_node, st_enter, &sp, nodes,
+                             curves);
+    } else {
+        const int root_framed = nodes[0].frame[3][3] != 0.0f; /* its scale: no parent to say */
+        brt_bvh_node_step(nodes, curves, 0u, root_framed, org, dir, inv, org1, tmin, best_s,
+                          st_node, st_enter, &sp);
+    }
     for (;;) {
         if (sp == 0)
             return best;
@@ -279,4 +325,15 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global
         }
     }
     return best;
+}
+
+/* brt_bvh_trace_from() from the root. */
+BRT_INLINE brt_leaf_hit brt_bvh_trace(__global const brt_curve *curves, __global const uint *ends,
+                                      __global const uint *ids,
+                                      __global const brt_bvh8_node *nodes, float3 org,
+                                      float3 dir, float tmin, float tmax, int any_hit,
+                                      int method, uint caps)
+{
+    return brt_bvh_trace_from(curves, ends, ids, nodes, org, dir, tmin, tmax, any_hit, method,
+                              caps, 0);
 }

@@ -79,6 +79,19 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
                                                  r1.w, any_hit != 0u, method, 0u));                \
     }
 
+/* Whether the tile's shared start (brt_tile_front_make) is made, into *lfr, by the work-group's
+ * first item: where the work-group is one whole tile (BRT_GROUP_SIZE items, global offset 0).
+ * Every item of the work-group calls this (a barrier). */
+BRT_INLINE int brt_render_front(__global const brt_bvh8_node *nodes, brt_camera cam, uint width,
+                                uint height, __local brt_tile_front *lfr, __local int *lmade)
+{
+    const int whole = get_local_size(0) == BRT_RENDER_TILE * BRT_RENDER_TILE;
+    if (whole && get_local_id(0) == 0)
+        *lmade = brt_tile_front_make(nodes, cam, (uint)get_group_id(0), width, height, lfr);
+    barrier(CLK_LOCAL_MEM_FENCE);
+    return whole && *lmade;
+}
+
 /* Whole frames: camera rays made here, traced, closest hits out (row-major). */
 #define BRT_RENDER_KERNEL(name, method)                                                            \
     __kernel void brt_render_##name(__global const brt_curve *curves, __global const uint *ends,   \
@@ -86,15 +99,17 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
                                     const brt_camera cam, __global brt_hit *hits,                  \
                                     const uint width, const uint height)                           \
     {                                                                                              \
+        __local brt_tile_front lfr;                                                                \
+        __local int lmade;                                                                         \
+        const int use = brt_render_front(nodes, cam, width, height, &lfr, &lmade);                 \
         uint x, y;                                                                                 \
         if (!brt_tile_pixel(get_global_id(0), width, height, &x, &y))                              \
             return;                                                                                \
         const uint i = y * width + x;                                                              \
         const brt_ray r = brt_camera_ray(cam, x, y);                                               \
-        hits[i] = brt_distance_hit(brt_bvh_trace(curves, ends, ids, nodes,                        \
-                                                 (float3)(r.org_x, r.org_y, r.org_z),              \
-                                                 (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin,      \
-                                                 r.tmax, 0, method, 0u));                          \
+        hits[i] = brt_distance_hit(brt_bvh_trace_from(                                            \
+            curves, ends, ids, nodes, (float3)(r.org_x, r.org_y, r.org_z),                         \
+            (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin, r.tmax, 0, method, 0u, use ? &lfr : 0));  \
     }
 
 BRT_TRACE_KERNEL(budan, 0)
@@ -124,15 +139,17 @@ __kernel void brt_render_phantom(__global const brt_curve *curves, __global cons
                                  const brt_camera cam, __global brt_surface_hit *hits,
                                  const uint width, const uint height, const uint caps)
 {
+    __local brt_tile_front lfr;
+    __local int lmade;
+    const int use = brt_render_front(nodes, cam, width, height, &lfr, &lmade);
     uint x, y;
     if (!brt_tile_pixel(get_global_id(0), width, height, &x, &y))
         return;
     const uint i = y * width + x;
     const brt_ray r = brt_camera_ray(cam, x, y);
-    hits[i] = brt_surface_hit_of(brt_bvh_trace(curves, ends, ids, nodes,
-                                               (float3)(r.org_x, r.org_y, r.org_z),
-                                               (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin,
-                                               r.tmax, 0, 3, caps));
+    hits[i] = brt_surface_hit_of(brt_bvh_trace_from(
+        curves, ends, ids, nodes, (float3)(r.org_x, r.org_y, r.org_z),
+        (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin, r.tmax, 0, 3, caps, use ? &lfr : 0));
 }
 
 __kernel void brt_camera_rays(const brt_camera cam, __global brt_ray *rays, const uint width,

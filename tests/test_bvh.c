@@ -1000,6 +1000,55 @@ static int same_pixels(int method, const void *render, const void *trace, size_t
     return hits;
 }
 
+/* Renders the w x h image of cam with every method and traces the same camera rays one by one
+ * (the render kernels start each tile's rays from the front that brt_tile_front_make finds for
+ * it, the trace kernels from the root): every pixel the same, bit for bit, where no two
+ * segments meet at the same s, as in a soup. Returns the fewest pixels hit by any method. */
+static int render_as_traced(brt_context *ctx, brt_scene *sc, const brt_camera *cam, int W, int H,
+                            const char *what)
+{
+    brt_ray *rays = calloc((size_t)W * H, sizeof *rays);
+    assert_int_equal(brt_camera_rays(ctx, cam, W, H, rays), BRT_OK);
+    brt_hit *rh = malloc((size_t)W * H * sizeof *rh), *th = malloc((size_t)W * H * sizeof *th);
+    brt_surface_hit *rs = malloc((size_t)W * H * sizeof *rs);
+    brt_surface_hit *ts = malloc((size_t)W * H * sizeof *ts);
+    int fewest = W * H;
+    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+        const int surface = brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
+        int hits = 0;
+        /* A pattern that no pixel keeps unless the kernel writes it. */
+        memset(rh, 0xA5, (size_t)W * H * sizeof *rh);
+        memset(rs, 0xA5, (size_t)W * H * sizeof *rs);
+        if (surface) {
+            assert_int_equal(brt_scene_render_surface(sc, (brt_method)m, BRT_CAPS_SPHERE, cam, W,
+                                                      H, rs, NULL),
+                             BRT_OK);
+            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                         BRT_QUERY_CLOSEST, rays, ts, W * H, NULL),
+                             BRT_OK);
+            hits = same_pixels(m, rs, ts, sizeof *rs, W, H, offsetof(brt_surface_hit, s),
+                               offsetof(brt_surface_hit, segment));
+        } else {
+            assert_int_equal(brt_scene_render(sc, (brt_method)m, cam, W, H, rh, NULL), BRT_OK);
+            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays, th,
+                                                 W * H, NULL),
+                             BRT_OK);
+            hits = same_pixels(m, rh, th, sizeof *rh, W, H, offsetof(brt_hit, s),
+                               offsetof(brt_hit, segment));
+        }
+        print_message("render %s, %s: %d of %d pixels hit, all as traced\n", what,
+                      brt_method_name((brt_method)m), hits, W * H);
+        if (hits < fewest)
+            fewest = hits;
+    }
+    free(rh);
+    free(th);
+    free(rs);
+    free(ts);
+    free(rays);
+    return fewest;
+}
+
 /* The render kernels take the image tile by tile (8x8): every pixel of an image whose sides are
  * not multiples of the tile gets the same hit, bit for bit, as its camera ray traced alone. */
 static void test_render_matches_trace(void **state)
@@ -1013,42 +1062,67 @@ static void test_render_matches_trace(void **state)
     brt_camera cam;
     const float eye[3] = {0.3f, 0.2f, 4}, look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
     assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 40, W, H), BRT_OK);
-    brt_ray *rays = calloc(W * H, sizeof *rays);
-    assert_int_equal(brt_camera_rays(ctx, &cam, W, H, rays), BRT_OK);
-    brt_hit *rh = malloc(W * H * sizeof *rh), *th = malloc(W * H * sizeof *th);
-    brt_surface_hit *rs = malloc(W * H * sizeof *rs), *ts = malloc(W * H * sizeof *ts);
-    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
-        const int surface = brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
-        int hits = 0;
-        /* A pattern that no pixel keeps unless the kernel writes it. */
-        memset(rh, 0xA5, W * H * sizeof *rh);
-        memset(rs, 0xA5, W * H * sizeof *rs);
-        if (surface) {
-            assert_int_equal(brt_scene_render_surface(sc, (brt_method)m, BRT_CAPS_SPHERE, &cam, W,
-                                                      H, rs, NULL),
-                             BRT_OK);
-            assert_int_equal(brt_scene_intersect_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
-                                                         BRT_QUERY_CLOSEST, rays, ts, W * H, NULL),
-                             BRT_OK);
-            hits = same_pixels(m, rs, ts, sizeof *rs, W, H, offsetof(brt_surface_hit, s),
-                               offsetof(brt_surface_hit, segment));
-        } else {
-            assert_int_equal(brt_scene_render(sc, (brt_method)m, &cam, W, H, rh, NULL), BRT_OK);
-            assert_int_equal(brt_scene_intersect(sc, (brt_method)m, BRT_QUERY_CLOSEST, rays, th,
-                                                 W * H, NULL),
-                             BRT_OK);
-            hits = same_pixels(m, rh, th, sizeof *rh, W, H, offsetof(brt_hit, s),
-                               offsetof(brt_hit, segment));
+    assert_true(render_as_traced(ctx, sc, &cam, W, H, "soup") > W * H / 10);
+    brt_scene_release(sc);
+    free(c);
+}
+
+/* A tile's front (kernels/camera.cl) drops no box that one of its rays enters. A ball of short
+ * hairs, 24,000 segments, whose tree's top is world-frame nodes (above 4096 references; the
+ * fronts replace them), seen from outside (the ball filling the image), from far away (the
+ * ball inside a few tiles, whose fronts then stop at eight entries), along an axis (the
+ * centre rays' x and y components about 0, of either sign within a tile), and from its centre
+ * with a wide field of view (the origin inside every box on the way out): every method's
+ * pixels as its camera rays traced alone, bit for bit. */
+static void test_render_fronts_drop_nothing(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(2025) | 1;
+    enum { NSEG = 24000 };
+    brt_curve *c = calloc(NSEG, sizeof *c);
+    for (int i = 0; i < NSEG; ++i) {
+        float u[3], v[3], l2 = 0;
+        do {
+            l2 = 0;
+            for (int k = 0; k < 3; ++k) {
+                u[k] = frand(-1, 1);
+                l2 += u[k] * u[k];
+            }
+        } while (l2 > 1 || l2 < 0.01f);
+        for (int k = 0; k < 3; ++k) {
+            u[k] /= sqrtf(l2);
+            v[k] = u[k] + frand(-0.3f, 0.3f); /* the hair's direction, tilted */
         }
-        print_message("render %s: %d of %d pixels hit, all as traced\n",
-                      brt_method_name((brt_method)m), hits, W * H);
-        assert_true(hits > W * H / 10);
+        const float len = frand(0.1f, 0.3f);
+        for (int p = 0; p < 4; ++p) {
+            for (int k = 0; k < 3; ++k)
+                c[i].cp[p][k] = u[k] + v[k] * len * (float)p / 3 + frand(-0.01f, 0.01f);
+            c[i].cp[p][3] = 0.004f * (1 - 0.2f * (float)p);
+        }
     }
-    free(rh);
-    free(th);
-    free(rs);
-    free(ts);
-    free(rays);
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    const struct {
+        const char *what;
+        float eye[3], look[3], fov;
+        int w, h, min_hits;
+    } views[] = {
+        {"outside", {0.3f, 0.2f, 3.5f}, {0, 0, 0}, 45, 77, 45, 77 * 45 / 4},
+        {"far away", {1, 2, 60}, {0, 0, 0}, 6, 90, 70, 300},
+        {"along z", {0, 0, 4}, {0, 0, 0}, 40, 64, 48, 64 * 48 / 4},
+        {"from the centre", {0, 0, 0}, {1, 0.3f, 0.2f}, 110, 83, 61, 83 * 61 / 4},
+    };
+    for (size_t v = 0; v < sizeof views / sizeof views[0]; ++v) {
+        brt_camera cam;
+        const float up[3] = {0, 1, 0};
+        assert_int_equal(brt_camera_look_at(&cam, views[v].eye, views[v].look, up, views[v].fov,
+                                            (uint32_t)views[v].w, (uint32_t)views[v].h),
+                         BRT_OK);
+        const int fewest = render_as_traced(ctx, sc, &cam, views[v].w, views[v].h, views[v].what);
+        if (fewest < views[v].min_hits)
+            fail_msg("%s: %d pixels hit, fewer than %d", views[v].what, fewest,
+                     views[v].min_hits);
+    }
     brt_scene_release(sc);
     free(c);
 }
@@ -1215,6 +1289,7 @@ int main(void)
         cmocka_unit_test(test_rays_that_cannot_hit),
         cmocka_unit_test(test_camera),
         cmocka_unit_test(test_render_matches_trace),
+        cmocka_unit_test(test_render_fronts_drop_nothing),
         cmocka_unit_test(test_cpu_paths_change_no_hit),
         cmocka_unit_test(test_build_threads_same_tree),
     };
