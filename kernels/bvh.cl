@@ -220,12 +220,13 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
 
 /* A start shared by a work-group's rays (kernels/camera.cl, brt_tile_front_make): at most eight
  * entries of the tree in place of the root, laid out as the first rows of a brt_bvh8_node: their
- * world boxes slab by slab (NaN in the slots unused), first and count. */
+ * world boxes slab by slab (NaN in the slots unused), first and count; then their number. */
 typedef struct brt_tile_front {
     float lo_x[BRT_BVH_WIDTH], hi_x[BRT_BVH_WIDTH];
     float lo_y[BRT_BVH_WIDTH], hi_y[BRT_BVH_WIDTH];
     float lo_z[BRT_BVH_WIDTH], hi_z[BRT_BVH_WIDTH];
     uint first[BRT_BVH_WIDTH], count[BRT_BVH_WIDTH];
+    uint n; /* the entries in use; with none, the rows are not filled in */
 } brt_tile_front;
 
 /* brt_bvh_trace_from() : the closest hit (any_hit == 0) or the first hit found (any_hit != 0) of
@@ -256,6 +257,9 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
     best.n = (float3)(NAN);
     /* [tmin, tmax] empty or NaN: no hit (brt_box8_enter drops a NaN tmin). */
     if (!(tmin <= tmax))
+        return best;
+    /* A front without entries: no ray of the tile can hit. */
+    if (front && front->n == 0u)
         return best;
     float best_s = tmax;
     const float3 inv = 1.0f / dir;

@@ -133,6 +133,9 @@ BRT_INLINE int brt_tile_front_make(__global const brt_bvh8_node *nodes, brt_came
                 es[n++] = (uint)k;
             }
     }
+    fr->n = (uint)n;
+    if (n == 0) /* no ray of the tile can hit: brt_bvh_trace_from reads no box */
+        return 1;
     for (int k = 0; k < BRT_BVH_WIDTH; ++k) {
         if (k >= n) {
             fr->lo_x[k] = fr->hi_x[k] = fr->lo_y[k] = fr->hi_y[k] = NAN;
