@@ -28,6 +28,18 @@ BRT_INLINE int brt_tile_pixel(uint g, uint width, uint height, uint *x, uint *y)
     return *x < width && *y < height;
 }
 
+/* Narrows [*s0, *s1] to the s where s d <= c, lane by lane (id = 1 / d); where d is 0, keeps
+ * only the lanes where 0 <= c. */
+BRT_INLINE void brt_frustum_half(float8 c, float d, float id, float8 *s0, float8 *s1, int8 *ok)
+{
+    if (d > 0.0f)
+        *s1 = fmin(*s1, c * id);
+    else if (d < 0.0f)
+        *s0 = fmax(*s0, c * id);
+    else
+        *ok &= isgreaterequal(c, (float8)(0.0f));
+}
+
 /* Which of the eight boxes of world-frame node nd some ray o + s d of a tile may enter, s >= 0,
  * each d within [dlo, dhi] component by component (as bits, slot k bit k): on each axis the
  * rays' points at s fill [o + s dlo, o + s dhi], which meets the box's slab for an interval of
@@ -45,22 +57,11 @@ BRT_INLINE uint brt_frustum8(float3 o, float o1, float3 dlo, float3 dhi, float3 
                               fabs(hz));
     float8 s0 = (float8)(0.0f), s1 = (float8)(INFINITY);
     int8 ok = isequal(lx, lx); /* -1 where not NaN */
+    /* On each axis, o + s dlo <= hi + g and o + s dhi >= lo - g, the second as
+     * s (-dhi) <= -(lo - g - o). */
 #define BRT_FRUSTUM_AXIS(lo, hi, oa, dl, dh, il, ih)                                             \
-    {                                                                                            \
-        const float8 ch = hi + g - oa, cl = lo - g - oa;                                         \
-        if (dl > 0.0f)                                                                           \
-            s1 = fmin(s1, ch * il);                                                              \
-        else if (dl < 0.0f)                                                                      \
-            s0 = fmax(s0, ch * il);                                                              \
-        else                                                                                     \
-            ok &= isgreaterequal(ch, (float8)(0.0f));                                            \
-        if (dh > 0.0f)                                                                           \
-            s0 = fmax(s0, cl * ih);                                                              \
-        else if (dh < 0.0f)                                                                      \
-            s1 = fmin(s1, cl * ih);                                                              \
-        else                                                                                     \
-            ok &= islessequal(cl, (float8)(0.0f));                                               \
-    }
+    brt_frustum_half(hi + g - oa, dl, il, &s0, &s1, &ok);                                        \
+    brt_frustum_half(-(lo - g - oa), -dh, -ih, &s0, &s1, &ok);
     BRT_FRUSTUM_AXIS(lx, hx, o.x, dlo.x, dhi.x, il.x, ih.x)
     BRT_FRUSTUM_AXIS(ly, hy, o.y, dlo.y, dhi.y, il.y, ih.y)
     BRT_FRUSTUM_AXIS(lz, hz, o.z, dlo.z, dhi.z, il.z, ih.z)
