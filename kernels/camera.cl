@@ -101,8 +101,9 @@ BRT_INLINE int brt_tile_front_make(__global const brt_bvh8_node *nodes, brt_came
     const float3 o = (float3)(cam.org_x, cam.org_y, cam.org_z);
     const float o1 = fabs(o.x) + fabs(o.y) + fabs(o.z);
     const float3 il = 1.0f / dlo, ih = 1.0f / dhi;
-    /* The entries (node, slot) in order: each is slot `slot` of node `node`. */
-    uint en[2 * BRT_BVH_WIDTH], es[2 * BRT_BVH_WIDTH];
+    /* The entries in order, entry i being slot es[i] of node en[i]; never more than eight, since
+     * an entry is replaced by its children only where they fit. */
+    uint en[BRT_BVH_WIDTH], es[BRT_BVH_WIDTH];
     int n = 0;
     uint in = brt_frustum8(o, o1, dlo, dhi, il, ih, &nodes[0]);
     for (int k = 0; k < BRT_BVH_WIDTH; ++k)
