@@ -369,10 +369,17 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
     return st;
 }
 
-/* Renders width x height camera rays with kernel k (render_<method>). */
-static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, const brt_camera *cam,
-                         uint32_t width, uint32_t height, void *hits, size_t hit_bytes,
-                         double *kernel_ns)
+/* Work-groups a render launches per compute unit: each takes tile after tile from the shared
+ * counter (kernels/entry.cl), so that a few a unit keep every unit busy to the last tile. On
+ * the 2-core EPYC (PoCL, fur 320x320, frames against one work-group a tile): 2 to 128 in all,
+ * 0.966x-0.974x, alike. */
+#define BRT_RENDER_GROUPS_PER_UNIT 16
+
+/* Renders width x height camera rays with kernel k (render_<method>; caps for the surface
+ * semantics, 0 for the distance one). */
+static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, unsigned caps,
+                         const brt_camera *cam, uint32_t width, uint32_t height, void *hits,
+                         size_t hit_bytes, double *kernel_ns)
 {
     brt_context *ctx = scene->ctx;
     if (!cam || !hits || width == 0 || height == 0 ||
@@ -386,16 +393,30 @@ static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, const br
         st = set_scene_args(scene, k);
     if (st != BRT_OK)
         return st;
-    const cl_uint w = width, h = height;
+    if (ctx->work_unsure) {
+        const cl_uint zero[2] = {0u, 0u};
+        BRT_TRY_CL(ctx, clEnqueueWriteBuffer(ctx->queue, ctx->work, CL_TRUE, 0, sizeof zero, zero,
+                                             0, NULL, NULL));
+        ctx->work_unsure = 0;
+    }
+    const cl_uint w = width, h = height, c = caps;
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_INPUT, sizeof *cam, cam));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof w, &w));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof h, &h));
-    /* One item per pixel of whole BRT_RENDER_TILE tiles (brt_tile_pixel). */
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_CAPS, sizeof c, &c));
+    BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_WORK, sizeof(cl_mem), &ctx->work));
+    /* A work-group of BRT_GROUP_SIZE items a tile, as many as the tiles up to a few a compute
+     * unit. */
     const size_t tiles = (size_t)((width + BRT_RENDER_TILE - 1) / BRT_RENDER_TILE) *
                          ((height + BRT_RENDER_TILE - 1) / BRT_RENDER_TILE);
-    return run_and_read(ctx, k, tiles * BRT_RENDER_TILE * BRT_RENDER_TILE, BRT_GROUP_SIZE,
-                        scene->hits, hits, n * hit_bytes, kernel_ns);
+    const size_t most = (size_t)(ctx->info.compute_units ? ctx->info.compute_units : 1) *
+                        BRT_RENDER_GROUPS_PER_UNIT;
+    st = run_and_read(ctx, k, (tiles < most ? tiles : most) * BRT_GROUP_SIZE, BRT_GROUP_SIZE,
+                      scene->hits, hits, n * hit_bytes, kernel_ns);
+    if (st != BRT_OK)
+        ctx->work_unsure = 1;
+    return st;
 }
 
 brt_status brt_scene_render(brt_scene *scene, brt_method method, const brt_camera *cam,
@@ -405,8 +426,8 @@ brt_status brt_scene_render(brt_scene *scene, brt_method method, const brt_camer
     brt_status st = check_query(scene, fn, method, BRT_SEMANTICS_DISTANCE, 0);
     if (st != BRT_OK)
         return st;
-    return render(scene, fn, scene->ctx->render[method], cam, width, height, hits, sizeof *hits,
-                  kernel_ns);
+    return render(scene, fn, scene->ctx->render[method], 0u, cam, width, height, hits,
+                  sizeof *hits, kernel_ns);
 }
 
 brt_status brt_scene_render_surface(brt_scene *scene, brt_method method, unsigned caps,
@@ -417,8 +438,6 @@ brt_status brt_scene_render_surface(brt_scene *scene, brt_method method, unsigne
     brt_status st = check_query(scene, fn, method, BRT_SEMANTICS_SURFACE, caps);
     if (st != BRT_OK)
         return st;
-    cl_kernel k = scene->ctx->render[method];
-    const cl_uint c = caps;
-    BRT_TRY_CL(scene->ctx, clSetKernelArg(k, BRT_SCENE_ARG_CAPS, sizeof c, &c));
-    return render(scene, fn, k, cam, width, height, hits, sizeof *hits, kernel_ns);
+    return render(scene, fn, scene->ctx->render[method], caps, cam, width, height, hits,
+                  sizeof *hits, kernel_ns);
 }

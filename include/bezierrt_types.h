@@ -145,12 +145,17 @@ enum brt_scene_arg {
     BRT_SCENE_ARG_HITS = 5,   /* __global brt_hit * */
     BRT_SCENE_ARG_COUNT = 6,  /* uint: rays, or the image width */
     BRT_SCENE_ARG_EXTRA = 7,  /* uint: any-hit flag (trace), or the image height (render) */
-    BRT_SCENE_ARG_CAPS = 8    /* uint: BRT_CAPS_* (surface-semantics kernels only; their hits
-                                 are brt_surface_hit) */
+    BRT_SCENE_ARG_CAPS = 8,   /* uint: BRT_CAPS_* (the surface semantics' kernels, whose hits
+                                 are brt_surface_hit; the distance render kernels take it and
+                                 ignore it; the distance trace kernels have none) */
+    BRT_SCENE_ARG_WORK = 9    /* __global uint[2] (render kernels): the counters by which the
+                                 work-groups share out the tiles; zero before the first launch,
+                                 and each launch that runs to its end leaves them zero */
 };
 
 /* The render kernels take the image in square tiles of BRT_RENDER_TILE pixels a side, tile
- * after tile in row-major order, so that neighbouring work-items trace neighbouring rays; the
+ * after tile in row-major order, each tile traced by one work-group (its items on neighbouring
+ * rays), which takes the tiles one by one from a shared counter (BRT_SCENE_ARG_WORK); the
  * scene kernels run in work-groups of BRT_GROUP_SIZE items (one tile) where the device allows. */
 #define BRT_RENDER_TILE 8
 #define BRT_GROUP_SIZE 64

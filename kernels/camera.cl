@@ -17,15 +17,13 @@ BRT_INLINE brt_ray brt_camera_ray(brt_camera cam, uint x, uint y)
     return r;
 }
 
-/* The pixel of render work-item g: the image in tiles of BRT_RENDER_TILE x BRT_RENDER_TILE,
- * row-major within a tile and tile by tile; 0 for an item of a partial tile past the image. */
-BRT_INLINE int brt_tile_pixel(uint g, uint width, uint height, uint *x, uint *y)
+/* The first pixel (x0, y0) of render tile `tile`: the image in tiles of BRT_RENDER_TILE x
+ * BRT_RENDER_TILE pixels, row-major, tile after tile. */
+BRT_INLINE void brt_tile_corner(uint tile, uint width, uint *x0, uint *y0)
 {
     const uint ts = BRT_RENDER_TILE, tiles_x = (width + ts - 1) / ts;
-    const uint tile = g / (ts * ts), j = g % (ts * ts);
-    *x = (tile % tiles_x) * ts + j % ts;
-    *y = (tile / tiles_x) * ts + j / ts;
-    return *x < width && *y < height;
+    *x0 = tile % tiles_x * ts;
+    *y0 = tile / tiles_x * ts;
 }
 
 /* Narrows [*s0, *s1] to the s where s d <= c, lane by lane (id = 1 / d); where d is 0, keeps
@@ -87,9 +85,10 @@ BRT_INLINE int brt_tile_front_make(__global const brt_bvh8_node *nodes, brt_came
 {
     if (nodes[0].frame[3][3] != 0.0f)
         return 0;
-    const uint ts = BRT_RENDER_TILE, tiles_x = (width + ts - 1) / ts;
-    const uint x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
-    const uint x1 = min(x0 + ts, width) - 1, y1 = min(y0 + ts, height) - 1;
+    uint x0, y0;
+    brt_tile_corner(tile, width, &x0, &y0);
+    const uint x1 = min(x0 + BRT_RENDER_TILE, width) - 1;
+    const uint y1 = min(y0 + BRT_RENDER_TILE, height) - 1;
     const brt_ray r00 = brt_camera_ray(cam, x0, y0), r10 = brt_camera_ray(cam, x1, y0);
     const brt_ray r01 = brt_camera_ray(cam, x0, y1), r11 = brt_camera_ray(cam, x1, y1);
     const float3 d00 = (float3)(r00.dir_x, r00.dir_y, r00.dir_z);

@@ -79,37 +79,85 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
                                                  r1.w, any_hit != 0u, method, 0u));                \
     }
 
-/* Whether the tile's shared start (brt_tile_front_make) is made, into *lfr, by the work-group's
- * first item: where the work-group is one whole tile (BRT_GROUP_SIZE items, global offset 0).
- * Every item of the work-group calls this (a barrier). */
-BRT_INLINE int brt_render_front(__global const brt_bvh8_node *nodes, brt_camera cam, uint width,
-                                uint height, __local brt_tile_front *lfr, __local int *lmade)
+/* The render kernels' work-groups take the image's tiles one at a time from a counter that all
+ * of a launch's work-groups share (work[0]), rather than a tile each by their group id: a device
+ * deals its work-groups to its threads in chunks (PoCL's CPU device: 32 or more at a time), and
+ * the thread left with the last chunk then works on while the other waits; taken one by one, the
+ * tiles end within a tile of each other (fur's frames 2-4% faster on 2 threads, the same pixels).
+ * The host launches a few work-groups per compute unit (BRT_RENDER_GROUPS_PER_UNIT), and the
+ * last to finish (counted in work[1]) sets both counters back to 0 for the next launch. */
+
+/* The work-group's next tile, the same for all its items, or a value >= ntiles when none is
+ * left. Its first item takes it and makes the tile's shared start (brt_tile_front_make) into
+ * *lfr; *use says whether that was made (not where the root is oriented). Every item of the
+ * work-group calls this (barriers), the first time and after each tile. */
+BRT_INLINE uint brt_render_next_tile(__global volatile uint *work,
+                                     __global const brt_bvh8_node *nodes, brt_camera cam,
+                                     uint width, uint height, uint ntiles,
+                                     __local brt_tile_front *lfr, __local uint *ltile,
+                                     __local int *lmade, int *use)
 {
-    const int whole = get_local_size(0) == BRT_RENDER_TILE * BRT_RENDER_TILE;
-    if (whole && get_local_id(0) == 0)
-        *lmade = brt_tile_front_make(nodes, cam, (uint)get_group_id(0), width, height, lfr);
+    barrier(CLK_LOCAL_MEM_FENCE); /* every item is done with the tile before */
+    if (get_local_id(0) == 0) {
+        const uint t = atomic_inc(&work[0]);
+        *ltile = t;
+        *lmade = t < ntiles && brt_tile_front_make(nodes, cam, t, width, height, lfr);
+    }
     barrier(CLK_LOCAL_MEM_FENCE);
-    return whole && *lmade;
+    *use = *lmade;
+    return *ltile;
 }
 
-/* Whole frames: camera rays made here, traced, closest hits out (row-major). */
+/* The work-group is done: the last one of the launch to get here zeroes the counters. */
+BRT_INLINE void brt_render_done(__global volatile uint *work)
+{
+    if (get_local_id(0) == 0 && atomic_inc(&work[1]) == (uint)get_num_groups(0) - 1u) {
+        atomic_xchg(&work[0], 0u);
+        atomic_xchg(&work[1], 0u);
+    }
+}
+
+/* Whole frames: the camera rays made here, tile by tile, traced, the closest hits out
+ * (row-major); `emit` writes pixel i's hit from brt_leaf_hit h (caps: the surface semantics'
+ * BRT_CAPS_*, 0 for the distance semantics). A work-group of any size walks its tiles'
+ * BRT_RENDER_TILE^2 pixels in strides of its size. */
+#define BRT_RENDER_BODY(method, caps, emit)                                                        \
+    __local brt_tile_front lfr;                                                                    \
+    __local uint ltile;                                                                            \
+    __local int lmade;                                                                             \
+    const uint ts = BRT_RENDER_TILE;                                                               \
+    const uint ntiles = (width + ts - 1) / ts * ((height + ts - 1) / ts);                          \
+    int use;                                                                                       \
+    for (uint tile; (tile = brt_render_next_tile(work, nodes, cam, width, height, ntiles, &lfr,   \
+                                                 &ltile, &lmade, &use)) < ntiles;) {              \
+        uint x0, y0;                                                                               \
+        brt_tile_corner(tile, width, &x0, &y0);                                                    \
+        for (uint j = get_local_id(0); j < ts * ts; j += get_local_size(0)) {                     \
+            const uint x = x0 + j % ts, y = y0 + j / ts;                                           \
+            if (x >= width || y >= height)                                                         \
+                continue;                                                                          \
+            const uint i = y * width + x;                                                          \
+            const brt_ray r = brt_camera_ray(cam, x, y);                                           \
+            const brt_leaf_hit h = brt_bvh_trace_from(                                            \
+                curves, ends, ids, nodes, (float3)(r.org_x, r.org_y, r.org_z),                     \
+                (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin, r.tmax, 0, method, caps,              \
+                use ? &lfr : 0);                                                                   \
+            emit;                                                                                  \
+        }                                                                                          \
+    }                                                                                              \
+    brt_render_done(work)
+
+/* The distance semantics' render kernels. They take a caps argument too, unused, so that every
+ * render kernel has the same arguments (BRT_SCENE_ARG_*). */
 #define BRT_RENDER_KERNEL(name, method)                                                            \
     __kernel void brt_render_##name(__global const brt_curve *curves, __global const uint *ends,   \
                                     __global const uint *ids, __global const brt_bvh8_node *nodes, \
                                     const brt_camera cam, __global brt_hit *hits,                  \
-                                    const uint width, const uint height)                           \
+                                    const uint width, const uint height, const uint caps,          \
+                                    __global volatile uint *work)                                  \
     {                                                                                              \
-        __local brt_tile_front lfr;                                                                \
-        __local int lmade;                                                                         \
-        const int use = brt_render_front(nodes, cam, width, height, &lfr, &lmade);                 \
-        uint x, y;                                                                                 \
-        if (!brt_tile_pixel(get_global_id(0), width, height, &x, &y))                              \
-            return;                                                                                \
-        const uint i = y * width + x;                                                              \
-        const brt_ray r = brt_camera_ray(cam, x, y);                                               \
-        hits[i] = brt_distance_hit(brt_bvh_trace_from(                                            \
-            curves, ends, ids, nodes, (float3)(r.org_x, r.org_y, r.org_z),                         \
-            (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin, r.tmax, 0, method, 0u, use ? &lfr : 0));  \
+        (void)caps;                                                                                \
+        BRT_RENDER_BODY(method, 0u, hits[i] = brt_distance_hit(h));                                \
     }
 
 BRT_TRACE_KERNEL(budan, 0)
@@ -137,19 +185,10 @@ __kernel void brt_trace_phantom(__global const brt_curve *curves, __global const
 __kernel void brt_render_phantom(__global const brt_curve *curves, __global const uint *ends,
                                  __global const uint *ids, __global const brt_bvh8_node *nodes,
                                  const brt_camera cam, __global brt_surface_hit *hits,
-                                 const uint width, const uint height, const uint caps)
+                                 const uint width, const uint height, const uint caps,
+                                 __global volatile uint *work)
 {
-    __local brt_tile_front lfr;
-    __local int lmade;
-    const int use = brt_render_front(nodes, cam, width, height, &lfr, &lmade);
-    uint x, y;
-    if (!brt_tile_pixel(get_global_id(0), width, height, &x, &y))
-        return;
-    const uint i = y * width + x;
-    const brt_ray r = brt_camera_ray(cam, x, y);
-    hits[i] = brt_surface_hit_of(brt_bvh_trace_from(
-        curves, ends, ids, nodes, (float3)(r.org_x, r.org_y, r.org_z),
-        (float3)(r.dir_x, r.dir_y, r.dir_z), r.tmin, r.tmax, 0, 3, caps, use ? &lfr : 0));
+    BRT_RENDER_BODY(3, caps, hits[i] = brt_surface_hit_of(h));
 }
 
 __kernel void brt_camera_rays(const brt_camera cam, __global brt_ray *rays, const uint width,

@@ -1067,6 +1067,49 @@ static void test_render_matches_trace(void **state)
     free(c);
 }
 
+/* The render kernels' work-groups share the tiles out through a counter that each launch leaves
+ * zero (kernels/entry.cl): a launch runs at most a few work-groups a compute unit, so that one of
+ * hundreds of tiles takes each of them through many tiles, and one of four leaves most of them
+ * none. Images of either kind, from a different camera each time, one after the other: every
+ * pixel as its camera ray traced alone (a tile that a launch skipped would keep the hits of the
+ * render before, another camera's), for every method. */
+static void test_render_shares_out_tiles(void **state)
+{
+    brt_context *ctx = *state;
+    rng = test_seed(2026) | 1;
+    enum { NSEG = 2000 };
+    brt_curve *c = random_soup(NSEG, 1.0f, 0.2f, 0.01f);
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    brt_context_info info;
+    assert_int_equal(brt_context_get_info(ctx, &info), BRT_OK);
+    const struct {
+        float eye[3];
+        int w, h;
+    } views[] = {
+        {{0.3f, 0.2f, 4}, 203, 141}, /* 26 x 18 tiles, the last column and row partial */
+        {{-0.5f, 0.1f, 3.5f}, 9, 9}, /* 2 x 2 */
+        {{0.2f, -0.4f, 3}, 203, 141},
+        {{0.1f, 0.3f, 3.8f}, 8, 8}, /* one */
+        {{0.3f, 0.2f, 4}, 64, 200},
+    };
+    for (size_t v = 0; v < sizeof views / sizeof views[0]; ++v) {
+        brt_camera cam;
+        const float look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
+        assert_int_equal(brt_camera_look_at(&cam, views[v].eye, look, up, 40,
+                                            (uint32_t)views[v].w, (uint32_t)views[v].h),
+                         BRT_OK);
+        char what[64];
+        snprintf(what, sizeof what, "%dx%d of %u compute units", views[v].w, views[v].h,
+                 info.compute_units);
+        const int fewest = render_as_traced(ctx, sc, &cam, views[v].w, views[v].h, what);
+        if (fewest < views[v].w * views[v].h / 10)
+            fail_msg("%s: %d pixels hit", what, fewest);
+    }
+    brt_scene_release(sc);
+    free(c);
+}
+
 /* A tile's front (kernels/camera.cl) drops no box that one of its rays enters. A ball of short
  * hairs, 24,000 segments, whose tree's top is world-frame nodes (above 4096 references; the
  * fronts replace them), seen from outside (the ball filling the image), from far away (the
@@ -1290,6 +1333,7 @@ int main(void)
         cmocka_unit_test(test_camera),
         cmocka_unit_test(test_render_matches_trace),
         cmocka_unit_test(test_render_fronts_drop_nothing),
+        cmocka_unit_test(test_render_shares_out_tiles),
         cmocka_unit_test(test_cpu_paths_change_no_hit),
         cmocka_unit_test(test_build_threads_same_tree),
     };
