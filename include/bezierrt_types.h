@@ -155,9 +155,10 @@ enum brt_scene_arg {
 
 /* The render kernels take the image in square tiles of BRT_RENDER_TILE pixels a side, tile
  * after tile in row-major order, each tile traced by one work-group (its items on neighbouring
- * rays), which takes the tiles one by one from a shared counter (BRT_SCENE_ARG_WORK); the
- * scene kernels run in work-groups of BRT_GROUP_SIZE items (one tile) where the device allows. */
-#define BRT_RENDER_TILE 8
+ * rays, a few each), which takes the tiles one by one from a shared counter
+ * (BRT_SCENE_ARG_WORK); the scene kernels run in work-groups of BRT_GROUP_SIZE items where the
+ * device allows. */
+#define BRT_RENDER_TILE 16
 #define BRT_GROUP_SIZE 64
 
 /* Depth of the traversal stack: the host builder keeps every path's need below it. */

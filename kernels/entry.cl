@@ -119,8 +119,10 @@ BRT_INLINE void brt_render_done(__global volatile uint *work)
 
 /* Whole frames: the camera rays made here, tile by tile, traced, the closest hits out
  * (row-major); `emit` writes pixel i's hit from brt_leaf_hit h (caps: the surface semantics'
- * BRT_CAPS_*, 0 for the distance semantics). A work-group of any size walks its tiles'
- * BRT_RENDER_TILE^2 pixels in strides of its size. */
+ * BRT_CAPS_*, 0 for the distance semantics). Each item of the work-group, of any size, traces
+ * a run of the tile's pixels in row-major order (BRT_GROUP_SIZE items: four each, along a
+ * row), so that a CPU device, which runs the items one after the other, traces the tile row by
+ * row. */
 #define BRT_RENDER_BODY(method, caps, emit)                                                        \
     __local brt_tile_front lfr;                                                                    \
     __local uint ltile;                                                                            \
@@ -132,7 +134,9 @@ BRT_INLINE void brt_render_done(__global volatile uint *work)
                                                  &ltile, &lmade, &use)) < ntiles;) {              \
         uint x0, y0;                                                                               \
         brt_tile_corner(tile, width, &x0, &y0);                                                    \
-        for (uint j = get_local_id(0); j < ts * ts; j += get_local_size(0)) {                     \
+        const uint per = (ts * ts + get_local_size(0) - 1) / get_local_size(0);                   \
+        const uint j0 = get_local_id(0) * per, j1 = min(j0 + per, ts * ts);                       \
+        for (uint j = j0; j < j1; ++j) {                                                           \
             const uint x = x0 + j % ts, y = y0 + j / ts;                                           \
             if (x >= width || y >= height)                                                         \
                 continue;                                                                          \

@@ -1049,8 +1049,9 @@ static int render_as_traced(brt_context *ctx, brt_scene *sc, const brt_camera *c
     return fewest;
 }
 
-/* The render kernels take the image tile by tile (8x8): every pixel of an image whose sides are
- * not multiples of the tile gets the same hit, bit for bit, as its camera ray traced alone. */
+/* The render kernels take the image tile by tile (BRT_RENDER_TILE pixels a side): every pixel
+ * of an image whose sides are not multiples of the tile gets the same hit, bit for bit, as its
+ * camera ray traced alone. */
 static void test_render_matches_trace(void **state)
 {
     brt_context *ctx = *state;
@@ -1087,11 +1088,11 @@ static void test_render_shares_out_tiles(void **state)
         float eye[3];
         int w, h;
     } views[] = {
-        {{0.3f, 0.2f, 4}, 203, 141}, /* 26 x 18 tiles, the last column and row partial */
-        {{-0.5f, 0.1f, 3.5f}, 9, 9}, /* 2 x 2 */
-        {{0.2f, -0.4f, 3}, 203, 141},
-        {{0.1f, 0.3f, 3.8f}, 8, 8}, /* one */
-        {{0.3f, 0.2f, 4}, 64, 200},
+        {{0.3f, 0.2f, 4}, 331, 219}, /* 21 x 14 tiles, the last column and row partial */
+        {{-0.5f, 0.1f, 3.5f}, 40, 40}, /* 3 x 3 */
+        {{0.2f, -0.4f, 3}, 331, 219},
+        {{0.1f, 0.3f, 3.8f}, 16, 16}, /* one */
+        {{0.3f, 0.2f, 4}, 64, 200},  /* 4 x 13 */
     };
     for (size_t v = 0; v < sizeof views / sizeof views[0]; ++v) {
         brt_camera cam;
@@ -1100,7 +1101,9 @@ static void test_render_shares_out_tiles(void **state)
                                             (uint32_t)views[v].w, (uint32_t)views[v].h),
                          BRT_OK);
         char what[64];
-        snprintf(what, sizeof what, "%dx%d of %u compute units", views[v].w, views[v].h,
+        const int ts = BRT_RENDER_TILE;
+        snprintf(what, sizeof what, "%dx%d, %d tiles on %u compute units", views[v].w,
+                 views[v].h, (views[v].w + ts - 1) / ts * ((views[v].h + ts - 1) / ts),
                  info.compute_units);
         const int fewest = render_as_traced(ctx, sc, &cam, views[v].w, views[v].h, what);
         if (fewest < views[v].w * views[v].h / 10)
