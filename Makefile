@@ -37,7 +37,7 @@ SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/ben
                $(BUILD)/bench/parallel.o $(BUILD)/bench/score_surface.o
 
 TESTS_DEVICE := test_api test_kernels test_budan test_stability test_bvh
-TESTS_HOST := test_reference test_pairs_io test_scene_io test_surface
+TESTS_HOST := test_reference test_pairs_io test_scene_io test_surface test_bench
 TESTS := $(TESTS_HOST) $(TESTS_DEVICE)
 TEST_BIN := $(TESTS:%=$(BUILD)/tests/%)
 
@@ -160,11 +160,12 @@ asan:
 	UBSAN_OPTIONS=print_stacktrace=1 $(MAKE) BUILD=$(BUILD)/asan CFLAGS="-O1 -g $(SAN)" \
 	    LDFLAGS="$(SAN)" run-tests
 
-# The host-only code under valgrind: the parser's tests, and the reference and scoring through
-# clbench's host path. (test_reference's accuracy asserts are not run here: valgrind computes x87
+# The host-only code under valgrind: the parsers' tests, clbench's helpers, and the reference
+# and scoring through clbench's host path. (test_reference's accuracy asserts are not run here: valgrind computes x87
 # long double in 64-bit double, which is below what they check. They run natively and under ASan.)
-valgrind: $(BUILD)/tests/test_pairs_io $(BUILD)/tests/test_scene_io $(BUILD)/clbench
-	@for t in test_pairs_io test_scene_io; do echo "== valgrind $$t"; \
+valgrind: $(BUILD)/tests/test_pairs_io $(BUILD)/tests/test_scene_io $(BUILD)/tests/test_bench \
+          $(BUILD)/clbench
+	@for t in test_pairs_io test_scene_io test_bench; do echo "== valgrind $$t"; \
 	  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
 	  $(BUILD)/tests/$$t || exit 1; done
 	@echo "== valgrind clbench pairs --method reference"

@@ -11,6 +11,7 @@
 #include "chart.h"
 #include "clbench.h"
 #include "image.h"
+#include "parallel.h"
 #include "peer_embree.h"
 #include "ref_exact.h"
 #include "scene_io.h"
@@ -983,9 +984,10 @@ int brt_bench_cmd_scenes(int argc, char **argv)
             rc = 1;
         unsigned imaged = 0; /* bit s: this scene's image of semantics s is written */
         /* Every method is set up first (Embree's build, the candidate pairs' time), then their
-         * frames run in rounds, one frame of each a round, the order turned by one each round:
-         * a burst of load on this shared machine then lands on every method alike, and the
-         * ratios of one run hold steadier than when each method's frames ran in a block. A
+         * frames run in rounds, one frame of each a round, in an order that changes from round
+         * to round (brt_bench_round_order): a burst of load on this shared machine then lands on every
+         * method alike, and the ratios of one run hold steadier than when each method's frames
+         * ran in a block. A
          * warm-up round first, then rounds while any method is under --repeat frames or under
          * FRAME_BUDGET_NS, FRAMES_MAX at most. */
         brt_embree *emb[MAX_METHODS] = {NULL};
@@ -1040,7 +1042,7 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         for (int more = 1; !rc && more; ++frames) {
             more = 0;
             for (int j = 0; j < nm && !rc; ++j) {
-                const int mi = (int)((frames + (unsigned long)j) % (unsigned long)nm);
+                const int mi = brt_bench_round_order(frames, j, nm);
                 rc = run_frame(ctx, &r, methods[mi], emb[mi], threads, caps, (uint32_t)w,
                                (uint32_t)h, mrow[mi].semantics == BRT_SEMANTICS_SURFACE, hits,
                                shits, &times[(size_t)mi * stride + frames]);
