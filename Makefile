@@ -161,8 +161,9 @@ asan:
 	    LDFLAGS="$(SAN)" run-tests
 
 # The host-only code under valgrind: the parsers' tests, clbench's helpers, and the reference
-# and scoring through clbench's host path. (test_reference's accuracy asserts are not run here: valgrind computes x87
-# long double in 64-bit double, which is below what they check. They run natively and under ASan.)
+# and scoring through clbench's host path. (test_reference's accuracy asserts are not run here:
+# valgrind computes x87 long double in 64-bit double, which is below what they check. They run
+# natively and under ASan.)
 valgrind: $(BUILD)/tests/test_pairs_io $(BUILD)/tests/test_scene_io $(BUILD)/tests/test_bench \
           $(BUILD)/clbench
 	@for t in test_pairs_io test_scene_io test_bench; do echo "== valgrind $$t"; \

@@ -985,11 +985,10 @@ int brt_bench_cmd_scenes(int argc, char **argv)
         unsigned imaged = 0; /* bit s: this scene's image of semantics s is written */
         /* Every method is set up first (Embree's build, the candidate pairs' time), then their
          * frames run in rounds, one frame of each a round, in an order that changes from round
-         * to round (brt_bench_round_order): a burst of load on this shared machine then lands on every
-         * method alike, and the ratios of one run hold steadier than when each method's frames
-         * ran in a block. A
-         * warm-up round first, then rounds while any method is under --repeat frames or under
-         * FRAME_BUDGET_NS, FRAMES_MAX at most. */
+         * to round (brt_bench_round_order): a burst of load on this shared machine then lands on
+         * every method alike, and the ratios of one run hold steadier than when each method's
+         * frames ran in a block. A warm-up round first, then rounds while any method is under
+         * --repeat frames or under FRAME_BUDGET_NS, FRAMES_MAX at most. */
         brt_embree *emb[MAX_METHODS] = {NULL};
         const int threads = info.compute_units > 0 ? (int)info.compute_units : 1;
         row *mrow = rows + nrows;

@@ -333,8 +333,8 @@ static brt_status create(brt_context *ctx, const brt_context_desc *desc)
     ctx->camera_rays = clCreateKernel(ctx->program, "brt_camera_rays", &err);
     BRT_TRY_CL(NULL, err);
     cl_uint zero[2] = {0u, 0u};
-    ctx->work = clCreateBuffer(ctx->cl, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zero,
-                               zero, &err);
+    ctx->work =
+        clCreateBuffer(ctx->cl, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zero, zero, &err);
     BRT_TRY_CL(NULL, err);
     return BRT_OK;
 }

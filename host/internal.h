@@ -42,8 +42,8 @@ struct brt_context {
     cl_kernel trace[BRT_METHOD_COUNT];  /* brt_trace_<method> */
     cl_kernel render[BRT_METHOD_COUNT]; /* brt_render_<method> */
     cl_kernel camera_rays;
-    cl_mem work;      /* the render kernels' tile counters (BRT_SCENE_ARG_WORK), kept zero */
-    int work_unsure;  /* a render failed after its launch: zero them again before the next */
+    cl_mem work;     /* the render kernels' tile counters (BRT_SCENE_ARG_WORK), kept zero */
+    int work_unsure; /* a render failed, perhaps once launched: zero them before the next */
     cl_mem rays, curves, hits;         /* pair buffers, grown on demand */
     size_t capacity;                   /* pairs the buffers hold */
     void *staging;                     /* read-back, copied out only on success */

@@ -371,8 +371,8 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
 
 /* Work-groups a render launches per compute unit: each takes tile after tile from the shared
  * counter (kernels/entry.cl), so that a few a unit keep every unit busy to the last tile. On
- * the 2-core EPYC (PoCL, fur 320x320, frames against one work-group a tile): 2 to 128 in all,
- * 0.966x-0.974x, alike. */
+ * the 2-core EPYC (PoCL, fur 320x320, 8x8 tiles then, frames against one work-group a tile): 2
+ * to 128 in all, 0.963x-0.974x, alike. */
 #define BRT_RENDER_GROUPS_PER_UNIT 16
 
 /* Renders width x height camera rays with kernel k (render_<method>; caps for the surface
@@ -426,8 +426,8 @@ brt_status brt_scene_render(brt_scene *scene, brt_method method, const brt_camer
     brt_status st = check_query(scene, fn, method, BRT_SEMANTICS_DISTANCE, 0);
     if (st != BRT_OK)
         return st;
-    return render(scene, fn, scene->ctx->render[method], 0u, cam, width, height, hits,
-                  sizeof *hits, kernel_ns);
+    return render(scene, fn, scene->ctx->render[method], 0u, cam, width, height, hits, sizeof *hits,
+                  kernel_ns);
 }
 
 brt_status brt_scene_render_surface(brt_scene *scene, brt_method method, unsigned caps,

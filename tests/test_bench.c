@@ -28,8 +28,8 @@ static void test_rounds_balanced(void **state)
         for (int a = 0; a < n; ++a)
             for (int b = 0; b < n; ++b)
                 if (follows[a][b] != (a == b ? 0 : n % 2 ? 2 : 1))
-                    fail_msg("n = %d: method %d runs right after %d %d times in a period", n, b,
-                             a, follows[a][b]);
+                    fail_msg("n = %d: method %d runs right after %d %d times in a period", n, b, a,
+                             follows[a][b]);
     }
 }
 
@@ -55,8 +55,8 @@ static void test_parallel_covers_once(void **state)
             brt_bench_parallel(ns[k], threads[t], add_share, hits);
             for (size_t i = 0; i < N; ++i)
                 if (hits[i] != (i < ns[k]))
-                    fail_msg("%d threads, n = %zu: item %zu done %d times", threads[t], ns[k],
-                             i, hits[i]);
+                    fail_msg("%d threads, n = %zu: item %zu done %d times", threads[t], ns[k], i,
+                             hits[i]);
         }
 }
 

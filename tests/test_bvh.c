@@ -1069,11 +1069,11 @@ static void test_render_matches_trace(void **state)
 }
 
 /* The render kernels' work-groups share the tiles out through a counter that each launch leaves
- * zero (kernels/entry.cl): a launch runs at most a few work-groups a compute unit, so that one of
- * hundreds of tiles takes each of them through many tiles, and one of four leaves most of them
- * none. Images of either kind, from a different camera each time, one after the other: every
- * pixel as its camera ray traced alone (a tile that a launch skipped would keep the hits of the
- * render before, another camera's), for every method. */
+ * zero (kernels/entry.cl): a launch runs at most a few work-groups a compute unit, so that an
+ * image of hundreds of tiles takes each of them through many, and one of a few tiles leaves most
+ * of them none. Images of either kind, from a different camera each time, one after the other:
+ * every pixel as its camera ray traced alone (a tile that a launch skipped would keep the hits
+ * of the render before, another camera's), for every method. */
 static void test_render_shares_out_tiles(void **state)
 {
     brt_context *ctx = *state;
@@ -1088,23 +1088,22 @@ static void test_render_shares_out_tiles(void **state)
         float eye[3];
         int w, h;
     } views[] = {
-        {{0.3f, 0.2f, 4}, 331, 219}, /* 21 x 14 tiles, the last column and row partial */
+        {{0.3f, 0.2f, 4}, 331, 219},   /* 21 x 14 tiles, the last column and row partial */
         {{-0.5f, 0.1f, 3.5f}, 40, 40}, /* 3 x 3 */
-        {{0.2f, -0.4f, 3}, 331, 219},
-        {{0.1f, 0.3f, 3.8f}, 16, 16}, /* one */
-        {{0.3f, 0.2f, 4}, 64, 200},  /* 4 x 13 */
+        {{0.2f, -0.4f, 3}, 331, 219},  /* as the first, from elsewhere */
+        {{0.1f, 0.3f, 3.8f}, 16, 16},  /* one */
+        {{0.3f, 0.2f, 4}, 64, 200},    /* 4 x 13 */
     };
     for (size_t v = 0; v < sizeof views / sizeof views[0]; ++v) {
         brt_camera cam;
         const float look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
-        assert_int_equal(brt_camera_look_at(&cam, views[v].eye, look, up, 40,
-                                            (uint32_t)views[v].w, (uint32_t)views[v].h),
+        assert_int_equal(brt_camera_look_at(&cam, views[v].eye, look, up, 40, (uint32_t)views[v].w,
+                                            (uint32_t)views[v].h),
                          BRT_OK);
         char what[64];
         const int ts = BRT_RENDER_TILE;
-        snprintf(what, sizeof what, "%dx%d, %d tiles on %u compute units", views[v].w,
-                 views[v].h, (views[v].w + ts - 1) / ts * ((views[v].h + ts - 1) / ts),
-                 info.compute_units);
+        snprintf(what, sizeof what, "%dx%d, %d tiles on %u compute units", views[v].w, views[v].h,
+                 (views[v].w + ts - 1) / ts * ((views[v].h + ts - 1) / ts), info.compute_units);
         const int fewest = render_as_traced(ctx, sc, &cam, views[v].w, views[v].h, what);
         if (fewest < views[v].w * views[v].h / 10)
             fail_msg("%s: %d pixels hit", what, fewest);
