@@ -1049,6 +1049,21 @@ static int render_as_traced(brt_context *ctx, brt_scene *sc, const brt_camera *c
     return fewest;
 }
 
+/* render_as_traced() of the w x h view from eye towards look (up +y, fov degrees), with at
+ * least min_hits pixels hit by every method. */
+static void view_renders_as_traced(brt_context *ctx, brt_scene *sc, const float eye[3],
+                                   const float look[3], float fov, int w, int h,
+                                   const char *what, int min_hits)
+{
+    brt_camera cam;
+    const float up[3] = {0, 1, 0};
+    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, fov, (uint32_t)w, (uint32_t)h),
+                     BRT_OK);
+    const int fewest = render_as_traced(ctx, sc, &cam, w, h, what);
+    if (fewest < min_hits)
+        fail_msg("%s: %d pixels hit, fewer than %d", what, fewest, min_hits);
+}
+
 /* The render kernels take the image tile by tile (BRT_RENDER_TILE pixels a side): every pixel
  * of an image whose sides are not multiples of the tile gets the same hit, bit for bit, as its
  * camera ray traced alone. */
@@ -1060,10 +1075,8 @@ static void test_render_matches_trace(void **state)
     brt_curve *c = random_soup(NSEG, 1.0f, 0.2f, 0.01f);
     brt_scene *sc = NULL;
     assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
-    brt_camera cam;
-    const float eye[3] = {0.3f, 0.2f, 4}, look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
-    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 40, W, H), BRT_OK);
-    assert_true(render_as_traced(ctx, sc, &cam, W, H, "soup") > W * H / 10);
+    const float eye[3] = {0.3f, 0.2f, 4}, look[3] = {0, 0, 0};
+    view_renders_as_traced(ctx, sc, eye, look, 40, W, H, "soup", W * H / 10 + 1);
     brt_scene_release(sc);
     free(c);
 }
@@ -1095,18 +1108,13 @@ static void test_render_shares_out_tiles(void **state)
         {{0.3f, 0.2f, 4}, 64, 200},    /* 4 x 13 */
     };
     for (size_t v = 0; v < sizeof views / sizeof views[0]; ++v) {
-        brt_camera cam;
-        const float look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
-        assert_int_equal(brt_camera_look_at(&cam, views[v].eye, look, up, 40, (uint32_t)views[v].w,
-                                            (uint32_t)views[v].h),
-                         BRT_OK);
+        const float look[3] = {0, 0, 0};
         char what[64];
         const int ts = BRT_RENDER_TILE;
         snprintf(what, sizeof what, "%dx%d, %d tiles on %u compute units", views[v].w, views[v].h,
                  (views[v].w + ts - 1) / ts * ((views[v].h + ts - 1) / ts), info.compute_units);
-        const int fewest = render_as_traced(ctx, sc, &cam, views[v].w, views[v].h, what);
-        if (fewest < views[v].w * views[v].h / 10)
-            fail_msg("%s: %d pixels hit", what, fewest);
+        view_renders_as_traced(ctx, sc, views[v].eye, look, 40, views[v].w, views[v].h, what,
+                               views[v].w * views[v].h / 10);
     }
     brt_scene_release(sc);
     free(c);
@@ -1157,17 +1165,9 @@ static void test_render_fronts_drop_nothing(void **state)
         {"along z", {0, 0, 4}, {0, 0, 0}, 40, 64, 48, 64 * 48 / 4},
         {"from the centre", {0, 0, 0}, {1, 0.3f, 0.2f}, 110, 83, 61, 83 * 61 / 4},
     };
-    for (size_t v = 0; v < sizeof views / sizeof views[0]; ++v) {
-        brt_camera cam;
-        const float up[3] = {0, 1, 0};
-        assert_int_equal(brt_camera_look_at(&cam, views[v].eye, views[v].look, up, views[v].fov,
-                                            (uint32_t)views[v].w, (uint32_t)views[v].h),
-                         BRT_OK);
-        const int fewest = render_as_traced(ctx, sc, &cam, views[v].w, views[v].h, views[v].what);
-        if (fewest < views[v].min_hits)
-            fail_msg("%s: %d pixels hit, fewer than %d", views[v].what, fewest,
-                     views[v].min_hits);
-    }
+    for (size_t v = 0; v < sizeof views / sizeof views[0]; ++v)
+        view_renders_as_traced(ctx, sc, views[v].eye, views[v].look, views[v].fov, views[v].w,
+                               views[v].h, views[v].what, views[v].min_hits);
     brt_scene_release(sc);
     free(c);
 }
