@@ -43,7 +43,10 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
 
 /* Entry distances of the ray org + s / inv (in the boxes' frame) into eight boxes given slab by
  * slab (a row of eight lower or upper bounds each, as in brt_bvh8_node), each grown by pad,
- * within [tmin, tmax] (one float8 per slab); INFINITY for a box missed and an empty slot. An
+ * within [tmin, tmax] (one float8 per slab), and in *in the boxes entered (-1 in their lanes;
+ * the other lanes' distances mean nothing). The entered lanes come straight from the compare,
+ * without a select of INFINITY into the others and a second compare against it: fur's frames
+ * 0.3-1.3% faster in four runs each way, every pixel the same. An
  * empty slot's bounds are NaN (host/bvh_build.c), and so are all its slab distances: a
  * compare-select a < b ? a : b gives b when either is NaN, so with the slot's values second in
  * the selects below (and NaN in both operands before that) its entry distance is NaN and fails
@@ -57,7 +60,7 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
  * on fur. */
 BRT_INLINE float8 brt_box8_rows(float3 org, float3 inv, float pad, float tmin, float tmax,
                                 float8 lo_x, float8 hi_x, float8 lo_y, float8 hi_y, float8 lo_z,
-                                float8 hi_z)
+                                float8 hi_z, int8 *in)
 {
     const float8 ax = (lo_x - pad - org.x) * inv.x;
     const float8 bx = (hi_x + pad - org.x) * inv.x;
@@ -69,16 +72,17 @@ BRT_INLINE float8 brt_box8_rows(float3 org, float3 inv, float pad, float tmin, f
                                   brt_max8((float8)(tmin), brt_min8(az, bz)));
     const float8 leave = brt_min8(brt_min8(brt_max8(ax, bx), brt_max8(ay, by)),
                                   brt_min8(brt_max8(az, bz), (float8)(tmax)));
-    return select((float8)(INFINITY), enter, enter <= leave);
+    *in = enter <= leave;
+    return enter;
 }
 
 /* ... of the eight boxes of wide node nd. */
 BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, float tmax,
-                                 __global const brt_bvh8_node *nd)
+                                 __global const brt_bvh8_node *nd, int8 *in)
 {
     __global const float *f = (__global const float *)nd;
     return brt_box8_rows(org, inv, pad, tmin, tmax, vload8(0, f), vload8(1, f), vload8(2, f),
-                         vload8(3, f), vload8(4, f), vload8(5, f));
+                         vload8(3, f), vload8(4, f), vload8(5, f), in);
 }
 
 /* BRT_PREFETCH (default: BRT_POCL_CPU, which host/program.c defines for PoCL's CPU devices;
@@ -98,7 +102,7 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
  * a node's eight children the ray enters, as the bits of one movmskps (clang's x86 builtin), so
  * that a child not entered costs the test of its bit rather than the extraction and compare of
  * its distance (fur: 1.1% fewer instructions a ray, frames 0.94-1.01x in five runs; every pixel
- * the same). Elsewhere the portable code: a compare of each lane's distance. */
+ * the same). Elsewhere the portable code: a test of each lane of the box compare. */
 #ifndef BRT_MOVMSK
 #if defined(BRT_POCL_CPU) && defined(__AVX__)
 #define BRT_MOVMSK 1
@@ -141,22 +145,21 @@ BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint firs
     ++*sp;
 }
 
-/* Pushes the children (first and count rows cf, cc) whose entry distances e are not
- * INFINITY onto the stack (st_node, st_enter; *psp entries), nearest on top. */
-BRT_INLINE void brt_bvh_push_entered(float8 e, uint8 cf, uint8 cc, ulong *st_node,
-                                     float *st_enter, int *psp,
-                                     __global const brt_bvh8_node *nodes,
+/* Pushes the children (first and count rows cf, cc) entered (lanes of `in`, from
+ * brt_box8_rows), at entry distances e, onto the stack (st_node, st_enter; *psp entries),
+ * nearest on top. */
+BRT_INLINE void brt_bvh_push_entered(float8 e, int8 in, uint8 cf, uint8 cc, ulong *st_node,
+                                     float *st_enter, int *psp, __global const brt_bvh8_node *nodes,
                                      __global const brt_curve *curves)
 {
     int sp = *psp;
     const int base = sp;
-    /* Child k is entered when its distance is not INFINITY: with BRT_MOVMSK, bit k of one
-     * movmskps of that test. */
+    /* Whether child k is entered: with BRT_MOVMSK, bit k of one movmskps of `in`. */
 #if BRT_MOVMSK
-    const uint m = (uint)__builtin_ia32_movmskps256(as_float8(e < (float8)(INFINITY)));
+    const uint m = (uint)__builtin_ia32_movmskps256(as_float8(in));
 #define BRT_ENTERED(k, sk) (m & (1u << k))
 #else
-#define BRT_ENTERED(k, sk) (e.sk != INFINITY)
+#define BRT_ENTERED(k, sk) (in.sk != 0)
 #endif
 #define BRT_PUSH_LANE(k, sk)                                                                     \
     if (BRT_ENTERED(k, sk))                                                                      \
@@ -214,8 +217,9 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
         fi = 1.0f / (c0.xyz * dir.x + c1.xyz * dir.y + c2.xyz * dir.z);
         pad = mt.w * (org1 + c0.w);
     }
-    const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd);
-    brt_bvh_push_entered(e, cf, cc, st_node, st_enter, psp, nodes, curves);
+    int8 in;
+    const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, &in);
+    brt_bvh_push_entered(e, in, cf, cc, st_node, st_enter, psp, nodes, curves);
 }
 
 /* A start shared by a work-group's rays (kernels/camera.cl, brt_tile_front_make): at most eight
@@ -278,10 +282,11 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
     if (front) {
         __local const float *lf = (__local const float *)front;
         __local const uint *lu = (__local const uint *)front;
-        const float8 e = brt_box8_rows(org, inv, 0.0f, tmin, best_s, vload8(0, lf),
-                                       vload8(1, lf), vload8(2, lf), vload8(3, lf),
-                                       vload8(4, lf), vload8(5, lf));
-        brt_bvh_push_entered(e, vload8(6, lu), vload8(7, lu), st_node, st_enter, &sp, nodes,
+        int8 in;
+        const float8 e =
+            brt_box8_rows(org, inv, 0.0f, tmin, best_s, vload8(0, lf), vload8(1, lf), vload8(2, lf),
+                          vload8(3, lf), vload8(4, lf), vload8(5, lf), &in);
+        brt_bvh_push_entered(e, in, vload8(6, lu), vload8(7, lu), st_node, st_enter, &sp, nodes,
                              curves);
     } else {
         const int root_framed = nodes[0].frame[3][3] != 0.0f; /* its scale: no parent to say */
