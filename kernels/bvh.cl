@@ -102,7 +102,7 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
  * a node's eight children the ray enters, as the bits of one movmskps (clang's x86 builtin), so
  * that a child not entered costs the test of its bit rather than the extraction and compare of
  * its distance (fur: 1.1% fewer instructions a ray, frames 0.94-1.01x in five runs; every pixel
- * the same). Elsewhere the portable code: a test of each lane of the box compare. */
+ * the same). Elsewhere the portable code (brt_lane_bits8). */
 #ifndef BRT_MOVMSK
 #if defined(BRT_POCL_CPU) && defined(__AVX__)
 #define BRT_MOVMSK 1
@@ -145,37 +145,24 @@ BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint firs
     ++*sp;
 }
 
-/* Pushes the children (first and count rows cf, cc) entered (lanes of `in`, from
- * brt_box8_rows), at entry distances e, onto the stack (st_node, st_enter; *psp entries),
- * nearest on top. */
-BRT_INLINE void brt_bvh_push_entered(float8 e, int8 in, uint8 cf, uint8 cc, ulong *st_node,
-                                     float *st_enter, int *psp, __global const brt_bvh8_node *nodes,
-                                     __global const brt_curve *curves)
+/* The lanes of a mask (-1 or 0 each, as a vector compare gives) as the bits of a uint, lane k
+ * bit k: with BRT_MOVMSK one movmskps, elsewhere an AND and an OR reduction. */
+BRT_INLINE uint brt_lane_bits8(int8 in)
 {
-    int sp = *psp;
-    const int base = sp;
-    /* Whether child k is entered: with BRT_MOVMSK, bit k of one movmskps of `in`. */
 #if BRT_MOVMSK
-    const uint m = (uint)__builtin_ia32_movmskps256(as_float8(in));
-#define BRT_ENTERED(k, sk) (m & (1u << k))
+    return (uint)__builtin_ia32_movmskps256(as_float8(in));
 #else
-#define BRT_ENTERED(k, sk) (in.sk != 0)
+    const uint8 b = as_uint8(in) & (uint8)(1u, 2u, 4u, 8u, 16u, 32u, 64u, 128u);
+    const uint4 b4 = b.lo | b.hi;
+    const uint2 b2 = b4.lo | b4.hi;
+    return b2.x | b2.y;
 #endif
-#define BRT_PUSH_LANE(k, sk)                                                                     \
-    if (BRT_ENTERED(k, sk))                                                                      \
-        brt_bvh_push(st_node, st_enter, &sp, cf.sk, cc.sk, e.sk, nodes, curves);
-    BRT_PUSH_LANE(0, s0)
-    BRT_PUSH_LANE(1, s1)
-    BRT_PUSH_LANE(2, s2)
-    BRT_PUSH_LANE(3, s3)
-    BRT_PUSH_LANE(4, s4)
-    BRT_PUSH_LANE(5, s5)
-    BRT_PUSH_LANE(6, s6)
-    BRT_PUSH_LANE(7, s7)
-#undef BRT_PUSH_LANE
-#undef BRT_ENTERED
-    /* Farthest at the bottom, nearest on top: an insertion sort of at most eight (most
-     * nodes enter one to three). */
+}
+
+/* Farthest at the bottom, nearest on top: an insertion sort of the stack entries from base up
+ * to sp (most nodes enter one to three children, at most eight). */
+BRT_INLINE void brt_bvh_sort_top(ulong *st_node, float *st_enter, int base, int sp)
+{
     for (int i = base + 1; i < sp; ++i) {
         const ulong kn = st_node[i];
         const float ke = st_enter[i];
@@ -188,8 +175,34 @@ BRT_INLINE void brt_bvh_push_entered(float8 e, int8 in, uint8 cf, uint8 cc, ulon
         st_node[j + 1] = kn;
         st_enter[j + 1] = ke;
     }
-    *psp = sp;
 }
+
+/* Pushes the children entered (lanes of int8 `in`, from brt_box8_rows), at entry distances
+ * float8 e, onto the stack (st_node, st_enter; int *psp entries), nearest on top. cf and cc:
+ * the children's first and count rows as arrays indexed by slot, a node's in global memory or
+ * a tile front's in local memory (a macro, since OpenCL 1.2 has no pointer to both). A push
+ * loads its child's two entries as scalars, rather than the node step loading both rows as
+ * vectors and a push extracting a lane of each: fur's, curly's and straight's frames 1-3%
+ * faster in three runs each way, every pixel the same. */
+#define BRT_BVH_PUSH_ENTERED(e, in, cf, cc, st_node, st_enter, psp, nodes, curves)                 \
+    do {                                                                                           \
+        const uint m_ = brt_lane_bits8(in);                                                        \
+        const int base_ = *(psp);                                                                  \
+        int sp_ = base_;                                                                           \
+        BRT_BVH_PUSH_LANE(0, s0, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        BRT_BVH_PUSH_LANE(1, s1, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        BRT_BVH_PUSH_LANE(2, s2, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        BRT_BVH_PUSH_LANE(3, s3, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        BRT_BVH_PUSH_LANE(4, s4, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        BRT_BVH_PUSH_LANE(5, s5, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        BRT_BVH_PUSH_LANE(6, s6, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        BRT_BVH_PUSH_LANE(7, s7, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+        brt_bvh_sort_top(st_node, st_enter, base_, sp_);                                           \
+        *(psp) = sp_;                                                                              \
+    } while (0)
+#define BRT_BVH_PUSH_LANE(k, sk, e, cf, cc, st_node, st_enter, nodes, curves)                      \
+    if (m_ & (1u << k))                                                                            \
+        brt_bvh_push(st_node, st_enter, &sp_, (cf)[k], (cc)[k], (e).sk, nodes, curves);
 
 /* The inner node `first` of brt_bvh_trace() (oriented when `framed`): the ray (org + s dir,
  * inv = 1 / dir, org1 its origin's 1-norm) against its eight children's boxes within
@@ -201,8 +214,6 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
                                   float best_s, ulong *st_node, float *st_enter, int *psp)
 {
     __global const brt_bvh8_node *nd = &nodes[first];
-    __global const uint *nu = (__global const uint *)nd;
-    const uint8 cf = vload8(6, nu), cc = vload8(7, nu);
     /* The ray in the node's frame (bezierrt_types.h): s is the same there, so entry
      * distances compare across nodes. The world frame costs nothing. Whether the node is
      * oriented comes from its parent's count (from the stack), so that this branch waits on no
@@ -219,7 +230,7 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
     }
     int8 in;
     const float8 e = brt_box8_enter(fo, fi, pad, tmin, best_s, nd, &in);
-    brt_bvh_push_entered(e, in, cf, cc, st_node, st_enter, psp, nodes, curves);
+    BRT_BVH_PUSH_ENTERED(e, in, nd->first, nd->count, st_node, st_enter, psp, nodes, curves);
 }
 
 /* A start shared by a work-group's rays (kernels/camera.cl, brt_tile_front_make): at most eight
@@ -281,12 +292,11 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
      * No hit is known yet, so nothing on the stack lies beyond best_s. */
     if (front) {
         __local const float *lf = (__local const float *)front;
-        __local const uint *lu = (__local const uint *)front;
         int8 in;
         const float8 e =
             brt_box8_rows(org, inv, 0.0f, tmin, best_s, vload8(0, lf), vload8(1, lf), vload8(2, lf),
                           vload8(3, lf), vload8(4, lf), vload8(5, lf), &in);
-        brt_bvh_push_entered(e, in, vload8(6, lu), vload8(7, lu), st_node, st_enter, &sp, nodes,
+        BRT_BVH_PUSH_ENTERED(e, in, front->first, front->count, st_node, st_enter, &sp, nodes,
                              curves);
     } else {
         const int root_framed = nodes[0].frame[3][3] != 0.0f; /* its scale: no parent to say */

@@ -64,11 +64,7 @@ BRT_INLINE uint brt_frustum8(float3 o, float o1, float3 dlo, float3 dhi, float3 
     BRT_FRUSTUM_AXIS(ly, hy, o.y, dlo.y, dhi.y, il.y, ih.y)
     BRT_FRUSTUM_AXIS(lz, hz, o.z, dlo.z, dhi.z, il.z, ih.z)
 #undef BRT_FRUSTUM_AXIS
-    const uint8 b =
-        as_uint8(ok & islessequal(s0, s1)) & (uint8)(1u, 2u, 4u, 8u, 16u, 32u, 64u, 128u);
-    const uint4 b4 = b.lo | b.hi;
-    const uint2 b2 = b4.lo | b4.hi;
-    return b2.x | b2.y;
+    return brt_lane_bits8(ok & islessequal(s0, s1));
 }
 
 /* At most BRT_BVH_WIDTH entries of the tree, in place of its root, that together hold every
