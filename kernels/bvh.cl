@@ -46,7 +46,7 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
  * within [tmin, tmax] (one float8 per slab), and in *in the boxes entered (-1 in their lanes;
  * the other lanes' distances mean nothing). The entered lanes come straight from the compare,
  * without a select of INFINITY into the others and a second compare against it: fur's frames
- * 0.3-1.3% faster in four runs each way, every pixel the same. An
+ * 0.3-1.3% faster in seven runs, both orders, every pixel the same. An
  * empty slot's bounds are NaN (host/bvh_build.c), and so are all its slab distances: a
  * compare-select a < b ? a : b gives b when either is NaN, so with the slot's values second in
  * the selects below (and NaN in both operands before that) its entry distance is NaN and fails
@@ -182,8 +182,8 @@ BRT_INLINE void brt_bvh_sort_top(ulong *st_node, float *st_enter, int base, int 
  * the children's first and count rows as arrays indexed by slot, a node's in global memory or
  * a tile front's in local memory (a macro, since OpenCL 1.2 has no pointer to both). A push
  * loads its child's two entries as scalars, rather than the node step loading both rows as
- * vectors and a push extracting a lane of each: fur's, curly's and straight's frames 1-3%
- * faster in three runs each way, every pixel the same. */
+ * vectors and a push extracting a lane of each: fur's frames 1-3% faster, curly's 1-1.7% and
+ * straight's 0-2% (two or three runs each way), every pixel the same. */
 #define BRT_BVH_PUSH_ENTERED(e, in, cf, cc, st_node, st_enter, psp, nodes, curves)                 \
     do {                                                                                           \
         const uint m_ = brt_lane_bits8(in);                                                        \
@@ -200,6 +200,7 @@ BRT_INLINE void brt_bvh_sort_top(ulong *st_node, float *st_enter, int base, int 
         brt_bvh_sort_top(st_node, st_enter, base_, sp_);                                           \
         *(psp) = sp_;                                                                              \
     } while (0)
+/* Lane k (component sk) of BRT_BVH_PUSH_ENTERED, whose m_ and sp_ it uses. */
 #define BRT_BVH_PUSH_LANE(k, sk, e, cf, cc, st_node, st_enter, nodes, curves)                      \
     if (m_ & (1u << k))                                                                            \
         brt_bvh_push(st_node, st_enter, &sp_, (cf)[k], (cc)[k], (e).sk, nodes, curves);
