@@ -16,7 +16,7 @@ WARN := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmissing-prototyp
 CFLAGS ?= -O2 -g
 # -MMD -MP: each object records the headers it includes (build/**/*.d, included at the end), so
 # a changed header rebuilds exactly what uses it.
-override CFLAGS += -std=c11 $(WARN) -fPIC -Iinclude -Ihost -Ibench -Itests \
+override CFLAGS += -std=c11 $(WARN) -fPIC -Iinclude \
                    -DCL_TARGET_OPENCL_VERSION=120 -D_POSIX_C_SOURCE=200809L -MMD -MP
 CL_LIBS := -lOpenCL
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
@@ -28,13 +28,13 @@ KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.c
                   kernels/camera.cl
 KERNEL_SRC := $(KERNEL_LIB_SRC) kernels/probe.cl kernels/entry.cl
 
-HOST_SRC := host/context.c host/error.c host/program.c host/intersect.c host/bvh_build.c \
-            host/scene.c
+HOST_SRC := $(wildcard host/*.c)
 HOST_OBJ := $(HOST_SRC:%.c=$(BUILD)/%.o)
 LIB := $(BUILD)/libbezierrt.so
-SUPPORT_OBJ := $(BUILD)/tests/ref_exact.o $(BUILD)/bench/pairs_io.o $(BUILD)/bench/score.o \
-               $(BUILD)/bench/chart.o $(BUILD)/bench/scene_io.o $(BUILD)/bench/trace_ref.o \
-               $(BUILD)/bench/parallel.o $(BUILD)/bench/score_surface.o
+# support/: what the tests and clbench share (the exact references, the scorers, the file
+# readers, the reference tracer), one static library; the product (libbezierrt) does not use it.
+SUPPORT_SRC := $(wildcard support/*.c)
+SUPPORT_LIB := $(BUILD)/libbrtsupport.a
 
 TESTS_DEVICE := test_api test_kernels test_budan test_stability test_bvh
 TESTS_HOST := test_reference test_pairs_io test_scene_io test_surface test_bench
@@ -72,23 +72,33 @@ $(BUILD)/kernel_source.c: $(KERNEL_SRC) Makefile
 $(BUILD)/kernel_source.o: $(BUILD)/kernel_source.c
 	$(CC) -c $(CFLAGS) -Wno-missing-variable-declarations -fvisibility=hidden -o $@ $<
 
+# Each part of the tree sees only the headers it may use: the library its own and include/;
+# support/ include/ and itself; clbench and the tests support/ and their own, never each other's.
 $(BUILD)/host/%.o: host/%.c Makefile
 	@mkdir -p $(@D)
-	$(CC) -c $(CFLAGS) -fvisibility=hidden -o $@ $<
+	$(CC) -c $(CFLAGS) -Ihost -fvisibility=hidden -o $@ $<
 
 $(LIB): $(HOST_OBJ) $(BUILD)/kernel_source.o host/exports.map
 	$(CC) -shared $(LDFLAGS) -Wl,-soname,libbezierrt.so.$(SOMAJOR) \
 	      -Wl,--version-script=host/exports.map -o $@ $(HOST_OBJ) $(BUILD)/kernel_source.o $(CL_LIBS) -lm -lpthread
 	ln -sf libbezierrt.so $(BUILD)/libbezierrt.so.$(SOMAJOR)
 
+$(BUILD)/support/%.o: support/%.c Makefile
+	@mkdir -p $(@D)
+	$(CC) -c $(CFLAGS) -Isupport -o $@ $<
+
+$(SUPPORT_LIB): $(SUPPORT_SRC:%.c=$(BUILD)/%.o)
+	rm -f $@
+	$(AR) rcs $@ $^
+
 $(BUILD)/tests/%.o: tests/%.c Makefile
 	@mkdir -p $(@D)
-	$(CC) -c $(CFLAGS) -DBRT_SOURCE_ROOT='"$(CURDIR)"' \
+	$(CC) -c $(CFLAGS) -Isupport -Itests -DBRT_SOURCE_ROOT='"$(CURDIR)"' \
 	      -DBRT_KERNEL_LIB_SRC='"$(KERNEL_LIB_SRC)"' -o $@ $<
 
 $(BUILD)/bench/%.o: bench/%.c Makefile
 	@mkdir -p $(@D)
-	$(CC) -c $(CFLAGS) -o $@ $<
+	$(CC) -c $(CFLAGS) -Isupport -Ibench -o $@ $<
 
 # The one C++ translation unit: OpenImageIO behind bench/image.h.
 CXXFLAGS ?= -O2 -g
@@ -97,24 +107,21 @@ $(BUILD)/bench/image_oiio.o: bench/image_oiio.cpp Makefile
 	@mkdir -p $(@D)
 	$(CXX) -c $(CXXFLAGS) -o $@ $<
 
-CLBENCH_OBJ := $(BUILD)/bench/clbench.o $(BUILD)/bench/clbench_scenes.o \
-               $(BUILD)/bench/clbench_surface.o $(BUILD)/bench/image_oiio.o \
-               $(BUILD)/bench/peer_embree.o
-$(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_OBJ) $(LIB)
-	$(CXX) $(LDFLAGS) -o $@ $(CLBENCH_OBJ) $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt \
+CLBENCH_OBJ := $(patsubst %.c,$(BUILD)/%.o,$(wildcard bench/*.c)) $(BUILD)/bench/image_oiio.o
+$(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_LIB) $(LIB)
+	$(CXX) $(LDFLAGS) -o $@ $(CLBENCH_OBJ) $(SUPPORT_LIB) -L$(BUILD) -lbezierrt \
 	      -Wl,-rpath,'$$ORIGIN' -lOpenImageIO -lOpenImageIO_Util -lembree3 -lm -lpthread
 
-$(BUILD)/gen_scenes: scenes/gen_scenes.c $(BUILD)/bench/scene_io.o bench/scene_io.h \
-                     include/bezierrt_types.h
-	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ scenes/gen_scenes.c $(BUILD)/bench/scene_io.o -lm
+$(BUILD)/gen_scenes: scenes/gen_scenes.c $(SUPPORT_LIB) Makefile
+	$(CC) $(CFLAGS) -Isupport $(LDFLAGS) -o $@ scenes/gen_scenes.c $(SUPPORT_LIB) -lm
 
-# Tests link the library through an rpath, except the host-only ones (no OpenCL at all).
-$(BUILD)/tests/test_kernels: $(BUILD)/tests/test_kernels.o $(SUPPORT_OBJ) $(LIB)
-	$(CC) $(LDFLAGS) -o $@ $< $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt -Wl,-rpath,'$$ORIGIN/..' \
-	      $(CL_LIBS) -lcmocka -lm -lpthread
-$(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(SUPPORT_OBJ) $(LIB)
-	$(CC) $(LDFLAGS) -o $@ $< $(SUPPORT_OBJ) -L$(BUILD) -lbezierrt -Wl,-rpath,'$$ORIGIN/..' \
-	      -lcmocka -lm -lpthread
+# Every test links the support library, the tests' own shared sources (tests/*.c that are
+# neither a test nor the README's example) and the library, through an rpath.
+TEST_COMMON_OBJ := $(patsubst %.c,$(BUILD)/%.o,$(filter-out tests/test_%.c tests/example.c,\
+                   $(wildcard tests/*.c)))
+$(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(TEST_COMMON_OBJ) $(SUPPORT_LIB) $(LIB)
+	$(CC) $(LDFLAGS) -o $@ $< $(TEST_COMMON_OBJ) $(SUPPORT_LIB) -L$(BUILD) -lbezierrt \
+	      -Wl,-rpath,'$$ORIGIN/..' $(CL_LIBS) -lcmocka -lm -lpthread
 
 tests: $(TEST_BIN)
 
@@ -182,18 +189,18 @@ FUZZ_TIME ?= 60
 FUZZ_TIME_TEST ?= 10
 FUZZ_CC ?= clang
 FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-              -D_POSIX_C_SOURCE=200809L -Iinclude -Ibench
+              -D_POSIX_C_SOURCE=200809L -Iinclude -Isupport
 FUZZERS := fuzz_pairs fuzz_scene fuzz_hair
 FUZZ_BIN := $(FUZZERS:%=$(BUILD)/fuzz/%)
-$(BUILD)/fuzz/fuzz_pairs: tests/fuzz/fuzz_pairs.c bench/pairs_io.c bench/pairs_io.h
+$(BUILD)/fuzz/fuzz_pairs: tests/fuzz/fuzz_pairs.c support/pairs_io.c support/pairs_io.h
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_pairs.c bench/pairs_io.c
-$(BUILD)/fuzz/fuzz_scene: tests/fuzz/fuzz_scene.c bench/scene_io.c bench/scene_io.h
+	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_pairs.c support/pairs_io.c
+$(BUILD)/fuzz/fuzz_scene: tests/fuzz/fuzz_scene.c support/scene_io.c support/scene_io.h
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_TEXT -o $@ tests/fuzz/fuzz_scene.c bench/scene_io.c -lm
-$(BUILD)/fuzz/fuzz_hair: tests/fuzz/fuzz_scene.c bench/scene_io.c bench/scene_io.h
+	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_TEXT -o $@ tests/fuzz/fuzz_scene.c support/scene_io.c -lm
+$(BUILD)/fuzz/fuzz_hair: tests/fuzz/fuzz_scene.c support/scene_io.c support/scene_io.h
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_HAIR -o $@ tests/fuzz/fuzz_scene.c bench/scene_io.c -lm
+	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_HAIR -o $@ tests/fuzz/fuzz_scene.c support/scene_io.c -lm
 fuzz_corpus = $(patsubst fuzz_%,%,$(1))
 fuzz: $(FUZZ_BIN)
 	@set -e; for f in $(FUZZERS); do c=$$(echo $$f | sed 's/^fuzz_//'); \
@@ -276,7 +283,7 @@ test-install:
 
 # The lines changed since HEAD, in the C sources and headers (the kernels are laid out by hand).
 format:
-	git clang-format -f --extensions c,h HEAD -- include host bench tests scenes
+	git clang-format -f --extensions c,h HEAD -- include host support bench tests scenes
 
 clean:
 	rm -rf $(BUILD)

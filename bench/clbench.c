@@ -1,5 +1,5 @@
 /* clbench.c - runs the intersection methods over input files and reports time and accuracy side
- * by side, accuracy always against the exact host reference (tests/ref_exact.c).
+ * by side, accuracy always against the exact host reference (support/ref_exact.c).
  *
  *   clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE] [--repeat N]
  *                 [--budan-k K] [--min-batch N]

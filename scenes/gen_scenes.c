@@ -1,6 +1,6 @@
 /* gen_scenes.c - deterministic generators of the six benchmark scenes, named as in the paper.
  * Strands are polylines of points taken as Catmull-Rom control points and converted to C1
- * chains of cubic Bezier segments (bench/scene_io.c), a radius per point, one camera each.
+ * chains of cubic Bezier segments (support/scene_io.c), a radius per point, one camera each.
  *
  *   gen_scenes --out DIR [--scale S] [--only NAME]
  *

@@ -2,7 +2,7 @@
  * every pair of the test data and on seeded random pairs, with bounds per category.
  *
  * Bounds, and where they come from (u = 2^-24 = 6e-8):
- * - hit/miss: no disagreement outside the float32 band of bench/score.h (1e-6 w + 4u L: the
+ * - hit/miss: no disagreement outside the float32 band of support/score.h (1e-6 w + 4u L: the
  *   kernel's coordinates carry ~u L of rounding; the worst flip seen is 0.92 u L).
  * - distance error |dist(t) - dist*| / w: the issue's goal, mean <= 1e-6 and max <= 1e-4, in every
  *   category but `thin`. With K = 8 bisections the bracket is below 2^-8 of the slab interval and

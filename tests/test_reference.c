@@ -1,4 +1,4 @@
-/* test_reference.c - the exact reference (tests/ref_exact.c) against the answers computed in quad
+/* test_reference.c - the exact reference (support/ref_exact.c) against the answers computed in quad
  * precision (tests/data/pairs.expected, a copy of ../shared/testdata). Host only. */
 #include <math.h>
 

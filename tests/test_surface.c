@@ -1,4 +1,4 @@
-/* test_surface.c - the exact reference of the surface semantics (tests/ref_exact.c) against
+/* test_surface.c - the exact reference of the surface semantics (support/ref_exact.c) against
  * closed forms: a straight tube hit across and at a slant, a cone, a planar curved strand of
  * constant radius hit along its plane's normal, the three end caps, a ray starting inside, and
  * misses. Host only. */

@@ -1,4 +1,4 @@
-/* fuzz_pairs.c - libFuzzer harness for the pairs reader (bench/pairs_io.c). */
+/* fuzz_pairs.c - libFuzzer harness for the pairs reader (support/pairs_io.c). */
 #include <stdint.h>
 #include <stdio.h>
 

@@ -1,4 +1,4 @@
-/* fuzz_scene.c - libFuzzer harness for the scene readers (bench/scene_io.c). Built twice:
+/* fuzz_scene.c - libFuzzer harness for the scene readers (support/scene_io.c). Built twice:
  * BRT_FUZZ_KIND = BRT_SCENE_TEXT for the text format, BRT_SCENE_HAIR for cyHair files. */
 #include <stdint.h>
 #include <stdio.h>

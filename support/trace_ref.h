@@ -1,5 +1,5 @@
 /* trace_ref.h - exact scene queries on the host: the reference closest hit of a ray among a
- * scene's segments (tests/ref_exact.c on every candidate the BVH yields), and the candidate
+ * scene's segments (support/ref_exact.c on every candidate the BVH yields), and the candidate
  * (ray, segment) pairs themselves. Used by clbench and the tests. */
 #ifndef BRT_TRACE_REF_H
 #define BRT_TRACE_REF_H
