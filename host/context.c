@@ -8,11 +8,14 @@
 
 #define MAX_IDS 64
 
-static const char *const method_names[BRT_METHOD_COUNT] = {"budan", "linear", "uniform",
-                                                            "phantom"};
-/* BRT_SEMANTICS_* of each method. */
-static const int method_semantics[BRT_METHOD_COUNT] = {
-    BRT_SEMANTICS_DISTANCE, BRT_SEMANTICS_DISTANCE, BRT_SEMANTICS_DISTANCE, BRT_SEMANTICS_SURFACE};
+/* From the method table (BRT_METHOD_LIST): each method's name, BRT_SEMANTICS_*, and kernels. */
+#define METHOD_NAME(name, NAME, id, SEM) [id] = #name,
+#define METHOD_SEMANTICS(name, NAME, id, SEM) [id] = BRT_SEMANTICS_##SEM,
+#define METHOD_KERNELS(name, NAME, id, SEM)                                                        \
+    [id] = {"brt_pairs_" #name, "brt_trace_" #name, "brt_render_" #name},
+static const char *const method_names[BRT_METHOD_COUNT] = {BRT_METHOD_LIST(METHOD_NAME)};
+static const int method_semantics[BRT_METHOD_COUNT] = {BRT_METHOD_LIST(METHOD_SEMANTICS)};
+static const char *const method_kernels[BRT_METHOD_COUNT][3] = {BRT_METHOD_LIST(METHOD_KERNELS)};
 
 int brt_method_semantics(brt_method method)
 {
@@ -321,12 +324,9 @@ static brt_status create(brt_context *ctx, const brt_context_desc *desc)
     if (st != BRT_OK)
         return st;
     for (unsigned i = 0; i < BRT_METHOD_COUNT; ++i) {
-        static const char *const prefix[3] = {"brt_pairs_", "brt_trace_", "brt_render_"};
         cl_kernel *slot[3] = {&ctx->pairs[i], &ctx->trace[i], &ctx->render[i]};
         for (int k = 0; k < 3; ++k) {
-            char name[64];
-            snprintf(name, sizeof name, "%s%s", prefix[k], method_names[i]);
-            *slot[k] = clCreateKernel(ctx->program, name, &err);
+            *slot[k] = clCreateKernel(ctx->program, method_kernels[i][k], &err);
             BRT_TRY_CL(NULL, err);
         }
     }

@@ -46,25 +46,8 @@ typedef enum brt_status {
 } brt_status;
 #define BRT_STATUS_COUNT 6
 
-/* Intersection methods. The values are pinned: append only. */
-typedef enum brt_method {
-    BRT_METHOD_BUDAN = 0,  /* Budan-Fourier / Vincent root isolation + one Ridders step */
-    BRT_METHOD_LINEAR = 1, /* adaptive linearization as pbrt does it (baseline) */
-    BRT_METHOD_UNIFORM = 2, /* fixed-N linearization, Embree flat-curve style (baseline) */
-    BRT_METHOD_PHANTOM = 3  /* Reshetov-Luebke 2018 cone iteration: the surface semantics */
-} brt_method;
-#define BRT_METHOD_COUNT 4
-
-/* What a method computes (docs/surface.md). The distance semantics (ALGORITHM.md section 1,
- * brt_pair_hit / brt_hit): the minimum of the distance from the centreline to the ray's line,
- * a hit when it is within the radius. The surface semantics (brt_surface_hit): the first
- * crossing of the ray with the swept surface of the thick curve, with its true normal; its calls
- * end in _surface and take the end caps (BRT_CAPS_*). A method serves one semantics; the other's
- * calls refuse it with BRT_ERR_INVALID_ARG. */
-typedef enum brt_semantics {
-    BRT_SEMANTICS_DISTANCE = 0, /* budan, linear, uniform */
-    BRT_SEMANTICS_SURFACE = 1   /* phantom */
-} brt_semantics;
+/* The methods (brt_method, BRT_METHOD_*, BRT_METHOD_COUNT) and what each computes (brt_semantics)
+ * are defined in bezierrt_types.h, from its one method table (BRT_METHOD_LIST). */
 
 typedef struct brt_context brt_context;
 typedef struct brt_scene brt_scene;

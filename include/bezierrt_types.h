@@ -18,6 +18,43 @@ typedef uint32_t brt_u32;
 #endif
 #define BRT_ALIGN16 __attribute__((aligned(16))) /* GCC, Clang and OpenCL C */
 
+/* What a method computes (docs/surface.md). The distance semantics (brt_pair_hit, brt_hit):
+ * the minimum of the distance from the centreline to the ray's line, a hit when it is within
+ * the radius (docs/algorithm.md). The surface semantics (brt_surface_hit): the first crossing of
+ * the ray with the swept surface of the thick curve, with its true normal; its calls end in
+ * _surface and take the end caps (BRT_CAPS_*). A method serves one semantics; the other's calls
+ * refuse it with BRT_ERR_INVALID_ARG. */
+typedef enum brt_semantics {
+    BRT_SEMANTICS_DISTANCE = 0,
+    BRT_SEMANTICS_SURFACE = 1
+} brt_semantics;
+
+/* The method table: every list of the intersection methods is made from it. BRT_METHOD_LIST(X)
+ * calls X(name, NAME, id, SEM) once a method:
+ *   name  its name (brt_method_name) and the stem of its OpenCL names: the entry kernels
+ *         brt_pairs_<name>, brt_trace_<name>, brt_render_<name> (kernels/entry.cl) and the
+ *         intersectors they call, brt_<name>_intersect and brt_<name>_intersect_frame;
+ *   NAME  its enum constant BRT_METHOD_<NAME>;
+ *   id    its value, pinned (append only: 0, 1, 2, ... in order);
+ *   SEM   DISTANCE or SURFACE: the semantics it computes (BRT_SEMANTICS_<SEM>), which fixes its
+ *         intersectors' signature and hit type, and so its kernels' arguments.
+ * From it: the enum below, the host's names, semantics and kernels (host/context.c), the entry
+ * kernels (kernels/entry.cl) and the traversal's dispatch (brt_intersect_method, kernels/bvh.cl).
+ * Adding a method: docs/methods.md. */
+#define BRT_METHOD_LIST(X)                                                                         \
+    X(budan, BUDAN, 0, DISTANCE)     /* Budan-Fourier / Vincent isolation, one Ridders step */     \
+    X(linear, LINEAR, 1, DISTANCE)   /* adaptive linearization as pbrt does it (baseline) */       \
+    X(uniform, UNIFORM, 2, DISTANCE) /* fixed-N linearization, as Embree's flat curves */          \
+    X(phantom, PHANTOM, 3, SURFACE)  /* Reshetov-Luebke 2018 cone iteration */
+
+#define BRT_METHOD_ENUM_(name, NAME, id, SEM) BRT_METHOD_##NAME = id,
+#define BRT_METHOD_ONE_(name, NAME, id, SEM) +1
+typedef enum brt_method { BRT_METHOD_LIST(BRT_METHOD_ENUM_) } brt_method;
+enum { BRT_METHOD_COUNT_ = 0 BRT_METHOD_LIST(BRT_METHOD_ONE_) };
+#define BRT_METHOD_COUNT ((int)BRT_METHOD_COUNT_) /* the number of methods, an int */
+#undef BRT_METHOD_ENUM_
+#undef BRT_METHOD_ONE_
+
 /* One cubic Bezier segment: control points P0..P3 as {x, y, z, radius}, the order of Embree's
  * RTC_FORMAT_FLOAT4 curve vertices. The radius (half-width) is interpolated with the same
  * Bernstein weights as the points. */
@@ -167,6 +204,10 @@ enum brt_scene_arg {
 /* Number of words brt_layout_probe writes. */
 #define BRT_LAYOUT_PROBE_WORDS 29
 
+#define BRT_METHOD_ID_CHECK_(name, NAME, id, SEM)                                                  \
+    BRT_STATIC_ASSERT(BRT_METHOD_##NAME < BRT_METHOD_COUNT, "method ids are 0 .. count - 1");
+BRT_METHOD_LIST(BRT_METHOD_ID_CHECK_)
+#undef BRT_METHOD_ID_CHECK_
 BRT_STATIC_ASSERT(sizeof(brt_curve) == 64, "brt_curve is 4 rows");
 BRT_STATIC_ASSERT(sizeof(brt_ray) == 32, "brt_ray is 2 rows");
 BRT_STATIC_ASSERT(offsetof(brt_ray, tmin) == 12, "tmin is the .w of row 0");

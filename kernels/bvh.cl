@@ -11,34 +11,55 @@ typedef struct brt_leaf_hit {
     float3 n;
 } brt_leaf_hit;
 
-/* The intersector of a method (BRT_METHOD_* values). Called with a constant, so each entry point
- * compiles to one intersector with no branch left and no unused output computed. */
-BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f, float tmin,
-                                             float tmax, float4 p0, float4 p1, float4 p2,
-                                             float4 p3, uint ends, uint caps)
+/* An intersector's result as the traversal keeps it, by the method's semantics. */
+BRT_INLINE brt_leaf_hit brt_leaf_hit_of_distance(brt_pair_hit h)
 {
     brt_leaf_hit out;
     out.segment = BRT_NO_HIT;
-    if (method == 3) {
-        const brt_surface_hit h =
-            brt_phantom_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends, caps);
-        out.s = h.s;
-        out.t = h.t;
-        out.dist = NAN;
-        out.flags = h.flags;
-        out.n = (float3)(h.nx, h.ny, h.nz);
-        return out;
-    }
-    const brt_pair_hit h =
-        method == 1   ? brt_linear_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends)
-        : method == 2 ? brt_uniform_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends)
-                      : brt_budan_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends);
     out.s = h.s;
     out.t = h.t;
     out.dist = h.dist;
     out.flags = h.hit ? BRT_SURFACE_HIT : 0u;
     out.n = (float3)(NAN);
     return out;
+}
+
+BRT_INLINE brt_leaf_hit brt_leaf_hit_of_surface(brt_surface_hit h)
+{
+    brt_leaf_hit out;
+    out.segment = BRT_NO_HIT;
+    out.s = h.s;
+    out.t = h.t;
+    out.dist = NAN;
+    out.flags = h.flags;
+    out.n = (float3)(h.nx, h.ny, h.nz);
+    return out;
+}
+
+/* How each semantics' intersector is called in a leaf: the surface semantics' ones take the
+ * caps after the ends. */
+#define BRT_LEAF_HIT_OF_DISTANCE brt_leaf_hit_of_distance
+#define BRT_LEAF_HIT_OF_SURFACE brt_leaf_hit_of_surface
+#define BRT_CAPS_ARG_DISTANCE
+#define BRT_CAPS_ARG_SURFACE , caps
+#define BRT_INTERSECT_CASE(name, NAME, id, SEM)                                                    \
+    if (method == BRT_METHOD_##NAME)                                                               \
+        return BRT_LEAF_HIT_OF_##SEM(brt_##name##_intersect_frame(f, tmin, tmax, p0, p1, p2, p3,   \
+                                                                  ends BRT_CAPS_ARG_##SEM));
+
+/* The intersector of a method (a BRT_METHOD_* value), one case a method of the table
+ * (BRT_METHOD_LIST). Called with a constant, so each entry point compiles to one intersector
+ * with no branch left and no unused output computed. */
+BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f, float tmin,
+                                             float tmax, float4 p0, float4 p1, float4 p2,
+                                             float4 p3, uint ends, uint caps)
+{
+    BRT_METHOD_LIST(BRT_INTERSECT_CASE)
+    (void)caps;
+    brt_pair_hit miss;
+    miss.t = miss.s = miss.dist = NAN;
+    miss.hit = 0u;
+    return brt_leaf_hit_of_distance(miss);
 }
 
 /* Entry distances of the ray org + s / inv (in the boxes' frame) into eight boxes given slab by

@@ -12,30 +12,21 @@
     hits[i] = fn(r0.xyz, r1.xyz, r0.w, r1.w, vload4(0, cp), vload4(1, cp), vload4(2, cp),          \
                  vload4(3, cp), __VA_ARGS__)
 
-__kernel void brt_pairs_budan(__global const brt_ray *rays, __global const brt_curve *curves,
-                              __global brt_pair_hit *hits, const uint count)
-{
-    BRT_PAIRS_BODY(brt_budan_intersect, BRT_END_T0 | BRT_END_T1);
-}
-
-__kernel void brt_pairs_linear(__global const brt_ray *rays, __global const brt_curve *curves,
-                               __global brt_pair_hit *hits, const uint count)
-{
-    BRT_PAIRS_BODY(brt_linear_intersect, BRT_END_T0 | BRT_END_T1);
-}
-
-__kernel void brt_pairs_uniform(__global const brt_ray *rays, __global const brt_curve *curves,
-                                __global brt_pair_hit *hits, const uint count)
-{
-    BRT_PAIRS_BODY(brt_uniform_intersect, BRT_END_T0 | BRT_END_T1);
-}
-
-/* Pairs under the surface semantics: the hits are brt_surface_hit; caps as BRT_CAPS_*. */
-__kernel void brt_pairs_phantom(__global const brt_ray *rays, __global const brt_curve *curves,
-                                __global brt_surface_hit *hits, const uint count, const uint caps)
-{
-    BRT_PAIRS_BODY(brt_phantom_intersect, BRT_END_T0 | BRT_END_T1, caps);
-}
+/* A method's pairs kernel, by its semantics: brt_pair_hit out (distance), or brt_surface_hit
+ * out with the caps (BRT_CAPS_*) as the last argument (surface). */
+#define BRT_PAIRS_KERNEL_DISTANCE(name)                                                            \
+    __kernel void brt_pairs_##name(__global const brt_ray *rays, __global const brt_curve *curves, \
+                                   __global brt_pair_hit *hits, const uint count)                  \
+    {                                                                                              \
+        BRT_PAIRS_BODY(brt_##name##_intersect, BRT_END_T0 | BRT_END_T1);                           \
+    }
+#define BRT_PAIRS_KERNEL_SURFACE(name)                                                             \
+    __kernel void brt_pairs_##name(__global const brt_ray *rays, __global const brt_curve *curves, \
+                                   __global brt_surface_hit *hits, const uint count,               \
+                                   const uint caps)                                                \
+    {                                                                                              \
+        BRT_PAIRS_BODY(brt_##name##_intersect, BRT_END_T0 | BRT_END_T1, caps);                     \
+    }
 
 /* A traversal result as the distance semantics reports it. */
 BRT_INLINE brt_hit brt_distance_hit(brt_leaf_hit h)
@@ -63,20 +54,31 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
     return o;
 }
 
-/* Scene traversal, one kernel per method: rays in, closest (or any) hits out. */
-#define BRT_TRACE_KERNEL(name, method)                                                             \
+/* Scene traversal, one kernel per method: rays in, closest (or any) hits out. The surface
+ * semantics' kernel takes the caps as its last argument and writes brt_surface_hit. */
+#define BRT_TRACE_BODY(method, caps, to_hit)                                                       \
+    const uint i = get_global_id(0);                                                               \
+    if (i >= count)                                                                                \
+        return;                                                                                    \
+    const float4 r0 = vload4(0, (__global const float *)&rays[i]);                                 \
+    const float4 r1 = vload4(1, (__global const float *)&rays[i]);                                 \
+    hits[i] = to_hit(brt_bvh_trace(curves, ends, ids, nodes, r0.xyz, r1.xyz, r0.w, r1.w,           \
+                                   any_hit != 0u, method, caps))
+#define BRT_TRACE_KERNEL_DISTANCE(name, method)                                                    \
     __kernel void brt_trace_##name(__global const brt_curve *curves, __global const uint *ends,    \
                                    __global const uint *ids, __global const brt_bvh8_node *nodes,  \
                                    __global const brt_ray *rays, __global brt_hit *hits,           \
                                    const uint count, const uint any_hit)                           \
     {                                                                                              \
-        const uint i = get_global_id(0);                                                           \
-        if (i >= count)                                                                            \
-            return;                                                                                \
-        const float4 r0 = vload4(0, (__global const float *)&rays[i]);                             \
-        const float4 r1 = vload4(1, (__global const float *)&rays[i]);                             \
-        hits[i] = brt_distance_hit(brt_bvh_trace(curves, ends, ids, nodes, r0.xyz, r1.xyz, r0.w,  \
-                                                 r1.w, any_hit != 0u, method, 0u));                \
+        BRT_TRACE_BODY(method, 0u, brt_distance_hit);                                              \
+    }
+#define BRT_TRACE_KERNEL_SURFACE(name, method)                                                     \
+    __kernel void brt_trace_##name(__global const brt_curve *curves, __global const uint *ends,    \
+                                   __global const uint *ids, __global const brt_bvh8_node *nodes,  \
+                                   __global const brt_ray *rays, __global brt_surface_hit *hits,   \
+                                   const uint count, const uint any_hit, const uint caps)          \
+    {                                                                                              \
+        BRT_TRACE_BODY(method, caps, brt_surface_hit_of);                                          \
     }
 
 /* The render kernels' work-groups take the image's tiles one at a time from a counter that all
@@ -151,9 +153,9 @@ BRT_INLINE void brt_render_done(__global volatile uint *work)
     }                                                                                              \
     brt_render_done(work)
 
-/* The distance semantics' render kernels. They take a caps argument too, unused, so that every
- * render kernel has the same arguments (BRT_SCENE_ARG_*). */
-#define BRT_RENDER_KERNEL(name, method)                                                            \
+/* A method's render kernel. Every render kernel has the same arguments (BRT_SCENE_ARG_*): the
+ * distance semantics' ones take the caps too, and ignore them. */
+#define BRT_RENDER_KERNEL_DISTANCE(name, method)                                                   \
     __kernel void brt_render_##name(__global const brt_curve *curves, __global const uint *ends,   \
                                     __global const uint *ids, __global const brt_bvh8_node *nodes, \
                                     const brt_camera cam, __global brt_hit *hits,                  \
@@ -163,37 +165,22 @@ BRT_INLINE void brt_render_done(__global volatile uint *work)
         (void)caps;                                                                                \
         BRT_RENDER_BODY(method, 0u, hits[i] = brt_distance_hit(h));                                \
     }
+#define BRT_RENDER_KERNEL_SURFACE(name, method)                                                    \
+    __kernel void brt_render_##name(__global const brt_curve *curves, __global const uint *ends,   \
+                                    __global const uint *ids, __global const brt_bvh8_node *nodes, \
+                                    const brt_camera cam, __global brt_surface_hit *hits,          \
+                                    const uint width, const uint height, const uint caps,          \
+                                    __global volatile uint *work)                                  \
+    {                                                                                              \
+        BRT_RENDER_BODY(method, caps, hits[i] = brt_surface_hit_of(h));                            \
+    }
 
-BRT_TRACE_KERNEL(budan, 0)
-BRT_TRACE_KERNEL(linear, 1)
-BRT_TRACE_KERNEL(uniform, 2)
-BRT_RENDER_KERNEL(budan, 0)
-BRT_RENDER_KERNEL(linear, 1)
-BRT_RENDER_KERNEL(uniform, 2)
-
-/* The surface semantics' scene kernels: brt_surface_hit out, caps as the last argument. */
-__kernel void brt_trace_phantom(__global const brt_curve *curves, __global const uint *ends,
-                                __global const uint *ids, __global const brt_bvh8_node *nodes,
-                                __global const brt_ray *rays, __global brt_surface_hit *hits,
-                                const uint count, const uint any_hit, const uint caps)
-{
-    const uint i = get_global_id(0);
-    if (i >= count)
-        return;
-    const float4 r0 = vload4(0, (__global const float *)&rays[i]);
-    const float4 r1 = vload4(1, (__global const float *)&rays[i]);
-    hits[i] = brt_surface_hit_of(brt_bvh_trace(curves, ends, ids, nodes, r0.xyz, r1.xyz, r0.w,
-                                               r1.w, any_hit != 0u, 3, caps));
-}
-
-__kernel void brt_render_phantom(__global const brt_curve *curves, __global const uint *ends,
-                                 __global const uint *ids, __global const brt_bvh8_node *nodes,
-                                 const brt_camera cam, __global brt_surface_hit *hits,
-                                 const uint width, const uint height, const uint caps,
-                                 __global volatile uint *work)
-{
-    BRT_RENDER_BODY(3, caps, hits[i] = brt_surface_hit_of(h));
-}
+/* The three kernels of every method in the table (BRT_METHOD_LIST), by its semantics. */
+#define BRT_METHOD_KERNELS(name, NAME, id, SEM)                                                    \
+    BRT_PAIRS_KERNEL_##SEM(name)                                                                   \
+    BRT_TRACE_KERNEL_##SEM(name, BRT_METHOD_##NAME)                                                \
+    BRT_RENDER_KERNEL_##SEM(name, BRT_METHOD_##NAME)
+BRT_METHOD_LIST(BRT_METHOD_KERNELS)
 
 __kernel void brt_camera_rays(const brt_camera cam, __global brt_ray *rays, const uint width,
                               const uint height)
