@@ -1,0 +1,186 @@
+/* bvh_frame.c - oriented frames: their axes, the boxes in them, the frames of chords and the
+ * binned SAH split in one.
+ *
+ * A wide node over at most FRAME_REFS references (the lower tree, where neighbouring hairs run
+ * alike) gets a frame whose third axis is a mean direction of segments: of all its own, or of one
+ * child's (where hairs of two directions cross, the mean of all suits neither), whichever gives
+ * its children's boxes the least surface area, when that is at most FRAME_GAIN times the area of
+ * their world boxes (both summed). The device then tests the ray, moved into the frame, against
+ * those boxes grown by FRAME_PAD * (|o|_1 + base): o the ray's origin, base = |m|_1 + |c|_1 + 2
+ * |B|_1 (m the frame's offset, c and B the centre and extent of the node's world box). That covers
+ * the rounding of the ray's transform (4 eps (|o|_1 + |m|_1) for the origin, 3 eps |d|_1 a unit of
+ * s for the direction, s |d| below |o - c| + 2 |B| inside any box of the node) and of the slab
+ * test itself, with room to spare. The binary build below FRAME_REFS references also bins in such
+ * a frame, its node's own (brt__frame_split), and keeps that split where its children's boxes are
+ * the smaller there. */
+#include <math.h>
+
+#include "bvh_internal.h"
+
+/* x and y completing unit z to an orthonormal frame: x the unit vector normal to z in the
+ * plane of z and the axis z is least along. */
+static void frame_axes(const double z[3], double x[3], double y[3])
+{
+    const int least = fabs(z[0]) <= fabs(z[1]) && fabs(z[0]) <= fabs(z[2]) ? 0
+                      : fabs(z[1]) <= fabs(z[2])                           ? 1
+                                                                           : 2;
+    for (int a = 0; a < 3; ++a)
+        x[a] = -z[least] * z[a];
+    x[least] += 1.0;
+    const double xl = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    for (int a = 0; a < 3; ++a)
+        x[a] /= xl;
+    y[0] = z[1] * x[2] - z[2] * x[1];
+    y[1] = z[2] * x[0] - z[0] * x[2];
+    y[2] = z[0] * x[1] - z[1] * x[0];
+}
+
+/* Surface area of the segment's box in its own frame (third axis its chord): its control
+ * points' extent along each axis plus twice their largest radius. INFINITY for a closed
+ * segment (no chord). */
+double brt__own_frame_area(const brt_curve *c)
+{
+    double ax[3][3], len = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        ax[2][k] = (double)c->cp[3][k] - c->cp[0][k];
+        len += ax[2][k] * ax[2][k];
+    }
+    len = sqrt(len);
+    if (!(len > 0) || !isfinite(len))
+        return INFINITY;
+    for (int k = 0; k < 3; ++k)
+        ax[2][k] /= len;
+    frame_axes(ax[2], ax[0], ax[1]);
+    const double r = fmax(fmax(c->cp[0][3], c->cp[1][3]), fmax(c->cp[2][3], c->cp[3][3]));
+    double e[3];
+    for (int k = 0; k < 3; ++k) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (int j = 0; j < 4; ++j) {
+            const double v =
+                ax[k][0] * c->cp[j][0] + ax[k][1] * c->cp[j][1] + ax[k][2] * c->cp[j][2];
+            lo = fmin(lo, v);
+            hi = fmax(hi, v);
+        }
+        e[k] = hi - lo + 2 * r;
+    }
+    return 2.0 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0]);
+}
+
+/* Grows [lo, hi] by the box in frame f of one reference: the stretch `code` (index | pieces <<
+ * 4) of segment c, in double from the exact floats of the frame. A stretch's tube lies in the
+ * hull of its control points grown by their largest radius (times a hair more than the rows'
+ * norms). */
+static void ref_frame_grow(const brt_curve *c, uint32_t code, const frame *f, double lo[3],
+                           double hi[3])
+{
+    const uint32_t pieces = code >> 4, p = code & 15u;
+    double q[4][4];
+    if (pieces == 1) {
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k)
+                q[j][k] = c->cp[j][k];
+    } else {
+        brt__piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
+    }
+    const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3])) * (1.0 + 1e-6);
+    for (int a = 0; a < 3; ++a) {
+        for (int j = 0; j < 4; ++j) {
+            const double v = (double)f->m[a][0] * q[j][0] + (double)f->m[a][1] * q[j][1] +
+                             (double)f->m[a][2] * q[j][2] + (double)f->m[a][3];
+            lo[a] = v - r < lo[a] ? v - r : lo[a]; /* finite: plain compares (see box_grow) */
+            hi[a] = v + r > hi[a] ? v + r : hi[a];
+        }
+    }
+}
+
+/* The box in frame f of binary node i's references, rounded outwards. */
+void brt__frame_box(const brt__bvh *b, const brt_curve *curves, uint32_t i, const frame *f,
+                    box *out)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k)
+        ref_frame_grow(&curves[b->pre_seg[k]], b->pre_piece[k], f, lo, hi);
+    for (int a = 0; a < 3; ++a) {
+        out->lo[a] = widen(nextafterf((float)lo[a], -INFINITY), 0);
+        out->hi[a] = widen(nextafterf((float)hi[a], INFINITY), 1);
+    }
+}
+
+/* Adds segment c's chord to z, turned to agree with the sum so far. */
+static void chord_add(const brt_curve *c, double z[3])
+{
+    double d[3];
+    for (int a = 0; a < 3; ++a)
+        d[a] = (double)c->cp[3][a] - c->cp[0][a];
+    const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
+    for (int a = 0; a < 3; ++a)
+        z[a] += sgn * d[a];
+}
+
+/* The frame whose third axis is the direction of zs and whose origin is the centre of box bb
+ * (the axes rounded to float, m from them). 0 where zs is zero or not finite. */
+static int frame_make(const double zs[3], const box *bb, frame *f)
+{
+    const double len = sqrt(zs[0] * zs[0] + zs[1] * zs[1] + zs[2] * zs[2]);
+    if (!(len > 0) || !isfinite(len))
+        return 0;
+    const double z[3] = {zs[0] / len, zs[1] / len, zs[2] / len};
+    double x[3], y[3];
+    frame_axes(z, x, y);
+    const double *axes[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) {
+        double m = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            f->m[a][k] = (float)axes[a][k];
+            m -= (double)f->m[a][k] * 0.5 * ((double)bb->lo[k] + bb->hi[k]);
+        }
+        f->m[a][3] = (float)m;
+    }
+    return 1;
+}
+
+/* A candidate frame: third axis the mean of binary node j's references' segment chords,
+ * origin the centre of box bb. 0 where they have none. */
+int brt__chords_frame(const brt__bvh *b, const brt_curve *curves, uint32_t j, const box *bb,
+                      frame *f)
+{
+    double z[3] = {0, 0, 0};
+    for (uint32_t k = b->range[2 * j]; k < b->range[2 * j + 1]; ++k)
+        chord_add(&curves[b->pre_seg[k]], z);
+    return frame_make(z, bb, f);
+}
+
+/* The best split of references ix[0..count) (segments ref_seg, stretches ref_piece) in the
+ * frame of their chords about world box bounds: their boxes and centroids there in fbox and
+ * fcent, the centroids' bounds in *fcb, the union's area in *farea. Axis -1 without a frame. */
+split brt__frame_split(const brt_curve *curves, const uint32_t *ref_seg, const uint8_t *ref_piece,
+                       const uint32_t *ix, uint32_t count, const box *bounds, box *fbox,
+                       float (*fcent)[3], box *fcb, double *farea)
+{
+    const split none = {-1, 0, INFINITY};
+    *farea = 0.0;
+    double z[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < count; ++i)
+        chord_add(&curves[ref_seg[ix[i]]], z);
+    frame f;
+    if (!frame_make(z, bounds, &f))
+        return none;
+    box fbounds;
+    box_empty(&fbounds);
+    box_empty(fcb);
+    for (uint32_t i = 0; i < count; ++i) {
+        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        ref_frame_grow(&curves[ref_seg[ix[i]]], ref_piece[ix[i]], &f, lo, hi);
+        for (int k = 0; k < 3; ++k) {
+            fbox[i].lo[k] = (float)lo[k];
+            fbox[i].hi[k] = (float)hi[k];
+            fcent[i][k] = (float)(0.5 * (lo[k] + hi[k]));
+        }
+        box_grow(&fbounds, &fbox[i]);
+        const box c = {{fcent[i][0], fcent[i][1], fcent[i][2]},
+                       {fcent[i][0], fcent[i][1], fcent[i][2]}};
+        box_grow(fcb, &c);
+    }
+    *farea = box_area(&fbounds);
+    return brt__sah_split(fbox, fcent, NULL, count, fcb);
+}
