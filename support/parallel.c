@@ -1,45 +1,12 @@
-/* parallel.c - see parallel.h. */
-#include <pthread.h>
-
+/* parallel.c - see parallel.h. The threads are the library's own pool (host/pool.c, compiled
+ * here as support/pool.c). */
 #include "parallel.h"
-
-typedef struct share {
-    void (*fn)(void *, size_t, size_t);
-    void *arg;
-    size_t begin, end;
-} share;
-
-static void *run_share(void *p)
-{
-    const share *s = p;
-    s->fn(s->arg, s->begin, s->end);
-    return NULL;
-}
+#include "../host/pool.h"
 
 void brt_bench_parallel(size_t n, int threads, void (*fn)(void *arg, size_t begin, size_t end),
                         void *arg)
 {
-    enum { MAX_THREADS = 64 };
-    if (threads < 1)
-        threads = 1;
-    if (threads > MAX_THREADS)
-        threads = MAX_THREADS;
-    pthread_t tid[MAX_THREADS];
-    int running[MAX_THREADS] = {0};
-    share shares[MAX_THREADS];
-    for (int t = 0; t < threads; ++t) {
-        shares[t] = (share){fn, arg, n * (size_t)t / (size_t)threads,
-                            n * (size_t)(t + 1) / (size_t)threads};
-        if (t > 0)
-            running[t] = pthread_create(&tid[t], NULL, run_share, &shares[t]) == 0;
-    }
-    run_share(&shares[0]);
-    for (int t = 1; t < threads; ++t) {
-        if (running[t])
-            pthread_join(tid[t], NULL);
-        else
-            run_share(&shares[t]);
-    }
+    brt__pool_shares(n, threads, fn, arg);
 }
 
 int brt_bench_round_order(unsigned long k, int j, int n)

@@ -5,9 +5,10 @@
 
 #include <stddef.h>
 
-/* Calls fn(arg, begin, end) for `threads` (1..64) contiguous shares of [0, n), the first on the
- * calling thread; a share whose thread cannot start runs on the calling thread. Returns when
- * all are done. */
+/* Calls fn(arg, begin, end) for `threads` (1..64) contiguous shares of [0, n), share t [n t /
+ * threads, n (t + 1) / threads), on as many threads, the calling one among them; a share whose
+ * thread cannot start runs on one that did. Returns when all are done. (The host's pool,
+ * brt__pool_shares in host/pool.h.) */
 void brt_bench_parallel(size_t n, int threads, void (*fn)(void *arg, size_t begin, size_t end),
                         void *arg);
 

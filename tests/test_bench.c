@@ -1,5 +1,7 @@
 /* test_bench.c - clbench's own helpers: the order of the methods' frames in its timing rounds,
  * and the host threads' shares of a range. Host only. */
+#include <stdatomic.h>
+
 #include "parallel.h"
 #include "test_common.h"
 
@@ -60,11 +62,59 @@ static void test_parallel_covers_once(void **state)
         }
 }
 
+/* The shares brt_bench_parallel records: their bounds, in the order they ran. */
+typedef struct share_log {
+    atomic_uint n;
+    size_t begin[64], end[64];
+} share_log;
+
+static void log_share(void *arg, size_t begin, size_t end)
+{
+    share_log *g = arg;
+    const unsigned k = atomic_fetch_add(&g->n, 1u);
+    if (k < 64) {
+        g->begin[k] = begin;
+        g->end[k] = end;
+    }
+}
+
+/* brt_bench_parallel's shares are [n t / T, n (t + 1) / T) for t < T, T the threads asked for
+ * held to 1..64, each run once whichever thread runs it: a caller that keeps a result per share
+ * gets the same ones on any run. */
+static void test_parallel_shares_contiguous(void **state)
+{
+    (void)state;
+    const int threads[] = {0, 1, 2, 3, 7, 64, 100};
+    const size_t ns[] = {0, 1, 5, 1000};
+    for (size_t t = 0; t < sizeof threads / sizeof threads[0]; ++t)
+        for (size_t k = 0; k < sizeof ns / sizeof ns[0]; ++k) {
+            share_log g;
+            memset(&g, 0, sizeof g);
+            atomic_init(&g.n, 0u);
+            brt_bench_parallel(ns[k], threads[t], log_share, &g);
+            const size_t T = threads[t] < 1 ? 1 : threads[t] > 64 ? 64 : (size_t)threads[t];
+            assert_int_equal(atomic_load(&g.n), T);
+            /* Each expected share once: the bounds, nondecreasing in t, matched in any order. */
+            int used[64] = {0};
+            for (size_t s = 0; s < T; ++s) {
+                const size_t b = ns[k] * s / T, e = ns[k] * (s + 1) / T;
+                size_t j = 0;
+                while (j < T && (used[j] || g.begin[j] != b || g.end[j] != e))
+                    ++j;
+                if (j == T)
+                    fail_msg("%d threads, n = %zu: share [%zu, %zu) not run", threads[t], ns[k], b,
+                             e);
+                used[j] = 1;
+            }
+        }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_rounds_balanced),
         cmocka_unit_test(test_parallel_covers_once),
+        cmocka_unit_test(test_parallel_shares_contiguous),
     };
     return cmocka_run_group_tests_name("bench", tests, NULL, NULL);
 }
