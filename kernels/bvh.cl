@@ -66,19 +66,17 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
  * slab (a row of eight lower or upper bounds each, as in brt_bvh8_node), each grown by pad,
  * within [tmin, tmax] (one float8 per slab), and in *in the boxes entered (-1 in their lanes;
  * the other lanes' distances mean nothing). The entered lanes come straight from the compare,
- * without a select of INFINITY into the others and a second compare against it: fur's frames
- * 0.3-1.3% faster in seven runs, both orders, every pixel the same. An
- * empty slot's bounds are NaN (host/bvh_build.c), and so are all its slab distances: a
- * compare-select a < b ? a : b gives b when either is NaN, so with the slot's values second in
- * the selects below (and NaN in both operands before that) its entry distance is NaN and fails
- * the final test. That order drops a NaN tmin: the caller makes sure
- * that tmin <= tmax. A zero direction component gives an infinite reciprocal: a ray strictly
- * between that axis's planes gets (-inf, inf), one outside them an empty interval, and one
- * exactly in a plane the NaN of 0 * inf, which the compare-selects turn into an empty
+ * without a select of INFINITY into the others and a second compare against it: the same
+ * lanes, one select and one compare fewer. An empty slot's bounds are NaN (host/bvh_build.c),
+ * and so are all its slab distances: a compare-select a < b ? a : b gives b when either is NaN,
+ * so with the slot's values second in the selects below (and NaN in both operands before that)
+ * its entry distance is NaN and fails the final test. That order drops a NaN tmin: the caller
+ * makes sure that tmin <= tmax. A zero direction component gives an infinite reciprocal: a ray
+ * strictly between that axis's planes gets (-inf, inf), one outside them an empty interval, and
+ * one exactly in a plane the NaN of 0 * inf, which the compare-selects turn into an empty
  * interval: a miss, harmless, because every box is widened by a few ulps past what it bounds
  * (host/bvh_build.c), so nothing in it touches its faces. A NaN ray misses. Plain
- * compare-selects are one instruction each on x86 (fmin's NaN rule costs three): 5% of a frame
- * on fur. */
+ * compare-selects are one instruction each on x86 (fmin's NaN rule costs three). */
 BRT_INLINE float8 brt_box8_rows(float3 org, float3 inv, float pad, float tmin, float tmax,
                                 float8 lo_x, float8 hi_x, float8 lo_y, float8 hi_y, float8 lo_z,
                                 float8 hi_z, int8 *in)
@@ -122,8 +120,7 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
 /* BRT_MOVMSK (default: on PoCL's CPU devices with AVX; -DBRT_MOVMSK=0 turns it off): which of
  * a node's eight children the ray enters, as the bits of one movmskps (clang's x86 builtin), so
  * that a child not entered costs the test of its bit rather than the extraction and compare of
- * its distance (fur: 1.1% fewer instructions a ray, frames 0.94-1.01x in five runs; every pixel
- * the same). Elsewhere the portable code (brt_lane_bits8). */
+ * its distance (every pixel the same). Elsewhere the portable code (brt_lane_bits8). */
 #ifndef BRT_MOVMSK
 #if defined(BRT_POCL_CPU) && defined(__AVX__)
 #define BRT_MOVMSK 1
@@ -143,10 +140,8 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
 /* Pushes a child (first, count) that the ray enters, with its entry distance. A stack
  * entry is (first, count) in one 64-bit word, count in the high half, and the entry distance
  * in an array of its own: two stores a push, two loads a pop, two moves a step of the sort
- * (three separate arrays: 2.5-3% slower on fur, curly and straight in 9 of 9 runs of one
- * program holding both versions over the same tree; two builds of the library in one process,
- * each with its own tree, within their +-3% noise; one 16-byte entry, or one 64-bit word with
- * the distance's bits over a packed index, slower). */
+ * (three separate arrays, one 16-byte entry, or one 64-bit word with the distance's bits over
+ * a packed index: each slower). */
 BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint first, uint count,
                              float enter, __global const brt_bvh8_node *nodes,
                              __global const brt_curve *curves)
@@ -203,8 +198,8 @@ BRT_INLINE void brt_bvh_sort_top(ulong *st_node, float *st_enter, int base, int 
  * the children's first and count rows as arrays indexed by slot, a node's in global memory or
  * a tile front's in local memory (a macro, since OpenCL 1.2 has no pointer to both). A push
  * loads its child's two entries as scalars, rather than the node step loading both rows as
- * vectors and a push extracting a lane of each: fur's frames 1-3% faster, curly's 1-1.7% and
- * straight's 0-2% (two or three runs each way), every pixel the same. */
+ * vectors and a push extracting a lane of each: only the children entered are loaded, and no
+ * lane is extracted (every pixel the same). */
 #define BRT_BVH_PUSH_ENTERED(e, in, cf, cc, st_node, st_enter, psp, nodes, curves)                 \
     do {                                                                                           \
         const uint m_ = brt_lane_bits8(in);                                                        \
@@ -238,8 +233,8 @@ BRT_INLINE void brt_bvh_node_step(__global const brt_bvh8_node *nodes,
     __global const brt_bvh8_node *nd = &nodes[first];
     /* The ray in the node's frame (bezierrt_types.h): s is the same there, so entry
      * distances compare across nodes. The world frame costs nothing. Whether the node is
-     * oriented comes from its parent's count (from the stack), so that this branch waits on no
-     * load of the node (fur 2-3% faster than a bit in its own count row). */
+     * oriented comes from its parent's count (from the stack), not from a bit in its own count
+     * row, so that this branch waits on no load of the node. */
     __global const float *nf = (__global const float *)nd;
     float3 fo = org, fi = inv;
     float pad = 0.0f;
@@ -306,12 +301,9 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
     int sp = 0;
     /* The root (or the front) before the loop rather than pushed and popped: its loads then
      * wait on nothing but the ray, and a ray that enters none of its boxes never starts the
-     * loop (frames of the small scenes 10-23% faster, the large ones level). Then
-     * inner nodes alone until a leaf is on top: a ray that reaches none never makes the
-     * intersectors' frame (a square root and three divisions; for rays that miss the root's
-     * boxes, single hair's frames 0.56-0.58x again, lock's and curls' 0.76-0.82x, fur's
-     * 0.95-0.99x; for those that miss every leaf, lock and curls 0.92-0.96x, fur 0.95-1.0x).
-     * No hit is known yet, so nothing on the stack lies beyond best_s. */
+     * loop. Then inner nodes alone until a leaf is on top: a ray that reaches none never
+     * makes the intersectors' frame (a square root and three divisions). No hit is known yet,
+     * so nothing on the stack lies beyond best_s. */
     if (front) {
         __local const float *lf = (__local const float *)front;
         int8 in;

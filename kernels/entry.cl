@@ -85,7 +85,7 @@ BRT_INLINE brt_surface_hit brt_surface_hit_of(brt_leaf_hit h)
  * of a launch's work-groups share (work[0]), rather than a tile each by their group id: a device
  * deals its work-groups to its threads in chunks (PoCL's CPU device: 32 or more at a time), and
  * the thread left with the last chunk then works on while the other waits; taken one by one, the
- * tiles end within a tile of each other (fur's frames 2-4% faster on 2 threads, the same pixels).
+ * tiles end within a tile of each other (the same pixels either way).
  * The host launches a few work-groups per compute unit (BRT_RENDER_GROUPS_PER_UNIT), and the
  * last to finish (counted in work[1]) sets both counters back to 0 for the next launch. */
 

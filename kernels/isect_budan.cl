@@ -22,9 +22,9 @@
 #ifndef BRT_BUDAN_MAX_DEPTH
 #define BRT_BUDAN_MAX_DEPTH 8
 #endif
-/* The exact hull cull before the frame (see brt_budan_intersect): 1 on, 0 off. Measured on PoCL
- * (alternating runs, noisy): 1..7% less per test on the three large scenes, whose candidates
- * mostly miss, 5..20% more on single hair, curls and the aimed, mostly hitting test pairs. */
+/* The exact hull cull before the frame (see brt_budan_intersect): 1 on, 0 off. It spares
+ * the frame where the candidates mostly miss (the three large scenes) and is a test more where
+ * they mostly hit (single hair, curls, the aimed test pairs). */
 #ifndef BRT_BUDAN_EARLY_CULL
 #define BRT_BUDAN_EARLY_CULL 1
 #endif

@@ -388,7 +388,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
 #if BRT_PHANTOM_PIECES > 2
     /* Loops with constant trip counts, unrolled, so that every index of q is a constant and q
      * can live in registers (indexed by a variable, as it was in the piece loop below, PoCL
-     * keeps it in memory: 13 KB more stack a work-group, 3% more instructions on fur). */
+     * keeps it in memory: more stack a work-group, and more instructions). */
 #pragma unroll
     for (int level = 1; level < BRT_PHANTOM_HALVINGS; ++level) {
         const int n = 1 << level; /* n pieces at q[3i .. 3i + 3] */

@@ -11,8 +11,7 @@
 
 /* Min and max of values that are never NaN (ray-space coordinates of finite input) as plain
  * compare-selects: one instruction each on x86, where fmin/fmax/clamp's NaN rule costs three
- * and PoCL makes some of them branches (in phantom on fur: 6 fewer conditional branches a ray,
- * 2 fewer of them mispredicted in callgrind's model, frames 3-6% faster). A NaN from
+ * and PoCL makes some of them conditional branches, which can be mispredicted. A NaN from
  * non-finite input gives either operand, where fmin would give the other: garbage either way. */
 BRT_INLINE float brt_minf(float a, float b)
 {
