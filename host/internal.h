@@ -76,6 +76,14 @@ brt_status brt__check_caps(brt_context *ctx, const char *fn, unsigned caps);
 /* Frees the context's pair buffers (brt_intersect_pairs), leaving it with none. */
 void brt__release_pair_buffers(brt_context *ctx);
 
+/* Runs kernel k over `global` items and reads `bytes` of buffer `out` into dst, only on success
+ * (through `staging`, room for them, or NULL: memory of its own for the call); *kernel_ns, when
+ * kernel_ns is not NULL, the kernel's time from its event. In work-groups of `group` items where
+ * the kernel allows as many (global then rounded up to a multiple: the kernels skip the items
+ * past their end); group 0 or too large: the device's choice. */
+brt_status brt__launch(brt_context *ctx, cl_kernel k, size_t global, size_t group, cl_mem out,
+                       size_t bytes, void *dst, void *staging, double *kernel_ns);
+
 /* Builds ctx->program for ctx->device, through the disk cache in `cache_dir` ("" for none). */
 brt_status brt__program_build(brt_context *ctx, const char *cache_dir, const char *extra_options);
 

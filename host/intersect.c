@@ -67,23 +67,8 @@ static brt_status run_pairs(brt_context *ctx, cl_kernel k, const brt_ray *rays,
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_CURVES, sizeof(cl_mem), &ctx->curves));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_HITS, sizeof(cl_mem), &ctx->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_COUNT, sizeof(cl_uint), &n));
-    const size_t global = count;
-    cl_event ev = NULL;
-    BRT_TRY_CL(ctx, clEnqueueNDRangeKernel(ctx->queue, k, 1, NULL, &global, NULL, 0, NULL, &ev));
-    cl_int err = clEnqueueReadBuffer(ctx->queue, ctx->hits, CL_TRUE, 0, (size_t)count * hit_bytes,
-                                     ctx->staging, 0, NULL, NULL);
-    if (err == CL_SUCCESS && kernel_ns) {
-        cl_ulong start = 0, end = 0;
-        err = clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof start, &start, NULL);
-        if (err == CL_SUCCESS)
-            err = clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof end, &end, NULL);
-        if (err == CL_SUCCESS)
-            *kernel_ns = (double)(end - start);
-    }
-    clReleaseEvent(ev);
-    BRT_TRY_CL(ctx, err);
-    memcpy(hits, ctx->staging, (size_t)count * hit_bytes);
-    return BRT_OK;
+    return brt__launch(ctx, k, count, 0, ctx->hits, (size_t)count * hit_bytes, hits, ctx->staging,
+                       kernel_ns);
 }
 
 brt_status brt_intersect_pairs(brt_context *ctx,

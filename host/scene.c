@@ -174,45 +174,6 @@ static brt_status set_scene_args(brt_scene *sc, cl_kernel k)
     return BRT_OK;
 }
 
-/* Runs k over `global` items and reads `bytes` of hits into out (only on success). The scene
- * kernels run in work-groups of BRT_GROUP_SIZE where the device allows (global rounded up;
- * the kernels skip the items past the end): small groups of neighbouring rays keep a CPU
- * device's per-group private memory in cache (PoCL chose 4096-item groups, whose traversal
- * stacks alone are 3 MB) and a GPU's warps coherent. group == 0: the device's choice. */
-static brt_status run_and_read(brt_context *ctx, cl_kernel k, size_t global, size_t group,
-                               cl_mem hits, void *out, size_t bytes, double *kernel_ns)
-{
-    size_t most = 0;
-    if (group && (clGetKernelWorkGroupInfo(k, ctx->device, CL_KERNEL_WORK_GROUP_SIZE,
-                                           sizeof most, &most, NULL) != CL_SUCCESS ||
-                  most < group))
-        group = 0;
-    if (group)
-        global = (global + group - 1) / group * group;
-    cl_event ev = NULL;
-    BRT_TRY_CL(ctx, clEnqueueNDRangeKernel(ctx->queue, k, 1, NULL, &global, group ? &group : NULL,
-                                           0, NULL, &ev));
-    void *staging = malloc(bytes);
-    cl_int err = staging ? clEnqueueReadBuffer(ctx->queue, hits, CL_TRUE, 0, bytes, staging, 0,
-                                               NULL, NULL)
-                         : CL_OUT_OF_HOST_MEMORY;
-    cl_ulong start = 0, end = 0;
-    if (err == CL_SUCCESS && kernel_ns)
-        err = clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof start, &start, NULL);
-    if (err == CL_SUCCESS && kernel_ns)
-        err = clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof end, &end, NULL);
-    clReleaseEvent(ev);
-    if (err != CL_SUCCESS) {
-        free(staging);
-        BRT_TRY_CL(ctx, err);
-    }
-    memcpy(out, staging, bytes);
-    free(staging);
-    if (kernel_ns)
-        *kernel_ns = (double)(end - start);
-    return BRT_OK;
-}
-
 /* Checks what every scene query shares. */
 static brt_status check_query(brt_scene *scene, const char *fn, brt_method method, int want,
                               unsigned caps)
@@ -253,8 +214,11 @@ static brt_status trace(brt_scene *scene, const char *fn, cl_kernel k, brt_query
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_HITS, sizeof(cl_mem), &scene->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_COUNT, sizeof n, &n));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_SCENE_ARG_EXTRA, sizeof any, &any));
-    return run_and_read(ctx, k, count, BRT_GROUP_SIZE, scene->hits, hits,
-                        (size_t)count * hit_bytes, kernel_ns);
+    /* In work-groups of BRT_GROUP_SIZE where the device allows: small groups of neighbouring
+     * rays keep a CPU device's per-group private memory in cache (PoCL chose 4096-item groups,
+     * whose traversal stacks alone are 3 MB) and a GPU's warps coherent. */
+    return brt__launch(ctx, k, count, BRT_GROUP_SIZE, scene->hits, (size_t)count * hit_bytes, hits,
+                       NULL, kernel_ns);
 }
 
 brt_status brt_scene_intersect(brt_scene *scene, brt_method method, brt_query query,
@@ -364,7 +328,7 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
         clReleaseMemObject(out);
         BRT_TRY_CL(ctx, err);
     }
-    brt_status st = run_and_read(ctx, k, n, 0, out, rays, n * sizeof(brt_ray), NULL);
+    brt_status st = brt__launch(ctx, k, n, 0, out, n * sizeof(brt_ray), rays, NULL, NULL);
     clReleaseMemObject(out);
     return st;
 }
@@ -412,8 +376,8 @@ static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, unsigned
                          ((height + BRT_RENDER_TILE - 1) / BRT_RENDER_TILE);
     const size_t most = (size_t)(ctx->info.compute_units ? ctx->info.compute_units : 1) *
                         BRT_RENDER_GROUPS_PER_UNIT;
-    st = run_and_read(ctx, k, (tiles < most ? tiles : most) * BRT_GROUP_SIZE, BRT_GROUP_SIZE,
-                      scene->hits, hits, n * hit_bytes, kernel_ns);
+    st = brt__launch(ctx, k, (tiles < most ? tiles : most) * BRT_GROUP_SIZE, BRT_GROUP_SIZE,
+                     scene->hits, n * hit_bytes, hits, NULL, kernel_ns);
     if (st != BRT_OK)
         ctx->work_unsure = 1;
     return st;
