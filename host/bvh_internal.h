@@ -11,8 +11,7 @@
 #include "internal.h"
 
 /* The SAH's cost of a node step for a test's 1: a wide node's eight slabs cost far less than
- * a phantom or budan test, so a step is priced below one (values from 0.1 to 0.5 trace alike;
- * above 1 the trees have fewer nodes and trace slower). */
+ * a phantom or budan test, so a step is priced at half of one. */
 #define SAH_TRAVERSAL 0.5
 /* Deeper than this, a node becomes a leaf whatever its size: the device stack holds
  * BRT_BVH_STACK entries and traversal needs at most depth + 1. */

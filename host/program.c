@@ -189,8 +189,9 @@ static unsigned char *program_binary(cl_program prog, size_t *len)
 }
 
 /* The library's own options for the device: -DBRT_POCL_CPU=1 on PoCL's CPU devices, whose
- * compiler is clang: kernels/bvh.cl then prefetches at a traversal push (BRT_PREFETCH, 2-6% of
- * a frame on fur, curly and straight on a 2-core EPYC). Nothing on other devices. */
+ * compiler is clang: kernels/bvh.cl then prefetches at a traversal push (BRT_PREFETCH, clang's
+ * __builtin_prefetch, so that the loads of the children a node enters overlap). Nothing on
+ * other devices. */
 static const char *own_options(const brt_context *ctx)
 {
     cl_device_type type = 0;

@@ -334,9 +334,8 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
 }
 
 /* Work-groups a render launches per compute unit: each takes tile after tile from the shared
- * counter (kernels/entry.cl), so that a few a unit keep every unit busy to the last tile. On
- * the 2-core EPYC (PoCL, fur 320x320, 8x8 tiles then, frames against one work-group a tile): 2
- * to 128 in all, 0.963x-0.974x, alike. */
+ * counter (kernels/entry.cl), so that a few a unit keep every unit busy to the last tile. The
+ * number is not critical: any few a unit balance the tiles alike. */
 #define BRT_RENDER_GROUPS_PER_UNIT 16
 
 /* Renders width x height camera rays with kernel k (render_<method>; caps for the surface
