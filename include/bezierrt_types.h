@@ -68,10 +68,10 @@ typedef struct BRT_ALIGN16 brt_ray {
     float dir_x, dir_y, dir_z, tmax;
 } brt_ray;
 
-/* Result of one (ray, segment) query under the distance semantics (ALGORITHM.md section 1):
- * t is the curve parameter of the accepted minimum of the distance, s its foot point's ray
- * parameter, dist the distance from the centreline point C(t) to the ray's line. On a miss,
- * hit == 0 and t, s, dist are NaN. */
+/* Result of one (ray, segment) query under the distance semantics (docs/algorithm.md, "The
+ * distance semantics"): t is the curve parameter of the accepted minimum of the distance, s its
+ * foot point's ray parameter, dist the distance from the centreline point C(t) to the ray's
+ * line. On a miss, hit == 0 and t, s, dist are NaN. */
 typedef struct BRT_ALIGN16 brt_pair_hit {
     float t, s, dist;
     brt_u32 hit;

@@ -6,7 +6,7 @@
  * values and two derivatives at the interval ends, decides whether an interval holds a minimum;
  * intervals with two or more variations are split (the parameter only, never the control
  * points); an isolated minimum is bisected BRT_BUDAN_K times and finished with one Ridders step.
- * ALGORITHM.md section 4 gives the derivations, section 5 the float32 safeguards used here.
+ * docs/algorithm.md, section "budan", gives the steps and the float32 safeguards used here.
  *
  * Use from another OpenCL program: concatenate include/bezierrt_types.h, kernels/math.cl and
  * this file ahead of your own code, and call brt_budan_intersect(). Nothing here touches global
@@ -14,11 +14,12 @@
 
 /* Bisections of an isolated bracket before the Ridders step. 8 is the smallest K at which every
  * stress category but `thin` reaches the float32 floor (coincident control points need it: their
- * brackets are wide); 6 leaves 2.5e-4 of the radius there. See the K table in README.md. */
+ * brackets are wide); 6 leaves 2.5e-4 of the radius there. See the K table in
+ * docs/performance.md ("K, the bisections before the Ridders step"). */
 #ifndef BRT_BUDAN_K
 #define BRT_BUDAN_K 8
 #endif
-/* Split depth cap. Measured on ../shared/testdata: never above 5 (curly loops, grazing rays). */
+/* Split depth cap. Measured on tests/data/pairs.txt: never above 5 (curly loops, grazing rays). */
 #ifndef BRT_BUDAN_MAX_DEPTH
 #define BRT_BUDAN_MAX_DEPTH 8
 #endif
@@ -55,10 +56,11 @@ typedef struct brt_budan_local {
     float q0, q1, q2, c0, c1, c2, c3;
 } brt_budan_local;
 
-/* Ray-centric frame (ALGORITHM.md 4.2): ex = normalize(dh x A3), re-orthogonalized against dh
- * (normalizing a tiny cross product amplifies its rounding, which would leak z into q), and
- * ey = dh x ex. The arbitrary basis is used only when the cross product is exactly zero (A3 = 0
- * or A3 parallel to d): every switch-over threshold tried produced wrong hits (section 5). */
+/* Ray-centric frame (docs/algorithm.md, "budan", step 2): ex = normalize(dh x A3),
+ * re-orthogonalized against dh (normalizing a tiny cross product amplifies its rounding, which
+ * would leak z into q), and ey = dh x ex. The arbitrary basis is used only when the cross
+ * product is exactly zero (A3 = 0 or A3 parallel to d): every switch-over threshold tried
+ * produced wrong hits. */
 BRT_INLINE void brt_budan_frame(float3 dh, float3 a3, float3 *ex, float3 *ey)
 {
     float3 x;
@@ -161,8 +163,8 @@ BRT_INLINE brt_budan_pt brt_budan_eval(const brt_budan_seg *g, float t)
     return p;
 }
 
-/* (F, F', F'') with F = D'/2 = q q' + c c' (a quintic) and q''' = 0 (ALGORITHM.md 4.3).
- * c3 is the cubic coefficient of c, so c''' = 6 c3. */
+/* (F, F', F'') with F = D'/2 = q q' + c c' (a quintic) and q''' = 0 (docs/algorithm.md,
+ * "budan", step 5). c3 is the cubic coefficient of c, so c''' = 6 c3. */
 BRT_INLINE float3 brt_budan_fdata(brt_budan_pt p, float c3)
 {
     const float f = fma(p.q, p.dq, p.c * p.dc);
@@ -196,10 +198,10 @@ BRT_INLINE int brt_quad_roots01(float A, float B, float C, float *pts, int np)
     return np;
 }
 
-/* The parameter intervals of [0,1] on which |q(t)| <= W, q quadratic (ALGORITHM.md 4.4): the
- * roots of q = +W and q = -W sorted with 0 and 1, pieces kept by their midpoint, neighbours
- * merged. Exactly at most two intervals; three slots absorb rounding. Returns the count and
- * writes [iv[2i], iv[2i+1]]. No interval: the ray misses. */
+/* The parameter intervals of [0,1] on which |q(t)| <= W, q quadratic (docs/algorithm.md,
+ * "budan", step 3): the roots of q = +W and q = -W sorted with 0 and 1, pieces kept by their
+ * midpoint, neighbours merged. Exactly at most two intervals; three slots absorb rounding.
+ * Returns the count and writes [iv[2i], iv[2i+1]]. No interval: the ray misses. */
 BRT_INLINE int brt_budan_slab(const float q[3], float W, float iv[6])
 {
     float pts[6];
@@ -238,8 +240,9 @@ BRT_INLINE int brt_budan_slab(const float q[3], float W, float iv[6])
 }
 
 /* Vincent/Alesina-Galuzzi vector of F on [a, a + h] from (F, F', F'') at both ends
- * (ALGORITHM.md 4.5): the coefficients of (1+x)^5 g(1/(1+x)) with g(u) = F(a + h u), which are
- * (b5, 5b4, 10b3, 10b2, 5b1, b0) in terms of g's Bernstein coefficients. */
+ * (docs/algorithm.md, "budan", step 5): the coefficients of (1+x)^5 g(1/(1+x)) with
+ * g(u) = F(a + h u), which are (b5, 5b4, 10b3, 10b2, 5b1, b0) in terms of g's Bernstein
+ * coefficients. */
 BRT_INLINE void brt_budan_vag(float3 ea, float3 eb, float h, float v[6])
 {
     const float a1 = ea.x, a2 = h * ea.y, a3 = h * h * ea.z;
@@ -289,9 +292,10 @@ BRT_INLINE float brt_ridders_step(float lo, float hi, float flo, float fhi, floa
 
 /* Refines the isolated minimum in [a, b] (F below zero just right of a, above zero just left
  * of b; fa, fb the values, either possibly an exact zero at a zero-tangent curve end): q and c
- * are re-expanded about the midpoint (3x better on thin radii, ALGORITHM.md 5), the bracket is
- * bisected BRT_BUDAN_K times, and one Ridders step is taken. An end where F is exactly zero
- * cannot anchor the Ridders step, so it is bisected away first. Returns t and q(t), c(t). */
+ * are re-expanded about the midpoint (3x better on thin radii; docs/algorithm.md, "budan",
+ * step 8), the bracket is bisected BRT_BUDAN_K times, and one Ridders step is taken. An end
+ * where F is exactly zero cannot anchor the Ridders step, so it is bisected away first. Returns
+ * t and q(t), c(t). */
 BRT_INLINE float brt_budan_refine(const brt_budan_seg *g, float a, float b, float fa, float fb,
                               float *q, float *c)
 {
@@ -330,8 +334,8 @@ BRT_INLINE float brt_budan_refine(const brt_budan_seg *g, float a, float b, floa
     return m0 + x;
 }
 
-/* Acceptance (ALGORITHM.md 4.9): D(t) <= w(t)^2 and s = z(t)/|d| in [tmin, tmax]; the smallest
- * s wins. */
+/* Acceptance (docs/algorithm.md, "budan", step 9): D(t) <= w(t)^2 and s = z(t)/|d| in
+ * [tmin, tmax]; the smallest s wins. */
 BRT_INLINE void brt_budan_accept(const brt_budan_seg *g, float t, float q, float c, float z,
                              float tmin, float tmax, brt_pair_hit *best)
 {
@@ -464,7 +468,7 @@ BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float 
             continue;
         }
         /* The sign of F just inside each end, by its first non-zero derivative (an exact zero
-         * marks a zero tangent, P0 == P1 or P2 == P3, ALGORITHM.md 5). */
+         * marks a zero tangent, P0 == P1 or P2 == P3; docs/algorithm.md, "budan", step 6). */
         const int sa = brt_first_sign3(ea.x, ea.y, ea.z);
         const int sb = brt_first_sign3(eb.x, -eb.y, eb.z);
         /* F and two derivatives vanishing at both ends of an interval without sign variations:

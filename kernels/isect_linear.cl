@@ -1,7 +1,7 @@
 /* isect_linear.cl - baselines: adaptive linearization as pbrt-v3/v4's Curve does it (Nakamaru and
  * Ohno 2002), and fixed-N linearization in the style of Embree's flat curves (Woop et al. 2014).
- * ALGORITHM.md section 7. Both return the distance-semantics outputs (t, s, distance) so that
- * they are scored exactly like budan. */
+ * See docs/algorithm.md, "The baselines". Both return the distance-semantics outputs (t, s,
+ * distance) so that they are scored exactly like budan. */
 
 /* linear: the flatness eps as a fraction of the largest radius. pbrt uses width/20 with width
  * the diameter, i.e. radius/10. */

@@ -1,7 +1,7 @@
 /* isect_phantom.cl - the surface semantics (docs/surface.md): a ray against the thick curve's
- * swept surface, by the Phantom ray-hair intersector of Reshetov and Luebke (HPG 2018),
- * ALGORITHM.md section 8. In a frame with the ray along +z from the origin, the surface near
- * the circle of t is replaced by the cone tangent to it there (axis C'(t), radius
+ * swept surface, by the Phantom ray-hair intersector of Reshetov and Luebke (HPG 2018); see
+ * docs/surface.md, "The intersector". In a frame with the ray along +z from the origin, the
+ * surface near the circle of t is replaced by the cone tangent to it there (axis C'(t), radius
  * r(t) + r'(t) u); the ray meets that cone at a depth z, whose axial offset dt from the circle's
  * plane is the step to the next t. When the ray misses the cone, its closest approach (the
  * "phantom" hit) still gives a step. A sign change of dt is closed in by regula falsi, with a
@@ -53,7 +53,7 @@ typedef struct brt_surface_x {
  * depth: the near one unless it lies before zmin, or the far one with `far`; *real is 0 for a
  * phantom (the ray misses the
  * cone and z is its closest approach). Dropping the (dr u)^2 term makes it a quadratic in the
- * depth offset x = z - C(t).z:  Cq x^2 - 2 B x + A = 0  (ALGORITHM.md 8.1). */
+ * depth offset x = z - C(t).z:  Cq x^2 - 2 B x + A = 0  (docs/surface.md, "The intersector"). */
 BRT_INLINE float brt_phantom_cone(float4 c0, float4 c1, float4 c2, float4 c3, float t, float zmin,
                                   int far, float *z, int *real)
 {

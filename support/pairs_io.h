@@ -1,5 +1,7 @@
-/* pairs_io.h - reader of the ray/segment pairs format (../shared/testdata/README.md), shared by
- * clbench and the tests. */
+/* pairs_io.h - reader of the ray/segment pairs format, shared by clbench and the tests. One pair
+ * a line: 24 float32 numbers, `ox oy oz dx dy dz tmin tmax` and four control points `x y z r`;
+ * a `# category NAME` line starts a category, other `#` lines and blank lines are ignored
+ * (docs/benchmarking.md, "The pairs file"; tests/data/pairs.txt is an instance). */
 #ifndef BRT_PAIRS_IO_H
 #define BRT_PAIRS_IO_H
 

@@ -1,4 +1,5 @@
-/* ref_exact.c - exact reference intersector for the distance semantics (ALGORITHM.md 1, 2).
+/* ref_exact.c - exact reference intersector for the distance semantics (docs/algorithm.md,
+ * "The distance semantics" and "The exact references").
  * Works in long double on coefficients formed from the float32 inputs (exact for them), in an
  * orthonormal frame of the ray. The derivative D'/2 = F (a quintic) has its real roots in [0,1]
  * isolated by the derivative chain: between consecutive roots of F' the function F is monotone,

@@ -1,5 +1,5 @@
-/* score.h - scoring of a method's hits against the exact reference (ALGORITHM.md 2), shared by
- * clbench and the tests so that both count the same way. */
+/* score.h - scoring of a method's hits against the exact reference (docs/algorithm.md, "The
+ * metrics"), shared by clbench and the tests so that both count the same way. */
 #ifndef BRT_SCORE_H
 #define BRT_SCORE_H
 

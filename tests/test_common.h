@@ -1,5 +1,7 @@
-/* test_common.h - helpers shared by the cmocka tests: the test data location, the seed, and
- * reading the pairs file. Header-only (static functions) so each test stays one file. */
+/* test_common.h - helpers shared by the cmocka tests: the context setup, the test data location,
+ * reading the pairs file, the seed and a small generator. These are static inline functions, so
+ * they need no object file; larger shared helpers live in the sources of tests/ that are not
+ * tests (tests/bvh_common.c), which the Makefile links into every test. */
 #ifndef BRT_TEST_COMMON_H
 #define BRT_TEST_COMMON_H
 
@@ -34,7 +36,7 @@ static inline int test_context_teardown(void **state)
     return 0;
 }
 
-/* The copy of ../shared/testdata kept in tests/data ($BRT_TESTDATA overrides). */
+/* The test data kept in tests/data: pairs.txt, pairs.expected ($BRT_TESTDATA overrides). */
 static inline const char *test_data_path(const char *file, char *buf, size_t cap)
 {
     const char *dir = getenv("BRT_TESTDATA");

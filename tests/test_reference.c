@@ -1,5 +1,6 @@
-/* test_reference.c - the exact reference (support/ref_exact.c) against the answers computed in quad
- * precision (tests/data/pairs.expected, a copy of ../shared/testdata). Host only. */
+/* test_reference.c - the exact reference (support/ref_exact.c) against the answers computed in
+ * quad precision for the stress pairs of tests/data/pairs.txt (tests/data/pairs.expected). Host
+ * only. */
 #include <math.h>
 
 #include "ref_exact.h"

@@ -1,6 +1,10 @@
-/* test_stability.c - one named test per failure mode of ALGORITHM.md section 6 and of the
- * ../shared/testdata categories. Each test generates seeded pairs for its case, runs every
- * method, scores it against the exact reference and prints a row per method. Asserted:
+/* test_stability.c - one named test per known failure mode of the methods: grazing rays, loops,
+ * coincident control points (zero end tangents), exactly linear or quadratic segments, A3
+ * parallel to the ray, thin radii, far origins, the edge of the radius, unnormalized directions,
+ * tmax clipping, rays inside the tube, curves behind the ray, open strand tips and degenerate
+ * geometry; most of them are stress categories of tests/data/pairs.txt. Each test generates
+ * seeded pairs for its case, runs every method, scores it against the exact reference and
+ * prints a row per method. Asserted:
  * - budan: the bounds of tests/test_budan.c (no wrong hit/miss outside the float32 band,
  *   distance error mean <= 1e-6 and max <= 1e-4 of the radius, |t - t*| <= 1e-4; thin radii:
  *   max <= 0.5 of the radius, the floor of one float32 t);
