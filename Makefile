@@ -22,7 +22,7 @@ CL_LIBS := -lOpenCL
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 
 # The kernel sources in build order. KERNEL_LIB_SRC is what another OpenCL program includes
-# (README.md, "Using the intersector in your own OpenCL program").
+# (README.md, "Using the kernels in your own OpenCL program").
 KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.cl \
                   kernels/isect_linear.cl kernels/isect_phantom.cl kernels/bvh.cl \
                   kernels/camera.cl
@@ -253,9 +253,10 @@ bench: deps
 	$(BUILD)/clbench pairs --semantics surface --in $(PAIRS)
 	$(BUILD)/clbench scenes --scenes $(SCENES_DIR) --semantics all --methods all \
 	    --json $(BUILD)/scenes.json \
-	    --csv $(BUILD)/scenes.csv --chart $(BUILD)/scenes.svg --images $(BUILD)/images
+	    --csv $(BUILD)/scenes.csv --chart $(BUILD)/scenes.svg --images $(BUILD)/images \
+	    --report $(BUILD)/results.md --commit "$$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
 	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_surface.json, $(BUILD)/pairs_sweep.{svg,csv}," \
-	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png"
+	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png, $(BUILD)/results.md (the README's table)"
 
 install: all
 	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR)

@@ -7,42 +7,6 @@
 #include "bezierrt.h"
 #include "clbench.h"
 
-void brt_bench_usage(FILE *f)
-{
-    fprintf(f,
-            "usage: clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE]\n"
-            "                     [--repeat N] [--budan-k K] [--min-batch N]\n"
-            "       clbench pairs --sweep --in FILE --chart FILE.svg [--csv FILE] [--repeat N]\n"
-            "                     (or clbench sweep ...)\n"
-            "       clbench pairs --semantics surface --in FILE [--method phantom|embree-round|\n"
-            "                     reference|all] [--caps open|flat|sphere] [--json FILE]\n"
-            "                     [--repeat N] [--min-batch N]\n"
-            "  methods: reference (exact, host)");
-    for (unsigned m = 0; m < BRT_METHOD_COUNT; ++m)
-        if (brt_method_semantics((brt_method)m) == BRT_SEMANTICS_DISTANCE)
-            fprintf(f, ", %s", brt_method_name((brt_method)m));
-    fprintf(f, "\n"
-               "       clbench scenes [--scenes DIR] [--methods LIST] [--json FILE] [--csv FILE]\n"
-               "                      [--chart FILE.svg] [--images DIR] [--width W] [--height H]\n"
-               "                      [--repeat N] [--semantics distance|surface|all]\n"
-               "                      [--caps open|flat|sphere] [--report FILE.md]\n"
-               "                      [--commit ID]\n"
-               "       clbench render SCENE --method M --out FILE.png|.exr [--width W]\n"
-               "                      [--height H] [--error-map FILE.png]\n"
-               "                      [--semantics distance|surface] [--caps open|flat|sphere]\n"
-               "  --out FILE    one line per pair: hit t s dist (one method only)\n"
-               "  --json FILE   {method, pairs, hits, ns_per_test, device, ...}\n"
-               "  --repeat N    timed runs (median reported) after one warm-up; default 5\n"
-               "  --budan-k K   bisections before the Ridders step (build option BRT_BUDAN_K)\n"
-               "  --min-batch N timing batch: the input repeated to at least N pairs (2^20)\n"
-               "  with neither --out nor --json: a summary per category against the reference\n"
-               "  --sweep       every method over its parameter range (budan K = 0..8, linear\n"
-               "                eps x1/4 x1 x4, uniform N = 2 4 8 16): a table, --csv, and\n"
-               "                --chart (SVG: ns per test against mean and max distance error)\n"
-               "  --report FILE scenes: the results as a Markdown table (machine, date, commit)\n"
-               "environment: BRT_PLATFORM, BRT_DEVICE pick the OpenCL device\n");
-}
-
 static const struct command {
     const char *name;
     int (*run)(int argc, char **argv); /* argv[0] is the command's name */

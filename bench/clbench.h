@@ -10,7 +10,7 @@
 #include "bezierrt.h"
 #include "pairs_io.h"
 
-/* The usage of every command. */
+/* The usage of every command (usage.c). */
 void brt_bench_usage(FILE *f);
 
 /* The commands: argv[0] is the command's name. Each returns the process's exit status: 0, 1 for

@@ -78,6 +78,8 @@ if [ $rc -eq 0 ] && [ "$refhits" -eq "$exphits" ]; then ok "reference: $refhits 
 # --sweep: every setting in the CSV, an SVG with axes, legend and Pareto front.
 "$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 2 ] && grep -qF -- "--sweep: needs --in and --chart" "$TMP/stderr"; then ok "--sweep without --chart"; else bad "--sweep without --chart (exit $rc)"; fi
+"$CLBENCH" sweep --in "$DATA/pairs.txt" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF -- "--sweep: needs --in and --chart" "$TMP/stderr"; then ok "clbench sweep is pairs --sweep"; else bad "clbench sweep without --chart (exit $rc)"; fi
 "$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" --chart "$TMP/s.svg" --csv "$TMP/s.csv" --repeat 1 --min-batch 2048 > "$TMP/sweep.txt" 2> "$TMP/stderr"; rc=$?
 rows=$(tail -n +2 "$TMP/s.csv" 2>/dev/null | wc -l)
 if [ $rc -eq 0 ] && [ "$rows" -eq 16 ] && head -1 "$TMP/s.csv" | grep -q '^method,setting,build_option,ns_per_test,dist_err_mean,dist_err_max' \
@@ -116,7 +118,7 @@ if [ $rc -eq 1 ] && grep -qF "trunc.brs:4: the strand of line 2 ends after 2 of 
 printf 'bezierrt-scene 1\ncamera 0 0 5  0 0 0  0 0 1  40\nstrand 1\n0 0 0 1\n1 0 0 1\n2 0 0 1\n3 0 0 1\n' > "$TMP/badcam.brs"
 "$CLBENCH" render "$TMP/badcam.brs" --method budan --out "$TMP/n.png" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "badcam.brs: camera: BRT_ERR_INVALID_ARG: brt_camera_look_at: up is parallel" "$TMP/stderr"; then ok "render: bad camera"; else bad "render bad camera (exit $rc)"; cat "$TMP/stderr"; fi
-"$CLBENCH" scenes --scenes "$TMP/scenes" --methods budan,linear,embree-round,embree-flat --width 48 --height 48 --repeat 1 --json "$TMP/s.json" --csv "$TMP/s.csv" --chart "$TMP/s.svg" --images "$TMP" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+"$CLBENCH" scenes --scenes "$TMP/scenes" --methods budan,linear,embree-round,embree-flat --width 48 --height 48 --repeat 1 --json "$TMP/s.json" --csv "$TMP/s.csv" --chart "$TMP/s.svg" --images "$TMP" --report "$TMP/r.md" --commit abc1234 > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 0 ] && python3 - "$TMP/s.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
@@ -152,6 +154,11 @@ assert all(r["definition"].startswith("swept surface") and r["dist_err_avg"] is 
 assert all(r["definition"] == "distance" and r["dist_err_max"] is not None for r in flat), flat
 PY
 then ok "scenes: JSON rows with the documented keys, budan exact"; else bad "scenes (exit $rc)"; cat "$TMP/stderr"; fi
+# --report: a Markdown table, the commit and the device named, a row a scene and method.
+if grep -qF "at commit abc1234" "$TMP/r.md" && grep -qF "Portable Computing Language" "$TMP/r.md" \
+   && [ "$(grep -c '^| single hair | 96 | ' "$TMP/r.md")" -eq 4 ] && [ "$(grep -c '^| curls | ' "$TMP/r.md")" -eq 4 ] \
+   && grep -q '^| single hair | 96 | budan | distance | [0-9.]* | 1.000 | [0-9.]* | [0-9.e-]* | 0 | 0 |$' "$TMP/r.md"; then
+    ok "scenes --report: Markdown rows, commit and device"; else bad "scenes --report"; cat "$TMP/r.md"; fi
 if grep -q "clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 9 ]; then ok "scenes: progress on stderr, CSV, images"; else bad "scenes outputs"; fi
 # The CSV carries the JSON's frames and BVH columns, row for row.
 if python3 - "$TMP/s.json" "$TMP/s.csv" <<'PY'
