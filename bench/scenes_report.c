@@ -160,7 +160,28 @@ void brt_scenes_print(const brt_scenes_plan *plan, const brt_scenes_result *res)
            brt_embree_version(), res->compute_units);
 }
 
-/* A Markdown table of the run, for the README: the machine, the date and the commit named. */
+/* One cell of the report: what `what` (0 Mrays/s, 1 ns/test, 2 max error (false hits / false
+ * misses)) says of row x, into out[cap]. */
+static void report_cell(const brt_scenes_row *x, int what, char *out, size_t cap)
+{
+    const int sr = x->semantics == BRT_SEMANTICS_SURFACE;
+    if (what == 0)
+        snprintf(out, cap, "%.3g", x->mrays_per_s);
+    else if (what == 1 && isfinite(x->ns_per_test))
+        snprintf(out, cap, "%.1f", x->ns_per_test);
+    else if (what == 1)
+        snprintf(out, cap, "-");
+    else if (x->surface)
+        snprintf(out, cap, "%.2g", x->ds_max);
+    else
+        snprintf(out, cap, "%.2g (%zu/%zu)", sr ? x->ss.s_err_max : x->fs.dist_rel_max,
+                 sr ? x->ss.false_hits : x->fs.false_hits,
+                 sr ? x->ss.false_misses : x->fs.false_misses);
+}
+
+/* The run as Markdown for the README: the machine, the date and the commit named, then three
+ * tables of a row a method and a column a scene: whole-frame speed, the kernel's time per test
+ * (the library's methods) and the accuracy against the exact reference. */
 static void write_report(FILE *f, const brt_scenes_plan *plan, const brt_scenes_result *res)
 {
     char date[32] = "?";
@@ -170,43 +191,47 @@ static void write_report(FILE *f, const brt_scenes_plan *plan, const brt_scenes_
         strftime(date, sizeof date, "%Y-%m-%d", &tm);
     struct utsname u;
     const int have_u = uname(&u) == 0;
+    const int nm = plan->nm, nsc = nm ? res->nrows / nm : 0;
     fprintf(f,
-            "`make bench` of %s at commit %s, %lux%lu camera rays a frame, on %s (host %s, "
-            "%s); Embree %s on %u host threads.\n\n",
+            "`make bench` of %s at commit %s: %lux%lu camera rays a frame, on %s (the host: "
+            "%d processors, %s); Embree %s on %u host threads.\n",
             date, plan->commit ? plan->commit : "(not given)", plan->w, plan->h, res->device,
-            have_u ? u.nodename : "?", have_u ? u.machine : "?", brt_embree_version(),
+            brt_bench_host_threads(), have_u ? u.machine : "?", brt_embree_version(),
             res->compute_units);
-    fprintf(f,
-            "| scene | segments | method | semantics | Mrays/s | frame time / %s's | ns/test | "
-            "max error (radii) | false hits | false misses |\n",
-            res->nrows ? res->rows[0].paired_ref : "-");
-    fprintf(f, "| --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
-    for (int i = 0; i < res->nrows; ++i) {
-        const brt_scenes_row *x = &res->rows[i];
-        const int sr = x->semantics == BRT_SEMANTICS_SURFACE;
-        char nst[32] = "-", err[32], fh[32] = "-", fm[32] = "-";
-        if (isfinite(x->ns_per_test))
-            snprintf(nst, sizeof nst, "%.1f", x->ns_per_test);
-        snprintf(err, sizeof err, "%.2g",
-                 sr           ? x->ss.s_err_max
-                 : x->surface ? x->ds_max
-                              : x->fs.dist_rel_max);
-        if (!x->surface) {
-            snprintf(fh, sizeof fh, "%zu", sr ? x->ss.false_hits : x->fs.false_hits);
-            snprintf(fm, sizeof fm, "%zu", sr ? x->ss.false_misses : x->fs.false_misses);
+    static const char *const titles[3] = {
+        "Whole frames, Mrays/s (median of the timed frames)",
+        "The intersection kernel alone on the frames' candidate pairs, ns per test",
+        "Largest error in radii against the exact reference (false hits / false misses): "
+        "|dist - dist*| for the distance semantics, |s - s*| for the surface one"};
+    for (int what = 0; what < 3; ++what) {
+        fprintf(f, "\n%s\n\n| method |", titles[what]);
+        for (int si = 0; si < nsc; ++si)
+            fprintf(f, " %s |", res->rows[si * nm].scene);
+        fprintf(f, "\n| --- |");
+        for (int si = 0; si < nsc; ++si)
+            fprintf(f, " ---: |");
+        fprintf(f, "\n");
+        for (int m = 0; m < nm; ++m) {
+            const brt_runner *rn = plan->methods[m];
+            if (what == 1 && rn->method < 0)
+                continue;
+            const brt_scenes_row *x0 = &res->rows[m];
+            fprintf(f, "| %s%s |", rn->name,
+                    x0->semantics == BRT_SEMANTICS_SURFACE ? " (surface)"
+                    : x0->surface                          ? " (another definition)"
+                                                           : "");
+            for (int si = 0; si < nsc; ++si) {
+                char cell[64];
+                report_cell(&res->rows[si * nm + m], what, cell, sizeof cell);
+                fprintf(f, " %s |", cell);
+            }
+            fprintf(f, "\n");
         }
-        fprintf(f, "| %s | %zu | %s | %s | %.2f | %.3f | %s | %s | %s | %s |\n", x->scene,
-                x->segments, x->method,
-                sr           ? "surface"
-                : x->surface ? "surface (scored as distance)"
-                             : "distance",
-                x->mrays_per_s, x->paired_ratio, nst, err, fh, fm);
     }
     fprintf(f,
-            "\nMrays/s: whole frames (median); frame time: the median over the rounds of the "
-            "frame's time over the paired method's in the same round; ns/test: the kernel "
-            "alone on the frames' candidate pairs; max error: |dist - dist*| (distance), "
-            "|s - s*| (surface), in radii, against the exact reference (caps %s).\n",
+            "\nThe surface semantics with caps %s; another definition: Embree's round curves "
+            "scored by |s - s*| from the closest approach. Times vary from run to run on a "
+            "shared machine: compare methods within one run.\n",
             brt_bench_caps_name(plan->caps));
 }
 

@@ -154,11 +154,13 @@ assert all(r["definition"].startswith("swept surface") and r["dist_err_avg"] is 
 assert all(r["definition"] == "distance" and r["dist_err_max"] is not None for r in flat), flat
 PY
 then ok "scenes: JSON rows with the documented keys, budan exact"; else bad "scenes (exit $rc)"; cat "$TMP/stderr"; fi
-# --report: a Markdown table, the commit and the device named, a row a scene and method.
+# --report: Markdown tables of a row a method and a column a scene, the commit and device named.
 if grep -qF "at commit abc1234" "$TMP/r.md" && grep -qF "Portable Computing Language" "$TMP/r.md" \
-   && [ "$(grep -c '^| single hair | 96 | ' "$TMP/r.md")" -eq 4 ] && [ "$(grep -c '^| curls | ' "$TMP/r.md")" -eq 4 ] \
-   && grep -q '^| single hair | 96 | budan | distance | [0-9.]* | 1.000 | [0-9.]* | [0-9.e-]* | 0 | 0 |$' "$TMP/r.md"; then
-    ok "scenes --report: Markdown rows, commit and device"; else bad "scenes --report"; cat "$TMP/r.md"; fi
+   && [ "$(grep -c '^| method | single hair | curls |$' "$TMP/r.md")" -eq 3 ] \
+   && grep -q '^| budan | [0-9.]* | [0-9.]* |$' "$TMP/r.md" \
+   && grep -q '^| budan | [0-9.e-]* (0/0) | [0-9.e-]* (0/0) |$' "$TMP/r.md" \
+   && [ "$(grep -c '^| embree-flat |' "$TMP/r.md")" -eq 2 ]; then
+    ok "scenes --report: Markdown tables, commit and device"; else bad "scenes --report"; cat "$TMP/r.md"; fi
 if grep -q "clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 9 ]; then ok "scenes: progress on stderr, CSV, images"; else bad "scenes outputs"; fi
 # The CSV carries the JSON's frames and BVH columns, row for row.
 if python3 - "$TMP/s.json" "$TMP/s.csv" <<'PY'
