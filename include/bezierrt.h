@@ -259,7 +259,8 @@ BRT_API brt_status brt_scene_render_surface(brt_scene *scene,
                                             brt_surface_hit *hits,
                                             double *kernel_ns);
 
-/* brt_method_name() : "budan", "linear", "uniform", "phantom"; NULL for an unknown value. */
+/* brt_method_name() : the method's name in the method table (BRT_METHOD_LIST: "budan", ...); NULL
+ * for an unknown value. */
 BRT_API const char *brt_method_name(brt_method method);
 
 /* brt_method_semantics() : BRT_SEMANTICS_DISTANCE or BRT_SEMANTICS_SURFACE; -1 for an unknown
