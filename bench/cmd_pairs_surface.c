@@ -79,7 +79,7 @@ int brt_bench_cmd_pairs_surface(int argc, char **argv)
         {"--repeat", BRT_CLI_UINT, &repeat, 1, 1000, NULL},
         {"--min-batch", BRT_CLI_UINT, &min_batch, 1, 1u << 26, NULL},
     };
-    const int prc = brt_cli_parse("pairs --semantics surface", argc, argv, opts,
+    const int prc = brt_cli_parse("pairs", argc, argv, opts,
                                   (int)(sizeof opts / sizeof opts[0]), NULL, brt_bench_usage);
     if (prc)
         return prc == 1 ? 0 : 2;
@@ -97,10 +97,10 @@ int brt_bench_cmd_pairs_surface(int argc, char **argv)
         const brt_runner *rn = brt_runner_find(method);
         if (!rn || !brt_runner_pairs_in(rn, BRT_SEMANTICS_SURFACE)) {
             fprintf(stderr, "clbench pairs: --method: '%s' has no surface semantics (", method);
-            for (int i = 0; i < brt_runner_count(); ++i)
+            for (int i = 0, k = 0; i < brt_runner_count(); ++i)
                 if (brt_runner_pairs_in(brt_runner_at(i), BRT_SEMANTICS_SURFACE))
-                    fprintf(stderr, "%s, ", brt_runner_at(i)->name);
-            fprintf(stderr, "or all)\n");
+                    fprintf(stderr, "%s%s", k++ ? ", " : "", brt_runner_at(i)->name);
+            fprintf(stderr, " or all)\n");
             return 2;
         }
         ms[nm++] = rn;

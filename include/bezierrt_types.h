@@ -51,7 +51,9 @@ typedef enum brt_semantics {
 #define BRT_METHOD_ONE_(name, NAME, id, SEM) +1
 typedef enum brt_method { BRT_METHOD_LIST(BRT_METHOD_ENUM_) } brt_method;
 enum { BRT_METHOD_COUNT_ = 0 BRT_METHOD_LIST(BRT_METHOD_ONE_) };
-#define BRT_METHOD_COUNT ((int)BRT_METHOD_COUNT_) /* the number of methods, an int */
+/* The number of methods, a literal so that the preprocessor can test it; checked against the
+ * table below. */
+#define BRT_METHOD_COUNT 4
 #undef BRT_METHOD_ENUM_
 #undef BRT_METHOD_ONE_
 
@@ -207,6 +209,7 @@ enum brt_scene_arg {
 #define BRT_METHOD_ID_CHECK_(name, NAME, id, SEM)                                                  \
     BRT_STATIC_ASSERT(BRT_METHOD_##NAME < BRT_METHOD_COUNT, "method ids are 0 .. count - 1");
 BRT_METHOD_LIST(BRT_METHOD_ID_CHECK_)
+BRT_STATIC_ASSERT((int)BRT_METHOD_COUNT_ == BRT_METHOD_COUNT, "BRT_METHOD_COUNT is the table's size");
 #undef BRT_METHOD_ID_CHECK_
 BRT_STATIC_ASSERT(sizeof(brt_curve) == 64, "brt_curve is 4 rows");
 BRT_STATIC_ASSERT(sizeof(brt_ray) == 32, "brt_ray is 2 rows");
