@@ -46,6 +46,23 @@ static const brt_cli_opt *find(const brt_cli_opt *opts, int n, const char *name)
     return NULL;
 }
 
+/* *out = the index of v in choices (NULL-terminated): 0, or -1 after a message naming them. */
+static int choose(const char *cmd, const char *opt, const char *v, const char *const *choices,
+                  int *out)
+{
+    int n = 0;
+    for (; choices[n]; ++n)
+        if (strcmp(v, choices[n]) == 0) {
+            *out = n;
+            return 0;
+        }
+    fprintf(stderr, "clbench %s: %s: '%s' is not ", cmd, opt, v);
+    for (int k = 0; k < n; ++k)
+        fprintf(stderr, "%s%s", k == 0 ? "" : k + 1 < n ? ", " : " or ", choices[k]);
+    fprintf(stderr, "\n");
+    return -1;
+}
+
 int brt_cli_parse(const char *cmd, int argc, char **argv, const brt_cli_opt *opts, int n,
                   const char **positional, void (*usage)(FILE *))
 {
@@ -88,6 +105,10 @@ int brt_cli_parse(const char *cmd, int argc, char **argv, const brt_cli_opt *opt
             break;
         case BRT_CLI_CAPS:
             if (brt_bench_parse_caps(v, o->out))
+                return 2;
+            break;
+        case BRT_CLI_CHOICE:
+            if (choose(cmd, a, v, o->choices, o->out))
                 return 2;
             break;
         case BRT_CLI_FLAG:

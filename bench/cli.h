@@ -11,15 +11,17 @@ typedef enum brt_cli_kind {
     BRT_CLI_FLAG,   /* no value: *(int *)out = 1 */
     BRT_CLI_STRING, /* *(const char **)out = the value */
     BRT_CLI_UINT,   /* *(unsigned long *)out = the value, an integer in [lo, hi] */
-    BRT_CLI_CAPS    /* *(unsigned *)out = BRT_CAPS_* of "open", "flat" or "sphere" */
+    BRT_CLI_CAPS,   /* *(unsigned *)out = BRT_CAPS_* of "open", "flat" or "sphere" */
+    BRT_CLI_CHOICE  /* *(int *)out = the value's index in `choices` */
 } brt_cli_kind;
 
 typedef struct brt_cli_opt {
     const char *name; /* "--in" */
     brt_cli_kind kind;
     void *out;
-    unsigned long lo, hi; /* BRT_CLI_UINT's range */
-    int *seen;            /* where not NULL: set to 1 when the option is given */
+    unsigned long lo, hi;       /* BRT_CLI_UINT's range */
+    int *seen;                  /* where not NULL: set to 1 when the option is given */
+    const char *const *choices; /* BRT_CLI_CHOICE's values, NULL-terminated */
 } brt_cli_opt;
 
 /* Parses argv[1..argc) of command `cmd` ("pairs", "scenes", ...) against opts[0..n). A

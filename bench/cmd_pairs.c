@@ -84,16 +84,16 @@ static int pairs_main(int argc, char **argv, int sweep)
             --i;
         }
     const brt_cli_opt opts[] = {
-        {"--method", BRT_CLI_STRING, &opt.method, 0, 0, NULL},
-        {"--in", BRT_CLI_STRING, &opt.in, 0, 0, NULL},
-        {"--out", BRT_CLI_STRING, &opt.out, 0, 0, NULL},
-        {"--json", BRT_CLI_STRING, &opt.json, 0, 0, NULL},
-        {"--chart", BRT_CLI_STRING, &opt.chart, 0, 0, NULL},
-        {"--csv", BRT_CLI_STRING, &opt.csv, 0, 0, NULL},
-        {"--repeat", BRT_CLI_UINT, &opt.repeat, 1, 1000, NULL},
-        {"--budan-k", BRT_CLI_UINT, &opt.budan_k, 0, 30, &opt.have_k},
-        {"--min-batch", BRT_CLI_UINT, &opt.min_batch, 1, 1u << 26, NULL},
-        {"--sweep", BRT_CLI_FLAG, &opt.sweep, 0, 0, NULL},
+        {"--method", BRT_CLI_STRING, &opt.method, 0, 0, NULL, NULL},
+        {"--in", BRT_CLI_STRING, &opt.in, 0, 0, NULL, NULL},
+        {"--out", BRT_CLI_STRING, &opt.out, 0, 0, NULL, NULL},
+        {"--json", BRT_CLI_STRING, &opt.json, 0, 0, NULL, NULL},
+        {"--chart", BRT_CLI_STRING, &opt.chart, 0, 0, NULL, NULL},
+        {"--csv", BRT_CLI_STRING, &opt.csv, 0, 0, NULL, NULL},
+        {"--repeat", BRT_CLI_UINT, &opt.repeat, 1, 1000, NULL, NULL},
+        {"--budan-k", BRT_CLI_UINT, &opt.budan_k, 0, 30, &opt.have_k, NULL},
+        {"--min-batch", BRT_CLI_UINT, &opt.min_batch, 1, 1u << 26, NULL, NULL},
+        {"--sweep", BRT_CLI_FLAG, &opt.sweep, 0, 0, NULL, NULL},
     };
     const int prc = brt_cli_parse("pairs", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]),
                                   NULL, brt_bench_usage);

@@ -67,26 +67,25 @@ static void print_table(const brt_pairs *p, const srun *r, const char *where, un
 
 int brt_bench_cmd_pairs_surface(int argc, char **argv)
 {
-    const char *in = NULL, *json = NULL, *method = "all", *semantics = NULL;
+    const char *in = NULL, *json = NULL, *method = "all";
+    /* clbench pairs hands this command the lines with --semantics surface. */
+    static const char *const semantics_names[] = {"surface", NULL};
+    int semantics = 0;
     unsigned long repeat = 5, min_batch = 1u << 20;
     unsigned caps = BRT_CAPS_OPEN;
     const brt_cli_opt opts[] = {
-        {"--semantics", BRT_CLI_STRING, &semantics, 0, 0, NULL},
-        {"--method", BRT_CLI_STRING, &method, 0, 0, NULL},
-        {"--in", BRT_CLI_STRING, &in, 0, 0, NULL},
-        {"--json", BRT_CLI_STRING, &json, 0, 0, NULL},
-        {"--caps", BRT_CLI_CAPS, &caps, 0, 0, NULL},
-        {"--repeat", BRT_CLI_UINT, &repeat, 1, 1000, NULL},
-        {"--min-batch", BRT_CLI_UINT, &min_batch, 1, 1u << 26, NULL},
+        {"--semantics", BRT_CLI_CHOICE, &semantics, 0, 0, NULL, semantics_names},
+        {"--method", BRT_CLI_STRING, &method, 0, 0, NULL, NULL},
+        {"--in", BRT_CLI_STRING, &in, 0, 0, NULL, NULL},
+        {"--json", BRT_CLI_STRING, &json, 0, 0, NULL, NULL},
+        {"--caps", BRT_CLI_CAPS, &caps, 0, 0, NULL, NULL},
+        {"--repeat", BRT_CLI_UINT, &repeat, 1, 1000, NULL, NULL},
+        {"--min-batch", BRT_CLI_UINT, &min_batch, 1, 1u << 26, NULL, NULL},
     };
-    const int prc = brt_cli_parse("pairs", argc, argv, opts,
-                                  (int)(sizeof opts / sizeof opts[0]), NULL, brt_bench_usage);
+    const int prc = brt_cli_parse("pairs", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]),
+                                  NULL, brt_bench_usage);
     if (prc)
         return prc == 1 ? 0 : 2;
-    if (semantics && strcmp(semantics, "surface") != 0) {
-        fprintf(stderr, "clbench pairs: --semantics: '%s' is not distance or surface\n", semantics);
-        return 2;
-    }
     const brt_runner *ms[MAX_METHODS];
     int nm = 0;
     if (strcmp(method, "all") == 0) {

@@ -14,32 +14,21 @@ int brt_bench_cmd_render(int argc, char **argv)
     const char *scene = NULL, *method_name = NULL, *out = NULL, *emap = NULL;
     unsigned long w = 512, h = 512;
     unsigned caps = BRT_CAPS_SPHERE;
-    int semantics = -1;
-    const char *semantics_arg = NULL;
+    int semantics = -1; /* BRT_SEMANTICS_*, the choices' order */
+    static const char *const semantics_names[] = {"distance", "surface", NULL};
     const brt_cli_opt opts[] = {
-        {"--method", BRT_CLI_STRING, &method_name, 0, 0, NULL},
-        {"--out", BRT_CLI_STRING, &out, 0, 0, NULL},
-        {"--error-map", BRT_CLI_STRING, &emap, 0, 0, NULL},
-        {"--caps", BRT_CLI_CAPS, &caps, 0, 0, NULL},
-        {"--semantics", BRT_CLI_STRING, &semantics_arg, 0, 0, NULL},
-        {"--width", BRT_CLI_UINT, &w, 1, 16384, NULL},
-        {"--height", BRT_CLI_UINT, &h, 1, 16384, NULL},
+        {"--method", BRT_CLI_STRING, &method_name, 0, 0, NULL, NULL},
+        {"--out", BRT_CLI_STRING, &out, 0, 0, NULL, NULL},
+        {"--error-map", BRT_CLI_STRING, &emap, 0, 0, NULL, NULL},
+        {"--caps", BRT_CLI_CAPS, &caps, 0, 0, NULL, NULL},
+        {"--semantics", BRT_CLI_CHOICE, &semantics, 0, 0, NULL, semantics_names},
+        {"--width", BRT_CLI_UINT, &w, 1, 16384, NULL, NULL},
+        {"--height", BRT_CLI_UINT, &h, 1, 16384, NULL, NULL},
     };
     const int prc = brt_cli_parse("render", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]),
                                   &scene, brt_bench_usage);
     if (prc)
         return prc == 1 ? 0 : 2;
-    if (semantics_arg) {
-        if (strcmp(semantics_arg, "distance") == 0)
-            semantics = BRT_SEMANTICS_DISTANCE;
-        else if (strcmp(semantics_arg, "surface") == 0)
-            semantics = BRT_SEMANTICS_SURFACE;
-        else {
-            fprintf(stderr, "clbench render: --semantics: '%s' is not distance or surface\n",
-                    semantics_arg);
-            return 2;
-        }
-    }
     if (!scene || !method_name || !out) {
         fprintf(stderr, "clbench render: needs SCENE, --method and --out\n");
         return 2;

@@ -84,32 +84,29 @@ static int parse(int argc, char **argv, brt_scenes_plan *plan, const char **meth
     plan->h = 320;
     plan->repeat = 3;
     plan->caps = BRT_CAPS_OPEN;
-    plan->semantics = "distance";
+    static const char *const semantics_names[] = {"distance", "surface", "all", NULL};
+    int semantics = 0;
     *methods_arg = "all";
     const brt_cli_opt opts[] = {
-        {"--scenes", BRT_CLI_STRING, &plan->dir, 0, 0, NULL},
-        {"--semantics", BRT_CLI_STRING, &plan->semantics, 0, 0, NULL},
-        {"--caps", BRT_CLI_CAPS, &plan->caps, 0, 0, NULL},
-        {"--methods", BRT_CLI_STRING, methods_arg, 0, 0, NULL},
-        {"--json", BRT_CLI_STRING, &plan->json, 0, 0, NULL},
-        {"--csv", BRT_CLI_STRING, &plan->csv, 0, 0, NULL},
-        {"--chart", BRT_CLI_STRING, &plan->chart, 0, 0, NULL},
-        {"--images", BRT_CLI_STRING, &plan->images, 0, 0, NULL},
-        {"--report", BRT_CLI_STRING, &plan->report, 0, 0, NULL},
-        {"--commit", BRT_CLI_STRING, &plan->commit, 0, 0, NULL},
-        {"--width", BRT_CLI_UINT, &plan->w, 1, 16384, NULL},
-        {"--height", BRT_CLI_UINT, &plan->h, 1, 16384, NULL},
-        {"--repeat", BRT_CLI_UINT, &plan->repeat, 1, 1000, NULL},
+        {"--scenes", BRT_CLI_STRING, &plan->dir, 0, 0, NULL, NULL},
+        {"--semantics", BRT_CLI_CHOICE, &semantics, 0, 0, NULL, semantics_names},
+        {"--caps", BRT_CLI_CAPS, &plan->caps, 0, 0, NULL, NULL},
+        {"--methods", BRT_CLI_STRING, methods_arg, 0, 0, NULL, NULL},
+        {"--json", BRT_CLI_STRING, &plan->json, 0, 0, NULL, NULL},
+        {"--csv", BRT_CLI_STRING, &plan->csv, 0, 0, NULL, NULL},
+        {"--chart", BRT_CLI_STRING, &plan->chart, 0, 0, NULL, NULL},
+        {"--images", BRT_CLI_STRING, &plan->images, 0, 0, NULL, NULL},
+        {"--report", BRT_CLI_STRING, &plan->report, 0, 0, NULL, NULL},
+        {"--commit", BRT_CLI_STRING, &plan->commit, 0, 0, NULL, NULL},
+        {"--width", BRT_CLI_UINT, &plan->w, 1, 16384, NULL, NULL},
+        {"--height", BRT_CLI_UINT, &plan->h, 1, 16384, NULL, NULL},
+        {"--repeat", BRT_CLI_UINT, &plan->repeat, 1, 1000, NULL, NULL},
     };
     const int prc = brt_cli_parse("scenes", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]),
                                   NULL, brt_bench_usage);
     if (prc)
         return prc == 1 ? -1 : 2;
-    const char *s = plan->semantics;
-    if (strcmp(s, "distance") != 0 && strcmp(s, "surface") != 0 && strcmp(s, "all") != 0) {
-        fprintf(stderr, "clbench scenes: --semantics: '%s' is not distance, surface or all\n", s);
-        return 2;
-    }
+    plan->semantics = semantics_names[semantics];
     return 0;
 }
 
