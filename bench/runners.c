@@ -58,8 +58,7 @@ int brt_bench_time_pairs(brt_context *ctx, brt_method method, unsigned caps, con
         times[k] = ns; /* times[0] is the warm-up */
     }
     if (!rc) {
-        qsort(times + 1, batch->repeat, sizeof *times, brt_bench_cmp_double);
-        *ns_per_test = times[1 + batch->repeat / 2] / (double)total;
+        *ns_per_test = brt_bench_median(times + 1, batch->repeat) / (double)total;
     }
     free(br);
     free(bc);
@@ -163,8 +162,7 @@ static int embree_pairs(const brt_runner *rn, brt_context *ctx, int semantics, u
     }
     for (unsigned long k = 0; k <= batch->repeat; ++k)
         brt_embree_pairs(e, rays, n, threads, hits, &times[k]);
-    qsort(times + 1, batch->repeat, sizeof *times, brt_bench_cmp_double);
-    *ns = times[1 + batch->repeat / 2] / (double)n;
+    *ns = brt_bench_median(times + 1, batch->repeat) / (double)n;
     free(times);
     brt_embree_release(e);
     return 0;

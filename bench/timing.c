@@ -11,7 +11,8 @@ double brt_bench_now_ns(void)
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
-int brt_bench_cmp_double(const void *a, const void *b)
+/* qsort's comparison of two doubles, ascending. */
+static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return (x > y) - (x < y);
@@ -19,6 +20,6 @@ int brt_bench_cmp_double(const void *a, const void *b)
 
 double brt_bench_median(double *v, size_t n)
 {
-    qsort(v, n, sizeof *v, brt_bench_cmp_double);
+    qsort(v, n, sizeof *v, cmp_double);
     return v[n / 2];
 }

@@ -7,9 +7,6 @@
 /* CLOCK_MONOTONIC in nanoseconds. */
 double brt_bench_now_ns(void);
 
-/* qsort's comparison of two doubles, ascending. */
-int brt_bench_cmp_double(const void *a, const void *b);
-
 /* The median of v[0..n) (sorted in place; the upper one of an even count), n >= 1. */
 double brt_bench_median(double *v, size_t n);
 
