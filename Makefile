@@ -23,7 +23,7 @@ SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-po
 
 # The kernel sources in build order. KERNEL_LIB_SRC is what another OpenCL program includes
 # (README.md, "Using the kernels in your own OpenCL program").
-KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/isect_budan.cl \
+KERNEL_LIB_SRC := include/bezierrt_types.h kernels/math.cl kernels/lanes.cl kernels/isect_budan.cl \
                   kernels/isect_linear.cl kernels/isect_phantom.cl kernels/bvh.cl \
                   kernels/camera.cl
 KERNEL_SRC := $(KERNEL_LIB_SRC) kernels/probe.cl kernels/entry.cl

@@ -16,6 +16,7 @@ static const struct command {
     {"sweep", brt_bench_cmd_sweep},   /* the same as pairs --sweep */
     {"scenes", brt_bench_cmd_scenes}, /* cmd_scenes.c */
     {"render", brt_bench_cmd_render}, /* cmd_render.c */
+    {"stages", brt_bench_cmd_stages}, /* cmd_stages.c */
 };
 
 int main(int argc, char **argv)

@@ -219,7 +219,7 @@ static int reference_pairs(const brt_runner *rn, brt_context *ctx, int semantics
 
 /* ---- the table ---- */
 
-#define LIBRARY_RUNNER(name, NAME, id, SEM)                                                        \
+#define LIBRARY_RUNNER(name, NAME, id, SEM, CULL)                                                  \
     {#name,           BRT_SEMANTICS_##SEM, BRT_SEMANTICS_##SEM, BRT_METHOD_##NAME, 0,              \
      library_prepare, library_trace,       library_release,     library_pairs},
 static const brt_runner runners[] = {

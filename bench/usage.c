@@ -27,6 +27,8 @@ void brt_bench_usage(FILE *f)
                "       clbench render SCENE --method M --out FILE.png|.exr [--width W]\n"
                "                      [--height H] [--error-map FILE.png]\n"
                "                      [--semantics distance|surface] [--caps open|flat|sphere]\n"
+               "       clbench stages [--scenes DIR] [--json FILE] [--width W] [--height H]\n"
+               "                      [--repeat N]   budan's time and reach, stage by stage\n"
                "  --out FILE    one line per pair: hit t s dist (one method only)\n"
                "  --json FILE   {method, pairs, hits, ns_per_test, device, ...}\n"
                "  --repeat N    timed runs (median reported) after one warm-up; default 5\n"

@@ -8,14 +8,22 @@
 
 #define MAX_IDS 64
 
-/* From the method table (BRT_METHOD_LIST): each method's name, BRT_SEMANTICS_*, and kernels. */
-#define METHOD_NAME(name, NAME, id, SEM) [id] = #name,
-#define METHOD_SEMANTICS(name, NAME, id, SEM) [id] = BRT_SEMANTICS_##SEM,
-#define METHOD_KERNELS(name, NAME, id, SEM)                                                        \
+/* From the method table (BRT_METHOD_LIST): each method's name, BRT_SEMANTICS_*, kernels, and
+ * whether its candidates go through the lanes' cull. */
+#define METHOD_NAME(name, NAME, id, SEM, CULL) [id] = #name,
+#define METHOD_SEMANTICS(name, NAME, id, SEM, CULL) [id] = BRT_SEMANTICS_##SEM,
+#define METHOD_KERNELS(name, NAME, id, SEM, CULL)                                                  \
     [id] = {"brt_pairs_" #name, "brt_trace_" #name, "brt_render_" #name},
 static const char *const method_names[BRT_METHOD_COUNT] = {BRT_METHOD_LIST(METHOD_NAME)};
 static const int method_semantics[BRT_METHOD_COUNT] = {BRT_METHOD_LIST(METHOD_SEMANTICS)};
 static const char *const method_kernels[BRT_METHOD_COUNT][3] = {BRT_METHOD_LIST(METHOD_KERNELS)};
+#define METHOD_CULL(name, NAME, id, SEM, CULL) [id] = BRT_CULL_##CULL,
+static const int method_cull[BRT_METHOD_COUNT] = {BRT_METHOD_LIST(METHOD_CULL)};
+
+unsigned brt__pairs_per_item(const brt_context *ctx, brt_method method)
+{
+    return method_cull[method] ? ctx->info.lanes : 1u;
+}
 
 int brt_method_semantics(brt_method method)
 {

@@ -70,6 +70,9 @@ const char *brt__cl_error_name(cl_int err);
 /* Refuses an unknown method, or one that does not compute semantics `want` (BRT_SEMANTICS_*),
  * with a message naming the function `fn` and the call to use instead. */
 brt_status brt__check_method(brt_context *ctx, const char *fn, brt_method method, int want);
+/* Pairs a work-item of the method's pairs kernel takes: BRT_LANES (ctx->info.lanes) for the
+ * methods of the lanes' cull (the table's CULL column), else 1. */
+unsigned brt__pairs_per_item(const brt_context *ctx, brt_method method);
 /* Refuses caps that are not a BRT_CAPS_* value. */
 brt_status brt__check_caps(brt_context *ctx, const char *fn, unsigned caps);
 

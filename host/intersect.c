@@ -52,12 +52,15 @@ static brt_status check_pairs(brt_context *ctx, const char *fn, brt_method metho
     return brt__check_method(ctx, fn, method, want);
 }
 
-/* Uploads, runs `k` (its hit and count arguments and any extra set here), reads `hit_bytes` a
- * pair back into `hits`. */
-static brt_status run_pairs(brt_context *ctx, cl_kernel k, const brt_ray *rays,
+/* Uploads, runs the method's pairs kernel (its hit and count arguments and any extra set here;
+ * BRT_LANES pairs a work-item for the methods of the lanes' cull), reads `hit_bytes` a pair back
+ * into `hits`. */
+static brt_status run_pairs(brt_context *ctx, brt_method method, const brt_ray *rays,
                             const brt_curve *curves, void *hits, size_t hit_bytes, uint32_t count,
                             double *kernel_ns)
 {
+    cl_kernel k = ctx->pairs[method];
+    const size_t per = brt__pairs_per_item(ctx, method);
     const cl_uint n = count;
     BRT_TRY_CL(ctx, clEnqueueWriteBuffer(ctx->queue, ctx->rays, CL_FALSE, 0,
                                          (size_t)count * sizeof(brt_ray), rays, 0, NULL, NULL));
@@ -67,8 +70,11 @@ static brt_status run_pairs(brt_context *ctx, cl_kernel k, const brt_ray *rays,
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_CURVES, sizeof(cl_mem), &ctx->curves));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_HITS, sizeof(cl_mem), &ctx->hits));
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_COUNT, sizeof(cl_uint), &n));
-    return brt__launch(ctx, k, count, 0, ctx->hits, (size_t)count * hit_bytes, hits, ctx->staging,
-                       kernel_ns);
+    /* The lanes' kernels in work-groups of BRT_GROUP_SIZE: PoCL keeps their private arrays
+     * once a work-item of the group, on its thread's stack, which the size it would choose
+     * itself overflows. */
+    return brt__launch(ctx, k, ((size_t)count + per - 1) / per, per > 1 ? BRT_GROUP_SIZE : 0,
+                       ctx->hits, (size_t)count * hit_bytes, hits, ctx->staging, kernel_ns);
 }
 
 brt_status brt_intersect_pairs(brt_context *ctx,
@@ -85,7 +91,7 @@ brt_status brt_intersect_pairs(brt_context *ctx,
         st = ensure_capacity(ctx, fn, count);
     if (st != BRT_OK)
         return st;
-    return run_pairs(ctx, ctx->pairs[method], rays, curves, hits, sizeof *hits, count, kernel_ns);
+    return run_pairs(ctx, method, rays, curves, hits, sizeof *hits, count, kernel_ns);
 }
 
 brt_status brt_intersect_pairs_surface(brt_context *ctx,
@@ -108,5 +114,5 @@ brt_status brt_intersect_pairs_surface(brt_context *ctx,
     cl_kernel k = ctx->pairs[method];
     const cl_uint c = caps;
     BRT_TRY_CL(ctx, clSetKernelArg(k, BRT_PAIRS_ARG_CAPS, sizeof c, &c));
-    return run_pairs(ctx, k, rays, curves, hits, sizeof *hits, count, kernel_ns);
+    return run_pairs(ctx, method, rays, curves, hits, sizeof *hits, count, kernel_ns);
 }

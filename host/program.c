@@ -188,26 +188,47 @@ static unsigned char *program_binary(cl_program prog, size_t *len)
     return bin;
 }
 
-/* The library's own options for the device: -DBRT_POCL_CPU=1 on PoCL's CPU devices, whose
- * compiler is clang: kernels/bvh.cl then prefetches at a traversal push (BRT_PREFETCH, clang's
- * __builtin_prefetch, so that the loads of the children a node enters overlap). Nothing on
- * other devices. */
-static const char *own_options(const brt_context *ctx)
+/* The library's own options for the device, into buf: -DBRT_POCL_CPU=1 on PoCL's CPU devices,
+ * whose compiler is clang (kernels/bvh.cl then prefetches at a traversal push, BRT_PREFETCH), and
+ * -DBRT_LANES=W, the lanes of the exact cull (kernels/lanes.cl): on a CPU device its native float
+ * vector width (8 with AVX, 4 with SSE), capped at 8; 1 (the scalar code alone) elsewhere, where
+ * a work-item is one lane of the hardware already. BRT_LANES in the environment (1, 4 or 8)
+ * overrides it; ctx->info.lanes records the choice. */
+static brt_status own_options(brt_context *ctx, char *buf, size_t cap)
 {
     cl_device_type type = 0;
+    cl_uint width = 1;
     if (clGetDeviceInfo(ctx->device, CL_DEVICE_TYPE, sizeof type, &type, NULL) != CL_SUCCESS)
-        return "";
-    if ((type & CL_DEVICE_TYPE_CPU) && strstr(ctx->info.platform, "Portable Computing Language"))
-        return " -DBRT_POCL_CPU=1";
-    return "";
+        type = 0;
+    const int pocl_cpu =
+        (type & CL_DEVICE_TYPE_CPU) && strstr(ctx->info.platform, "Portable Computing Language");
+    unsigned lanes = 1;
+    if ((type & CL_DEVICE_TYPE_CPU) &&
+        clGetDeviceInfo(ctx->device, CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT, sizeof width, &width,
+                        NULL) == CL_SUCCESS)
+        lanes = width >= 8 ? 8 : width >= 4 ? 4 : 1;
+    const char *env = getenv("BRT_LANES");
+    if (env && *env) {
+        if (strcmp(env, "1") && strcmp(env, "4") && strcmp(env, "8"))
+            return brt__fail(NULL, BRT_ERR_INVALID_ARG,
+                             "BRT_LANES '%s': expected 1, 4 or 8 (the lanes of the cull)", env);
+        lanes = (unsigned)atoi(env);
+    }
+    ctx->info.lanes = lanes;
+    snprintf(buf, cap, "%s -DBRT_LANES=%u", pocl_cpu ? " -DBRT_POCL_CPU=1" : "", lanes);
+    return BRT_OK;
 }
 
 brt_status brt__program_build(brt_context *ctx, const char *cache_dir, const char *extra_options)
 {
     brt_context_info *info = &ctx->info;
     const char *env_opts = getenv("BRT_BUILD_OPTIONS");
+    char own[64];
+    brt_status st = own_options(ctx, own, sizeof own);
+    if (st != BRT_OK)
+        return st;
     int n = snprintf(info->build_options, sizeof info->build_options,
-                     "-cl-std=CL1.2%s%s%s%s%s", own_options(ctx), extra_options ? " " : "",
+                     "-cl-std=CL1.2%s%s%s%s%s", own, extra_options ? " " : "",
                      extra_options ? extra_options : "", env_opts ? " " : "",
                      env_opts ? env_opts : "");
     if (n >= (int)sizeof info->build_options)

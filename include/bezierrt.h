@@ -103,6 +103,7 @@ typedef struct brt_context_info {
     char device_version[64]; /* CL_DEVICE_VERSION */
     char build_options[512]; /* the final build options, as hashed into the cache key */
     unsigned compute_units;  /* CL_DEVICE_MAX_COMPUTE_UNITS */
+    unsigned lanes;          /* segments the exact cull takes at once (BRT_LANES) */
     int from_cache;          /* 1: the program binary came from the disk cache */
     double build_ms;         /* wall time of program creation and build (or cache load) */
 } brt_context_info;

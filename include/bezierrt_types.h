@@ -30,7 +30,7 @@ typedef enum brt_semantics {
 } brt_semantics;
 
 /* The method table: every list of the intersection methods is made from it. BRT_METHOD_LIST(X)
- * calls X(name, NAME, id, SEM) once a method:
+ * calls X(name, NAME, id, SEM, CULL) once a method:
  *   name  its name (brt_method_name) and the stem of its OpenCL names: the entry kernels
  *         brt_pairs_<name>, brt_trace_<name>, brt_render_<name> (kernels/entry.cl) and the
  *         intersectors they call, brt_<name>_intersect and brt_<name>_intersect_frame;
@@ -38,17 +38,24 @@ typedef enum brt_semantics {
  *   id    its value, pinned (append only: 0, 1, 2, ... in order);
  *   SEM   DISTANCE or SURFACE: the semantics it computes (BRT_SEMANTICS_<SEM>), which fixes its
  *         intersectors' signature and hit type, and so its kernels' arguments.
+ *   CULL  LANES or SCALAR: whether its candidates first go through the exact cull of
+ *         kernels/lanes.cl, BRT_LANES of them at once (a leaf's segments; the pairs kernel then
+ *         takes BRT_LANES pairs a work-item), before its own scalar code (BRT_CULL_<CULL>).
  * From it: the enum below, the host's names, semantics and kernels (host/context.c), the entry
  * kernels (kernels/entry.cl) and the traversal's dispatch (brt_intersect_method, kernels/bvh.cl).
  * Adding a method: docs/methods.md. */
 #define BRT_METHOD_LIST(X)                                                                         \
-    X(budan, BUDAN, 0, DISTANCE)     /* Budan-Fourier / Vincent isolation, one Ridders step */     \
-    X(linear, LINEAR, 1, DISTANCE)   /* adaptive linearization as pbrt does it (baseline) */       \
-    X(uniform, UNIFORM, 2, DISTANCE) /* fixed-N linearization, as Embree's flat curves */          \
-    X(phantom, PHANTOM, 3, SURFACE)  /* Reshetov-Luebke 2018 cone iteration */
+    X(budan, BUDAN, 0, DISTANCE, LANES)      /* Budan-Fourier / Vincent isolation, Ridders */  \
+    X(linear, LINEAR, 1, DISTANCE, SCALAR)   /* adaptive linearization as pbrt does it */      \
+    X(uniform, UNIFORM, 2, DISTANCE, SCALAR) /* fixed-N linearization, as Embree's flat */     \
+    X(phantom, PHANTOM, 3, SURFACE, LANES)   /* Reshetov-Luebke 2018 cone iteration */
 
-#define BRT_METHOD_ENUM_(name, NAME, id, SEM) BRT_METHOD_##NAME = id,
-#define BRT_METHOD_ONE_(name, NAME, id, SEM) +1
+/* Whether a method's candidates go through the lanes' cull (the table's CULL column). */
+#define BRT_CULL_LANES 1
+#define BRT_CULL_SCALAR 0
+
+#define BRT_METHOD_ENUM_(name, NAME, id, SEM, CULL) BRT_METHOD_##NAME = id,
+#define BRT_METHOD_ONE_(name, NAME, id, SEM, CULL) +1
 typedef enum brt_method { BRT_METHOD_LIST(BRT_METHOD_ENUM_) } brt_method;
 enum { BRT_METHOD_COUNT_ = 0 BRT_METHOD_LIST(BRT_METHOD_ONE_) };
 /* The number of methods, a literal so that the preprocessor can test it; checked against the
@@ -206,7 +213,7 @@ enum brt_scene_arg {
 /* Number of words brt_layout_probe writes. */
 #define BRT_LAYOUT_PROBE_WORDS 29
 
-#define BRT_METHOD_ID_CHECK_(name, NAME, id, SEM)                                                  \
+#define BRT_METHOD_ID_CHECK_(name, NAME, id, SEM, CULL)                                            \
     BRT_STATIC_ASSERT(BRT_METHOD_##NAME < BRT_METHOD_COUNT, "method ids are 0 .. count - 1");
 BRT_METHOD_LIST(BRT_METHOD_ID_CHECK_)
 BRT_STATIC_ASSERT((int)BRT_METHOD_COUNT_ == BRT_METHOD_COUNT, "BRT_METHOD_COUNT is the table's size");

@@ -42,10 +42,20 @@ BRT_INLINE brt_leaf_hit brt_leaf_hit_of_surface(brt_surface_hit h)
 #define BRT_LEAF_HIT_OF_SURFACE brt_leaf_hit_of_surface
 #define BRT_CAPS_ARG_DISTANCE
 #define BRT_CAPS_ARG_SURFACE , caps
-#define BRT_INTERSECT_CASE(name, NAME, id, SEM)                                                    \
+#define BRT_INTERSECT_CASE(name, NAME, id, SEM, CULL)                                              \
     if (method == BRT_METHOD_##NAME)                                                               \
         return BRT_LEAF_HIT_OF_##SEM(brt_##name##_intersect_frame(f, tmin, tmax, p0, p1, p2, p3,   \
                                                                   ends BRT_CAPS_ARG_##SEM));
+
+/* Whether a method's candidates go through the lanes' cull first (the table's CULL column). */
+#define BRT_CULL_CASE(name, NAME, id, SEM, CULL)                                                   \
+    if (method == BRT_METHOD_##NAME)                                                               \
+        return BRT_CULL_##CULL;
+BRT_INLINE int brt_method_culled(int method)
+{
+    BRT_METHOD_LIST(BRT_CULL_CASE)
+    return 0;
+}
 
 /* The intersector of a method (a BRT_METHOD_* value), one case a method of the table
  * (BRT_METHOD_LIST). Called with a constant, so each entry point compiles to one intersector
@@ -60,6 +70,23 @@ BRT_INLINE brt_leaf_hit brt_intersect_method(int method, const brt_ray_frame *f,
     miss.t = miss.s = miss.dist = NAN;
     miss.hit = 0u;
     return brt_leaf_hit_of_distance(miss);
+}
+
+/* ... and the one for a segment that the lanes' cull let through (brt_<name>_intersect_survivor,
+ * the same answer without the cull that the lanes' already made), for the methods of the lanes'
+ * cull. */
+#define BRT_SURVIVOR_CASE(name, NAME, id, SEM, CULL) BRT_SURVIVOR_CASE_##CULL(name, NAME, SEM)
+#define BRT_SURVIVOR_CASE_SCALAR(name, NAME, SEM)
+#define BRT_SURVIVOR_CASE_LANES(name, NAME, SEM)                                                   \
+    if (method == BRT_METHOD_##NAME)                                                               \
+        return BRT_LEAF_HIT_OF_##SEM(brt_##name##_intersect_survivor(                              \
+            f, tmin, tmax, p0, p1, p2, p3, ends BRT_CAPS_ARG_##SEM));
+BRT_INLINE brt_leaf_hit brt_intersect_survivor(int method, const brt_ray_frame *f, float tmin,
+                                               float tmax, float4 p0, float4 p1, float4 p2,
+                                               float4 p3, uint ends, uint caps)
+{
+    BRT_METHOD_LIST(BRT_SURVIVOR_CASE)
+    return brt_intersect_method(method, f, tmin, tmax, p0, p1, p2, p3, ends, caps);
 }
 
 /* Entry distances of the ray org + s / inv (in the boxes' frame) into eight boxes given slab by
@@ -117,17 +144,6 @@ BRT_INLINE float8 brt_box8_enter(float3 org, float3 inv, float pad, float tmin, 
 #define BRT_PREFETCH 0
 #endif
 #endif
-/* BRT_MOVMSK (default: on PoCL's CPU devices with AVX; -DBRT_MOVMSK=0 turns it off): which of
- * a node's eight children the ray enters, as the bits of one movmskps (clang's x86 builtin), so
- * that a child not entered costs the test of its bit rather than the extraction and compare of
- * its distance (every pixel the same). Elsewhere the portable code (brt_lane_bits8). */
-#ifndef BRT_MOVMSK
-#if defined(BRT_POCL_CPU) && defined(__AVX__)
-#define BRT_MOVMSK 1
-#else
-#define BRT_MOVMSK 0
-#endif
-#endif
 #if BRT_PREFETCH
 #define BRT_PREFETCH_LINE(p) __builtin_prefetch(p)
 #else
@@ -159,20 +175,6 @@ BRT_INLINE void brt_bvh_push(ulong *st_node, float *st_enter, int *sp, uint firs
     st_node[*sp] = (ulong)first | (ulong)count << 32;
     st_enter[*sp] = enter;
     ++*sp;
-}
-
-/* The lanes of a mask (-1 or 0 each, as a vector compare gives) as the bits of a uint, lane k
- * bit k: with BRT_MOVMSK one movmskps, elsewhere an AND and an OR reduction. */
-BRT_INLINE uint brt_lane_bits8(int8 in)
-{
-#if BRT_MOVMSK
-    return (uint)__builtin_ia32_movmskps256(as_float8(in));
-#else
-    const uint8 b = as_uint8(in) & (uint8)(1u, 2u, 4u, 8u, 16u, 32u, 64u, 128u);
-    const uint4 b4 = b.lo | b.hi;
-    const uint2 b2 = b4.lo | b4.hi;
-    return b2.x | b2.y;
-#endif
 }
 
 /* Farthest at the bottom, nearest on top: an insertion sort of the stack entries from base up
@@ -328,6 +330,9 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
                           tmin, best_s, st_node, st_enter, &sp);
     }
     const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
+#if BRT_LANES > 1
+    brt_lanes_ray lr = brt_lanes_ray_of(&f, tmin, tmax);
+#endif
     while (sp > 0) {
         --sp;
         if (st_enter[sp] > best_s)
@@ -338,24 +343,54 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
                               best_s, st_node, st_enter, &sp);
             continue;
         }
-        for (uint k = first; k < first + count; ++k) {
-            /* A segment referenced from several leaves: the closest hit's own is not retested
-             * (a retest bounded by its own s could land a rounding away from it). */
-            const uint id = ids[k];
-            if (id == best.segment)
-                continue;
-            __global const float *cp = (__global const float *)&curves[k];
-            const brt_leaf_hit h =
-                brt_intersect_method(method, &f, tmin, best_s, vload4(0, cp), vload4(1, cp),
-                                     vload4(2, cp), vload4(3, cp), ends[k], caps);
-            if (h.flags && h.s <= best_s) {
-                best_s = h.s;
-                best = h;
-                best.segment = id;
-                if (any_hit)
-                    return best;
+        /* Segment k of the leaf: a segment referenced from several leaves, the closest hit's
+         * own, is not retested (a retest bounded by its own s could land a rounding away from
+         * it). */
+#define BRT_BVH_LEAF_TEST(k, fn)                                                                   \
+    {                                                                                              \
+        const uint id = ids[k];                                                                    \
+        if (id != best.segment) {                                                                  \
+            __global const float *cp = (__global const float *)&curves[k];                        \
+            const brt_leaf_hit h = fn(method, &f, tmin, best_s, vload4(0, cp), vload4(1, cp),      \
+                                      vload4(2, cp), vload4(3, cp), ends[k], caps);                \
+            if (h.flags && h.s <= best_s) {                                                        \
+                best_s = h.s;                                                                      \
+                best = h;                                                                          \
+                best.segment = id;                                                                 \
+                if (any_hit)                                                                       \
+                    return best;                                                                   \
+            }                                                                                      \
+        }                                                                                          \
+    }
+#if BRT_LANES > 1
+        /* The leaf's segments W at a time through the lanes' cull (bounded by best_s when the
+         * leaf is reached, which only lets more through), those it keeps then in order as
+         * below: the same tests, with the same best_s each, as without the cull. */
+        if (brt_method_culled(method)) {
+            const uint end = first + count;
+            for (uint k0 = first; k0 < end; k0 += BRT_LANES) {
+                const uint n = min(end - k0, (uint)BRT_LANES);
+                float4 cv[4][BRT_LANES]; /* the lanes past n repeat the last: masked off */
+#pragma unroll
+                for (uint l = 0; l < BRT_LANES; ++l)
+#pragma unroll
+                    for (int i = 0; i < 4; ++i)
+                        cv[i][l] = vload4(i, (__global const float *)&curves[k0 + min(l, n - 1u)]);
+                const brt_lanes_segs ls = brt_lanes_segs_of(cv);
+                lr.tmax = (brt_fw)(best_s);
+                uint may = brt_lanes_cull(&lr, &ls, (uint)((1ul << n) - 1ul));
+                while (may) {
+                    const uint k = k0 + 31u - clz(may & (0u - may));
+                    may &= may - 1u;
+                    BRT_BVH_LEAF_TEST(k, brt_intersect_survivor)
+                }
             }
+            continue;
         }
+#endif
+        for (uint k = first; k < first + count; ++k)
+            BRT_BVH_LEAF_TEST(k, brt_intersect_method)
+#undef BRT_BVH_LEAF_TEST
     }
     return best;
 }

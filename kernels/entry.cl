@@ -13,20 +13,78 @@
                  vload4(3, cp), __VA_ARGS__)
 
 /* A method's pairs kernel, by its semantics: brt_pair_hit out (distance), or brt_surface_hit
- * out with the caps (BRT_CAPS_*) as the last argument (surface). */
-#define BRT_PAIRS_KERNEL_DISTANCE(name)                                                            \
-    __kernel void brt_pairs_##name(__global const brt_ray *rays, __global const brt_curve *curves, \
-                                   __global brt_pair_hit *hits, const uint count)                  \
+ * out with the caps (BRT_CAPS_*) as the last argument (surface); and by its CULL column: one
+ * pair a work-item (SCALAR, and every method when BRT_LANES is 1), or BRT_LANES pairs a
+ * work-item through the lanes' cull first (LANES; the host launches count / BRT_LANES items,
+ * rounded up), the survivors then one by one through the same scalar code. */
+#define BRT_PAIRS_ARGS_DISTANCE                                                                    \
+    __global const brt_ray *rays, __global const brt_curve *curves, __global brt_pair_hit *hits,   \
+        const uint count
+#define BRT_PAIRS_ARGS_SURFACE                                                                     \
+    __global const brt_ray *rays, __global const brt_curve *curves,                                \
+        __global brt_surface_hit *hits, const uint count, const uint caps
+#define BRT_PAIRS_EXTRA_DISTANCE BRT_END_T0 | BRT_END_T1
+#define BRT_PAIRS_EXTRA_SURFACE BRT_END_T0 | BRT_END_T1, caps
+#define BRT_PAIRS_MISS_DISTANCE brt_pair_miss()
+#define BRT_PAIRS_MISS_SURFACE brt_surface_miss()
+/* What a pairs kernel built with BRT_STAGE (kernels/isect_budan.cl) writes for a pair that
+ * passes the stage: a miss record with hit (flags) 2. */
+#define BRT_PAIRS_MARK_DISTANCE brt_pair_marked()
+#define BRT_PAIRS_MARK_SURFACE brt_surface_marked()
+BRT_INLINE brt_surface_hit brt_surface_marked(void)
+{
+    brt_surface_hit h = brt_surface_miss();
+    h.flags = 2u;
+    return h;
+}
+#define BRT_PAIRS_KERNEL_SCALAR(name, SEM)                                                         \
+    __kernel void brt_pairs_##name(BRT_PAIRS_ARGS_##SEM)                                           \
     {                                                                                              \
-        BRT_PAIRS_BODY(brt_##name##_intersect, BRT_END_T0 | BRT_END_T1);                           \
+        BRT_PAIRS_BODY(brt_##name##_intersect, BRT_PAIRS_EXTRA_##SEM);                             \
     }
-#define BRT_PAIRS_KERNEL_SURFACE(name)                                                             \
-    __kernel void brt_pairs_##name(__global const brt_ray *rays, __global const brt_curve *curves, \
-                                   __global brt_surface_hit *hits, const uint count,               \
-                                   const uint caps)                                                \
+#if BRT_LANES > 1
+/* W pairs from pair base on: each lane its own ray (the lanes' frames made here) and segment;
+ * lanes past count repeat the last pair, and are masked off. */
+#define BRT_PAIRS_KERNEL_LANES(name, SEM)                                                          \
+    __kernel void brt_pairs_##name(BRT_PAIRS_ARGS_##SEM)                                           \
     {                                                                                              \
-        BRT_PAIRS_BODY(brt_##name##_intersect, BRT_END_T0 | BRT_END_T1, caps);                     \
+        const uint base = get_global_id(0) * BRT_LANES;                                            \
+        if (base >= count)                                                                         \
+            return;                                                                                \
+        float4 cv[4][BRT_LANES], rv[2][BRT_LANES];                                                 \
+        uint live = 0u;                                                                            \
+        _Pragma("unroll") for (int l = 0; l < BRT_LANES; ++l) {                                    \
+            const uint i = min(base + (uint)l, count - 1u);                                        \
+            live |= (uint)(base + (uint)l < count) << l;                                           \
+            _Pragma("unroll") for (int k = 0; k < 4; ++k)                                          \
+                cv[k][l] = vload4(k, (__global const float *)&curves[i]);                          \
+            rv[0][l] = vload4(0, (__global const float *)&rays[i]);                                \
+            rv[1][l] = vload4(1, (__global const float *)&rays[i]);                                \
+        }                                                                                          \
+        const brt_lanes_segs s = brt_lanes_segs_of(cv);                                            \
+        const brt_lanes_ray r = brt_lanes_ray_load(rv);                                            \
+        const uint may = BRT_STAGE_AT(0) ? live : brt_lanes_cull(&r, &s, live);                    \
+        for (int l = 0; l < BRT_LANES; ++l) {                                                      \
+            if (!((live >> l) & 1u))                                                               \
+                break;                                                                             \
+            const uint i = base + (uint)l;                                                         \
+            if (!((may >> l) & 1u)) {                                                              \
+                hits[i] = BRT_PAIRS_MISS_##SEM;                                                    \
+                continue;                                                                          \
+            }                                                                                      \
+            if (BRT_STAGE_AT(0) || BRT_STAGE_AT(1)) {                                              \
+                hits[i] = BRT_PAIRS_MARK_##SEM;                                                    \
+                continue;                                                                          \
+            }                                                                                      \
+            const float4 r0 = rv[0][l], r1 = rv[1][l];                                             \
+            const brt_ray_frame f = brt_ray_frame_make(r0.xyz, r1.xyz);                            \
+            hits[i] = brt_##name##_intersect_survivor(&f, r0.w, r1.w, cv[0][l], cv[1][l],          \
+                                                      cv[2][l], cv[3][l], BRT_PAIRS_EXTRA_##SEM);  \
+        }                                                                                          \
     }
+#else
+#define BRT_PAIRS_KERNEL_LANES BRT_PAIRS_KERNEL_SCALAR
+#endif
 
 /* A traversal result as the distance semantics reports it. */
 BRT_INLINE brt_hit brt_distance_hit(brt_leaf_hit h)
@@ -176,8 +234,8 @@ BRT_INLINE void brt_render_done(__global volatile uint *work)
     }
 
 /* The three kernels of every method in the table (BRT_METHOD_LIST), by its semantics. */
-#define BRT_METHOD_KERNELS(name, NAME, id, SEM)                                                    \
-    BRT_PAIRS_KERNEL_##SEM(name)                                                                   \
+#define BRT_METHOD_KERNELS(name, NAME, id, SEM, CULL)                                             \
+    BRT_PAIRS_KERNEL_##CULL(name, SEM)                                                             \
     BRT_TRACE_KERNEL_##SEM(name, BRT_METHOD_##NAME)                                                \
     BRT_RENDER_KERNEL_##SEM(name, BRT_METHOD_##NAME)
 BRT_METHOD_LIST(BRT_METHOD_KERNELS)

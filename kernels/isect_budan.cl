@@ -310,20 +310,21 @@ BRT_INLINE float brt_budan_refine(const brt_budan_seg *g, float a, float b, floa
     l.c2 = 0.5f * pm.ddc;
     l.c3 = g->c[3];
     float lo = a - m0, hi = b - m0, flo = fa, fhi = fb;
+    /* Each step by selects rather than branches (the sign of F at the midpoint is a coin toss
+     * to a branch predictor). An exact root u closes the bracket on itself, [u, u] with F = 0 at
+     * both ends, and is returned below with q, c at it. */
     for (int k = 0; k < BRT_BUDAN_K + 24; ++k) {
         if (k >= BRT_BUDAN_K && flo != 0.0f && fhi != 0.0f)
             break;
         const float u = 0.5f * (lo + hi);
         const float fu = brt_budan_flocal(&l, u, q, c);
-        if (fu == 0.0f)
-            return m0 + u; /* an exact root; q, c are set */
-        if (fu < 0.0f) {
-            lo = u;
-            flo = fu;
-        } else {
-            hi = u;
-            fhi = fu;
-        }
+        const int left = fu <= 0.0f, right = !(fu < 0.0f); /* NaN: right, as a branch had it */
+        lo = left ? u : lo;
+        flo = left ? fu : flo;
+        hi = right ? u : hi;
+        fhi = right ? fu : fhi;
+        if (lo == hi)
+            break;
     }
     const float um = 0.5f * (lo + hi);
     const float fm = brt_budan_flocal(&l, um, q, c);
@@ -359,14 +360,10 @@ BRT_INLINE float2 brt_cubic_bound(float v0, float d0, float v1, float d1, float 
     return (float2)(fmin(fmin(v0, v1), fmin(b1, b2)), fmax(fmax(v0, v1), fmax(b1, b2)));
 }
 
-/* brt_budan_intersect_frame() : the distance-semantics hit of the ray of frame f (o + s d, s in
- * [tmin, tmax]) with the segment P0..P3 (xyz = point, w = radius): the local minimum of the
- * distance from C(t) to the ray's line with the smallest s among those within the radius.
- * `ends` (BRT_END_T0 | BRT_END_T1) says which curve ends may count as end-point minima. A zero
- * or non-finite d never hits. */
-BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float tmin, float tmax,
-                                              float4 p0, float4 p1, float4 p2, float4 p3,
-                                              uint ends)
+/* The method itself, with the early hull cull (hull != 0) or without it (the lanes' cull of
+ * kernels/lanes.cl, which holds the same test, came first). */
+BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, float tmax, float4 p0,
+                                        float4 p1, float4 p2, float4 p3, uint ends, int hull)
 {
     brt_pair_hit best;
     best.t = NAN;
@@ -375,6 +372,13 @@ BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float 
     best.hit = 0u;
     const float3 org = f->org, dh = f->dh;
     const float dlen = f->dlen;
+    /* Under BRT_STAGE (`clbench stages`): stop after stage k, a pair that passed it marked.
+     * 0: the loads and the ray frame (where the lanes do not run); 2: the hull cull; 3: the
+     * frame and the q slab; 4: the c and z bounds (what reaches root isolation). */
+#define BRT_BUDAN_STAGE_END(k)                                                                     \
+    if (BRT_STAGE_AT(k))                                                                           \
+        return brt_pair_marked();
+    BRT_BUDAN_STAGE_END(0)
     if (!(dlen > 0.0f)) {
         best.s = NAN;
         return best;
@@ -383,7 +387,7 @@ BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float 
      * hull, so if the hull projected on any plane perpendicular to the ray misses the square
      * of half-side w_max around the ray, or its depth range misses [tmin, tmax], nothing can
      * hit. Most candidate segments a BVH yields end here. */
-    if (BRT_BUDAN_EARLY_CULL) {
+    if (hull) {
         const float3 bx = f->bx, by = f->by;
         const float3 v0 = p0.xyz - org, v1 = p1.xyz - org, v2 = p2.xyz - org, v3 = p3.xyz - org;
         const float4 px = (float4)(dot(bx, v0), dot(bx, v1), dot(bx, v2), dot(bx, v3));
@@ -404,6 +408,7 @@ BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float 
             return best;
         }
     }
+    BRT_BUDAN_STAGE_END(2)
     brt_budan_seg g;
     float3 ex, ey, A[4];
     brt_budan_setup_q(org, dh, dlen, p0, p1, p2, p3, &g, &ex, &ey, A);
@@ -416,6 +421,7 @@ BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float 
         best.s = NAN;
         return best;
     }
+    BRT_BUDAN_STAGE_END(3)
     brt_budan_setup_rest(org, p1, p2, p3, dh, ex, ey, A, &g);
 
     float st_a[BRT_BUDAN_STACK], st_b[BRT_BUDAN_STACK];
@@ -442,6 +448,9 @@ BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float 
         ++sp;
     }
 
+    if (sp > 0)
+        BRT_BUDAN_STAGE_END(4)
+#undef BRT_BUDAN_STAGE_END
     while (sp > 0) {
         --sp;
         const float a = st_a[sp], b = st_b[sp];
@@ -489,6 +498,27 @@ BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float 
     if (!best.hit)
         best.s = NAN;
     return best;
+}
+
+/* brt_budan_intersect_frame() : the distance-semantics hit of the ray of frame f (o + s d, s in
+ * [tmin, tmax]) with the segment P0..P3 (xyz = point, w = radius): the local minimum of the
+ * distance from C(t) to the ray's line with the smallest s among those within the radius.
+ * `ends` (BRT_END_T0 | BRT_END_T1) says which curve ends may count as end-point minima. A zero
+ * or non-finite d never hits. */
+BRT_INLINE brt_pair_hit brt_budan_intersect_frame(const brt_ray_frame *f, float tmin, float tmax,
+                                                  float4 p0, float4 p1, float4 p2, float4 p3,
+                                                  uint ends)
+{
+    return brt_budan_solve(f, tmin, tmax, p0, p1, p2, p3, ends, BRT_BUDAN_EARLY_CULL);
+}
+
+/* ... for a segment that the lanes' cull let through: the same answer, without the hull cull
+ * that the lanes' holds. */
+BRT_INLINE brt_pair_hit brt_budan_intersect_survivor(const brt_ray_frame *f, float tmin,
+                                                     float tmax, float4 p0, float4 p1, float4 p2,
+                                                     float4 p3, uint ends)
+{
+    return brt_budan_solve(f, tmin, tmax, p0, p1, p2, p3, ends, 0);
 }
 
 /* brt_budan_intersect() : brt_budan_intersect_frame() for one ray o + s d and one segment. */

@@ -465,6 +465,16 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     return out;
 }
 
+/* ... for a segment that the lanes' cull let through: the same call (its own hull cull, in its
+ * anchored ray space, also gives the depths its passes start from). */
+BRT_INLINE brt_surface_hit brt_phantom_intersect_survivor(const brt_ray_frame *f, float tmin,
+                                                          float tmax, float4 p0, float4 p1,
+                                                          float4 p2, float4 p3, uint ends,
+                                                          uint caps)
+{
+    return brt_phantom_intersect_frame(f, tmin, tmax, p0, p1, p2, p3, ends, caps);
+}
+
 /* brt_phantom_intersect() : brt_phantom_intersect_frame() for one ray o + s d and one segment. */
 BRT_INLINE brt_surface_hit brt_phantom_intersect(float3 org, float3 dir, float tmin, float tmax,
                                                  float4 p0, float4 p1, float4 p2, float4 p3,
