@@ -88,7 +88,8 @@ typedef struct brt_context_desc {
     const char *cache_dir;
     /* Extra OpenCL build options appended after the library's own: the methods' parameters
      * -DBRT_BUDAN_K=n (default 8), -DBRT_LINEAR_EPS=f (flatness as a fraction of the largest
-     * radius, default 0.1f), -DBRT_UNIFORM_N=n (pieces, default 4); -DBRT_PREFETCH=0 or 1,
+     * radius, default 0.1f), -DBRT_LINEAR_MAX_DEPTH=n (linear's cap on its halvings, default 10,
+     * pbrt's), -DBRT_UNIFORM_N=n (pieces, default 4); -DBRT_PREFETCH=0 or 1,
      * traversal's prefetch at a push (default 1 on PoCL's CPU devices, for which the library
      * adds -DBRT_POCL_CPU=1 before these; 1 needs a clang-based OpenCL compiler).
      * $BRT_BUILD_OPTIONS is appended after these. NULL: none. */

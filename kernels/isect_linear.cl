@@ -8,8 +8,12 @@
 #ifndef BRT_LINEAR_EPS
 #define BRT_LINEAR_EPS 0.1f
 #endif
-/* pbrt's cap: at most 2^10 = 1024 leaves. */
+/* pbrt's cap: at most 2^10 = 1024 leaves. A finer eps needs a higher cap to reach the depth
+ * that pbrt's formula asks for: each quartering of eps adds one level (clbench pairs --sweep
+ * raises it so). The descent's stack holds at most one pending half per level, plus the root. */
+#ifndef BRT_LINEAR_MAX_DEPTH
 #define BRT_LINEAR_MAX_DEPTH 10
+#endif
 #define BRT_LINEAR_STACK (BRT_LINEAR_MAX_DEPTH + 1)
 
 /* uniform: the number of linear pieces (Embree's tessellation rate; default 4, 1..16). */
