@@ -10,7 +10,7 @@ void brt_bench_usage(FILE *f)
             "usage: clbench pairs --method NAME|all --in FILE [--out FILE] [--json FILE]\n"
             "                     [--repeat N] [--budan-k K] [--min-batch N]\n"
             "       clbench pairs --sweep --in FILE --chart FILE.svg [--csv FILE] [--repeat N]\n"
-            "                     (or clbench sweep ...)\n"
+            "                     [--min-batch N] (or clbench sweep ...)\n"
             "       clbench pairs --semantics surface --in FILE [--method phantom|embree-round|\n"
             "                     reference|all] [--caps open|flat|sphere] [--json FILE]\n"
             "                     [--repeat N] [--min-batch N]\n"
@@ -34,8 +34,10 @@ void brt_bench_usage(FILE *f)
                "  --min-batch N timing batch: the input repeated to at least N pairs (2^20)\n"
                "  with neither --out nor --json: a summary per category against the reference\n"
                "  --sweep       every method over its parameter range (budan K = 0..8, linear\n"
-               "                eps x1/4 x1 x4, uniform N = 2 4 8 16): a table, --csv, and\n"
-               "                --chart (SVG: ns per test against mean and max distance error)\n"
+               "                eps x4 x1 x1/4 x1/16 x1/64 x1/256, uniform N = 2 4 8 16): a\n"
+               "                table, --csv, and --chart (SVG: ns per test against mean and\n"
+               "                max distance error); then linear against budan K=8 at the\n"
+               "                paper's operating point and at matched accuracy\n"
                "  --report FILE scenes: the results as a Markdown table (machine, date, commit)\n"
                "environment: BRT_PLATFORM, BRT_DEVICE pick the OpenCL device\n");
 }

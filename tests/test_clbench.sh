@@ -82,13 +82,49 @@ if [ $rc -eq 2 ] && grep -qF -- "--sweep: needs --in and --chart" "$TMP/stderr";
 if [ $rc -eq 2 ] && grep -qF -- "--sweep: needs --in and --chart" "$TMP/stderr"; then ok "clbench sweep is pairs --sweep"; else bad "clbench sweep without --chart (exit $rc)"; fi
 "$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" --chart "$TMP/s.svg" --csv "$TMP/s.csv" --repeat 1 --min-batch 2048 > "$TMP/sweep.txt" 2> "$TMP/stderr"; rc=$?
 rows=$(tail -n +2 "$TMP/s.csv" 2>/dev/null | wc -l)
-if [ $rc -eq 0 ] && [ "$rows" -eq 16 ] && head -1 "$TMP/s.csv" | grep -q '^method,setting,build_option,ns_per_test,dist_err_mean,dist_err_max' \
-   && grep -q '^budan,K=8,' "$TMP/s.csv" && grep -q '^linear,eps x1,' "$TMP/s.csv" && grep -q '^uniform,N=16,' "$TMP/s.csv"; then
-    ok "--sweep --csv: 16 settings"
+if [ $rc -eq 0 ] && [ "$rows" -eq 21 ] && head -1 "$TMP/s.csv" | grep -q '^method,setting,build_option,ns_per_test,dist_err_mean,dist_err_max' \
+   && grep -q '^budan,K=8,' "$TMP/s.csv" && grep -q '^linear,eps x1,' "$TMP/s.csv" && grep -q '^uniform,N=16,' "$TMP/s.csv" \
+   && grep -q '^linear,eps x1/256,-DBRT_LINEAR_EPS=0.000390625f -DBRT_LINEAR_MAX_DEPTH=14,' "$TMP/s.csv"; then
+    ok "--sweep --csv: 19 settings and the two rows"
 else bad "--sweep --csv (exit $rc, $rows rows)"; cat "$TMP/stderr"; fi
+# The two rows: each names one of linear's settings (or "not reached"), the one that the CSV's
+# settings say it is: the cheapest within 1000x of budan K=8's mean error, the cheapest at its
+# mean and max; the ratio is a positive number, linear's ns over budan's. The error axes leave
+# thin out: budan's max there is within test_budan's bound, thin's own is reported apart.
+if python3 - "$TMP/s.csv" "$TMP/sweep.txt" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+table = open(sys.argv[2]).read()
+settings = [r for r in rows if r["row"] == ""]
+linear = [r for r in settings if r["method"] == "linear"]
+assert [r["setting"] for r in linear] == ["eps x4", "eps x1", "eps x1/4", "eps x1/16", "eps x1/64",
+                                          "eps x1/256"], linear
+b = [r for r in settings if r["method"] == "budan" and r["setting"] == "K=8"][0]
+bmean, bmax, bns = float(b["dist_err_mean"]), float(b["dist_err_max"]), float(b["ns_per_test"])
+assert 0 < bmean <= 1e-6 and bmax <= 1e-4 and float(b["thin_dist_err_max"]) > bmax, b
+def cheapest(ok):
+    c = [r for r in linear if ok(float(r["dist_err_mean"]), float(r["dist_err_max"]))]
+    return min(c, key=lambda r: float(r["ns_per_test"]))["setting"] if c else "not reached"
+want = {"paper_operating_point": cheapest(lambda m, x: m <= 1000 * bmean),
+        "matched_accuracy": cheapest(lambda m, x: m <= bmean and x <= bmax)}
+for name, label in (("paper_operating_point", "at the paper's operating point"),
+                    ("matched_accuracy", "at matched accuracy")):
+    r = [r for r in rows if r["row"] == name]
+    assert len(r) == 1 and r[0]["setting"] == want[name], (name, r, want)
+    line = [l for l in table.splitlines() if l.startswith(label)]
+    assert len(line) == 1 and line[0][len(label):].split()[:2] == want[name].split(), line
+    if want[name] != "not reached":
+        ratio = float(r[0]["ratio_to_budan"])
+        assert ratio > 0 and abs(ratio - float(r[0]["ns_per_test"]) / bns) <= 1e-3 * ratio, r
+        assert line[0].endswith("x") and float(line[0].split()[-1][:-1]) > 0, line
+assert want["paper_operating_point"] != "not reached"
+PY
+then ok "--sweep: the paper's operating point and matched accuracy rows"; else bad "--sweep rows"; cat "$TMP/sweep.txt"; fi
+"$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" --chart "$TMP/s2.svg" --json "$TMP/s.json" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF -- "no --method, --out, --json" "$TMP/stderr"; then ok "--sweep refuses --json"; else bad "--sweep --json (exit $rc)"; fi
 if python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$TMP/s.svg" 2>/dev/null \
    && grep -q "Pareto front" "$TMP/s.svg" && grep -q "kernel time per test (ns)" "$TMP/s.svg" \
-   && grep -q ">budan<" "$TMP/s.svg" && grep -q ">uniform<" "$TMP/s.svg"; then
+   && grep -q ">budan<" "$TMP/s.svg" && grep -q ">uniform<" "$TMP/s.svg" && grep -q ">eps x1/256<" "$TMP/s.svg"; then
     ok "--sweep --chart: well-formed SVG with axis labels, legend, Pareto front"
 else bad "--sweep --chart"; fi
 
