@@ -254,7 +254,8 @@ bench: deps
 	$(BUILD)/clbench scenes --scenes $(SCENES_DIR) --semantics all --methods all \
 	    --json $(BUILD)/scenes.json \
 	    --csv $(BUILD)/scenes.csv --chart $(BUILD)/scenes.svg --images $(BUILD)/images \
-	    --report $(BUILD)/results.md --commit "$$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+	    --report $(BUILD)/results.md --operating-point \
+	    --commit "$$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
 	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_surface.json, $(BUILD)/pairs_sweep.{svg,csv}," \
 	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png, $(BUILD)/results.md (the README's table)"
 

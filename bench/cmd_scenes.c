@@ -101,6 +101,7 @@ static int parse(int argc, char **argv, brt_scenes_plan *plan, const char **meth
         {"--width", BRT_CLI_UINT, &plan->w, 1, 16384, NULL, NULL},
         {"--height", BRT_CLI_UINT, &plan->h, 1, 16384, NULL, NULL},
         {"--repeat", BRT_CLI_UINT, &plan->repeat, 1, 1000, NULL, NULL},
+        {"--operating-point", BRT_CLI_FLAG, &plan->operating_point, 0, 0, NULL, NULL},
     };
     const int prc = brt_cli_parse("scenes", argc, argv, opts, (int)(sizeof opts / sizeof opts[0]),
                                   NULL, brt_bench_usage);
@@ -247,7 +248,7 @@ static int setup_methods(brt_context *ctx, const brt_scenes_plan *plan, scene_st
                          brt_scenes_row *mrow)
 {
     const brt_scene_run *r = &st->r;
-    const brt_bench_batch batch = {plan->repeat, 1u << 20};
+    const brt_bench_batch batch = {plan->repeat, BRT_SCENES_MIN_BATCH};
     for (int mi = 0; mi < plan->nm; ++mi) {
         const brt_runner *rn = plan->methods[mi];
         brt_scenes_row *rw = &mrow[mi];
@@ -428,9 +429,9 @@ static int score_methods(const brt_scenes_plan *plan, scene_state *st, brt_scene
     return 0;
 }
 
-/* One scene, every method: its rows from *nrows on. */
+/* One scene, every method: its rows from *nrows on; with --operating-point, *op after them. */
 static int run_scene(brt_context *ctx, const brt_scenes_plan *plan, int threads, const char *path,
-                     brt_scenes_row *rows, int *nrows)
+                     brt_scenes_row *rows, int *nrows, brt_scenes_oppoint *op)
 {
     scene_state st;
     memset(&st, 0, sizeof st);
@@ -456,6 +457,8 @@ static int run_scene(brt_context *ctx, const brt_scenes_plan *plan, int threads,
         rc = frame_stats(plan, &st, mrow, frames);
     if (!rc)
         rc = score_methods(plan, &st, mrow, path, nrows);
+    if (!rc && op)
+        rc = brt_scenes_oppoint_run(ctx, plan, st.r.sd.name, st.prays, st.pcurves, st.np, op);
     scene_state_free(plan, &st);
     return rc;
 }
@@ -485,16 +488,22 @@ int brt_bench_cmd_scenes(int argc, char **argv)
     brt_bench_device_name(ctx, res.device, sizeof res.device);
     res.compute_units = info.compute_units;
     res.rows = calloc((size_t)(plan.ns * plan.nm), sizeof *res.rows);
-    rc = res.rows ? 0 : 1;
+    res.op = plan.operating_point ? calloc((size_t)plan.ns, sizeof *res.op) : NULL;
+    rc = res.rows && (res.op || !plan.operating_point) ? 0 : 1;
     /* Embree traces on the host with as many threads as the device has compute units. */
     const int threads = info.compute_units > 0 ? (int)info.compute_units : 1;
-    for (int si = 0; si < plan.ns && !rc; ++si)
-        rc = run_scene(ctx, &plan, threads, plan.paths[si], res.rows, &res.nrows);
+    for (int si = 0; si < plan.ns && !rc; ++si) {
+        rc = run_scene(ctx, &plan, threads, plan.paths[si], res.rows, &res.nrows,
+                       res.op ? &res.op[si] : NULL);
+        res.nop += !rc && res.op;
+    }
     if (!rc) {
         brt_scenes_print(&plan, &res);
+        brt_scenes_oppoint_print(&res);
         rc = brt_scenes_write(&plan, &res);
     }
     free(res.rows);
+    free(res.op);
     free(plan.paths);
     brt_context_release(ctx);
     return rc;

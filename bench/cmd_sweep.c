@@ -169,11 +169,21 @@ static void print_settings(const sweep_input *in, const sweep_setting *s, const 
 static void print_row(const char *name, int k, const sweep_setting *s, const sweep_result *res)
 {
     const double budan_ns = res[SWEEP_BUDAN_DEFAULT].ns;
+    char c[2][16];
     if (k < 0) {
-        printf("%-31s %-11s\n", name, "not reached");
+        double mean[BRT_LINEAR_SETTINGS];
+        for (int i = 0; i < BRT_LINEAR_SETTINGS; ++i)
+            mean[i] = resolved_mean(&res[SWEEP_LINEAR + i]);
+        const int b = SWEEP_LINEAR + brt_oppoint_least(mean, BRT_LINEAR_SETTINGS);
+        const sweep_result *u = &res[SWEEP_BUDAN_DEFAULT];
+        printf("%-31s %-11s", name, "not reached");
+        if (b >= SWEEP_LINEAR)
+            printf(" (the least error: %s, mean %.0fx and max %.0fx budan's)", s[b].label,
+                   resolved_mean(&res[b]) / resolved_mean(u),
+                   resolved_max(&res[b]) / resolved_max(u));
+        printf("\n");
         return;
     }
-    char c[2][16];
     printf("%-31s %-11s %8.1f %10s %10s %14.1f %12.2fx\n", name, s[k].label, res[k].ns,
            cell(resolved_mean(&res[k]), c[0]), cell(resolved_max(&res[k]), c[1]), budan_ns,
            res[k].ns / budan_ns);

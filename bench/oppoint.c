@@ -15,6 +15,15 @@ const brt_linear_setting brt_linear_settings[BRT_LINEAR_SETTINGS] = {
     {"-DBRT_LINEAR_EPS=0.000390625f -DBRT_LINEAR_MAX_DEPTH=14", "eps x1/256"},
 };
 
+int brt_oppoint_least(const double *mean, int n)
+{
+    int best = -1;
+    for (int i = 0; i < n; ++i)
+        if (!isnan(mean[i]) && (best < 0 || mean[i] < mean[best]))
+            best = i;
+    return best;
+}
+
 int brt_oppoint_cheapest(const double *ns, const double *mean, const double *max, int n,
                          double mean_bound, double max_bound)
 {

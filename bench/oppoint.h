@@ -29,4 +29,8 @@ extern const brt_linear_setting brt_linear_settings[BRT_LINEAR_SETTINGS];
 int brt_oppoint_cheapest(const double *ns, const double *mean, const double *max, int n,
                          double mean_bound, double max_bound);
 
+/* The setting of least mean[i] (the nearest to budan where a row is not reached), or -1 where
+ * every one is NaN. */
+int brt_oppoint_least(const double *mean, int n);
+
 #endif

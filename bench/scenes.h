@@ -4,12 +4,16 @@
 #define BRT_BENCH_SCENES_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "frame.h"
+#include "oppoint.h"
 #include "runners.h"
 #include "scene_run.h"
 
 #define BRT_SCENES_MAX_METHODS 8
+/* The kernels are timed on at least this many candidate pairs (their input repeated). */
+#define BRT_SCENES_MIN_BATCH (1u << 20)
 
 /* What to run and where its outputs go. */
 typedef struct brt_scenes_plan {
@@ -23,6 +27,7 @@ typedef struct brt_scenes_plan {
     int want;            /* brt_scene_run_prepare's want_ref */
     char (*paths)[4096]; /* the scenes, ns of them */
     int ns;
+    int operating_point; /* --operating-point: brt_scenes_oppoint_run on each scene */
 } brt_scenes_plan;
 
 /* One method on one scene. */
@@ -51,13 +56,44 @@ typedef struct brt_scenes_row {
     size_t ds_n;
 } brt_scenes_row;
 
-/* The run's rows (plan->nm a scene, in the plan's order) and where they ran. */
+/* Runs of --operating-point on a scene: budan's default build, then linear's settings. */
+#define BRT_OPPOINT_RUNS (1 + BRT_LINEAR_SETTINGS)
+
+/* --operating-point on one scene: each run's time per test on the scene's candidate pairs and
+ * its distance error (scene units) over the pairs where it and the exact reference hit the same
+ * minimum, as clbench pairs scores them; NaN where not measured. */
+typedef struct brt_scenes_oppoint {
+    char scene[128];
+    size_t pairs; /* the candidate pairs */
+    double ns[BRT_OPPOINT_RUNS], dist_avg[BRT_OPPOINT_RUNS], dist_max[BRT_OPPOINT_RUNS];
+    size_t scored[BRT_OPPOINT_RUNS];
+    /* The two rows: a setting of brt_linear_settings, -1 where none qualifies. */
+    int paper, matched;
+} brt_scenes_oppoint;
+
+/* The run's rows (plan->nm a scene, in the plan's order) and where they ran; with
+ * --operating-point, a brt_scenes_oppoint a scene (nop of them). */
 typedef struct brt_scenes_result {
     char device[400];
     unsigned compute_units;
     brt_scenes_row *rows;
     int nrows;
+    brt_scenes_oppoint *op;
+    int nop;
 } brt_scenes_result;
+
+/* --operating-point on one scene (scenes_oppoint.c): budan in ctx (the default build) and each
+ * of linear's settings in a context of its own, timed on the n candidate pairs as the scenes
+ * table's kernels are, then scored, into *out: 0, or 1 after a message. */
+int brt_scenes_oppoint_run(brt_context *ctx, const brt_scenes_plan *plan, const char *scene,
+                           const brt_ray *rays, const brt_curve *curves, size_t n,
+                           brt_scenes_oppoint *out);
+
+/* Its table on stdout, its JSON member (`, "operating_point": [...]`) and its Markdown table;
+ * nothing where res->nop is 0. */
+void brt_scenes_oppoint_print(const brt_scenes_result *res);
+void brt_scenes_oppoint_json(FILE *f, const brt_scenes_result *res);
+void brt_scenes_oppoint_report(FILE *f, const brt_scenes_result *res);
 
 /* The tables on stdout. */
 void brt_scenes_print(const brt_scenes_plan *plan, const brt_scenes_result *res);

@@ -14,8 +14,11 @@
 #include "peer_embree.h"
 #include "scenes.h"
 
-static void write_json(FILE *f, const char *device, const brt_scenes_row *rows, int n)
+static void write_json(FILE *f, const brt_scenes_result *res)
 {
+    const char *device = res->device;
+    const brt_scenes_row *rows = res->rows;
+    const int n = res->nrows;
     fprintf(f, "{\"device\": ");
     brt_bench_json_string(f, device);
     fprintf(f, ",\n \"rows\": [");
@@ -88,7 +91,9 @@ static void write_json(FILE *f, const char *device, const brt_scenes_row *rows, 
         }
         fprintf(f, ", \"hits\": %zu, \"ref_hits\": %zu}", r->fs.hits, r->fs.ref_hits);
     }
-    fprintf(f, "\n]}\n");
+    fprintf(f, "\n]");
+    brt_scenes_oppoint_json(f, res);
+    fprintf(f, "}\n");
 }
 
 void brt_scenes_print(const brt_scenes_plan *plan, const brt_scenes_result *res)
@@ -233,6 +238,7 @@ static void write_report(FILE *f, const brt_scenes_plan *plan, const brt_scenes_
             "scored by |s - s*| from the closest approach. Times vary from run to run on a "
             "shared machine: compare methods within one run.\n",
             brt_bench_caps_name(plan->caps));
+    brt_scenes_oppoint_report(f, res);
 }
 
 int brt_scenes_write(const brt_scenes_plan *plan, const brt_scenes_result *res)
@@ -249,7 +255,7 @@ int brt_scenes_write(const brt_scenes_plan *plan, const brt_scenes_result *res)
         if (!f)
             rc = 1;
         else {
-            write_json(f, device, rows, nrows);
+            write_json(f, res);
             rc = brt_bench_close_atomic(f, tmp, json) ? 1 : 0;
         }
     }

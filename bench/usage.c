@@ -23,7 +23,7 @@ void brt_bench_usage(FILE *f)
                "                      [--chart FILE.svg] [--images DIR] [--width W] [--height H]\n"
                "                      [--repeat N] [--semantics distance|surface|all]\n"
                "                      [--caps open|flat|sphere] [--report FILE.md]\n"
-               "                      [--commit ID]\n"
+               "                      [--commit ID] [--operating-point]\n"
                "       clbench render SCENE --method M --out FILE.png|.exr [--width W]\n"
                "                      [--height H] [--error-map FILE.png]\n"
                "                      [--semantics distance|surface] [--caps open|flat|sphere]\n"
@@ -39,5 +39,7 @@ void brt_bench_usage(FILE *f)
                "                max distance error); then linear against budan K=8 at the\n"
                "                paper's operating point and at matched accuracy\n"
                "  --report FILE scenes: the results as a Markdown table (machine, date, commit)\n"
+               "  --operating-point  scenes: also linear at each eps of --sweep against budan on\n"
+               "                each scene's candidate pairs, and the two rows of --sweep\n"
                "environment: BRT_PLATFORM, BRT_DEVICE pick the OpenCL device\n");
 }

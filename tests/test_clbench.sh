@@ -215,6 +215,54 @@ for j, c in zip(rows, cr):
         assert abs(float(c[k]) - j[k]) <= 1e-5 * max(1.0, abs(j[k])), (k, c[k], j[k])
 PY
 then ok "scenes: CSV frames, pairing and BVH columns as in the JSON"; else bad "scenes CSV columns"; fi
+# --operating-point is off by default; on, each scene's candidate pairs are timed and scored
+# with budan and each of linear's settings, and the two rows name the setting that the runs
+# say they are (lock at 32x32 reaches the paper's operating point: its finer settings are
+# within 1000x of budan's error).
+if python3 -c "import json, sys; assert 'operating_point' not in json.load(open(sys.argv[1]))" "$TMP/s.json"; then
+    ok "scenes: no operating point unless asked"; else bad "scenes: operating point by default"; fi
+mkdir -p "$TMP/op"
+"$GEN" --out "$TMP/op" --only lock > /dev/null
+"$CLBENCH" scenes --scenes "$TMP/op" --methods budan --width 32 --height 32 --repeat 1 --operating-point --json "$TMP/op.json" --report "$TMP/op.md" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && python3 - "$TMP/op.json" "$TMP/stdout" "$TMP/op.md" <<'PY'
+import json, sys
+ops = json.load(open(sys.argv[1]))["operating_point"]
+out, md = open(sys.argv[2]).read(), open(sys.argv[3]).read()
+labels = ["eps x4", "eps x1", "eps x1/4", "eps x1/16", "eps x1/64", "eps x1/256"]
+assert len(ops) == 1 and ops[0]["scene"] == "lock" and ops[0]["pairs"] > 0, ops
+o = ops[0]
+runs = o["runs"]
+assert [r["method"] for r in runs] == ["budan"] + ["linear"] * 6, runs
+assert [r["setting"] for r in runs[1:]] == labels, runs
+assert all(r["ns_per_test"] > 0 and r["scored"] > 0 and r["dist_err_avg"] >= 0 for r in runs), runs
+b, lin = runs[0], runs[1:]
+def cheapest(ok):
+    c = [r for r in lin if ok(r["dist_err_avg"], r["dist_err_max"])]
+    return min(c, key=lambda r: r["ns_per_test"]) if c else None
+want = {"paper_operating_point": cheapest(lambda a, m: a <= 1000 * b["dist_err_avg"]),
+        "matched_accuracy": cheapest(lambda a, m: a <= b["dist_err_avg"] and m <= b["dist_err_max"])}
+assert want["paper_operating_point"] is not None, runs
+for key, label in (("paper_operating_point", "at the paper's operating point"),
+                   ("matched_accuracy", "at matched accuracy")):
+    row, w = o[key], want[key]
+    line = [l for l in out.splitlines() if l.startswith("lock") and label in l]
+    assert len(line) == 1, (label, out)
+    if w is None:
+        assert row is None and "not reached" in line[0], (row, line)
+        continue
+    assert row["setting"] == w["setting"] and row["setting"] in labels, (row, w)
+    assert row["ratio_to_budan"] > 0 and row["budan_ns_per_test"] == b["ns_per_test"], row
+    assert abs(row["ratio_to_budan"] - w["ns_per_test"] / b["ns_per_test"]) <= 1e-3 * row["ratio_to_budan"], row
+    assert line[0].split(label)[1].split()[:2] == w["setting"].split(), line
+    assert float(line[0].split()[-1].rstrip("x")) > 0, line
+assert "| scene | budan | paper's operating point |" in md, md
+assert [l for l in md.splitlines() if l.startswith("| lock | ") and o["paper_operating_point"]["setting"] in l], md
+PY
+then ok "scenes --operating-point: the two rows per scene, in JSON, table and report"; else bad "scenes --operating-point (exit $rc)"; cat "$TMP/stderr" "$TMP/stdout"; fi
+"$CLBENCH" scenes --scenes "$TMP/op" --operating-point yes 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "unknown option 'yes'" "$TMP/stderr"; then ok "scenes: --operating-point takes no value"; else bad "scenes --operating-point yes (exit $rc)"; fi
+"$CLBENCH" pairs --method budan --in "$DATA/pairs.txt" --operating-point 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "unknown option '--operating-point'" "$TMP/stderr"; then ok "pairs: --operating-point is the scenes' option"; else bad "pairs --operating-point (exit $rc)"; fi
 "$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 
