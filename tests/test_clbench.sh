@@ -82,13 +82,49 @@ if [ $rc -eq 2 ] && grep -qF -- "--sweep: needs --in and --chart" "$TMP/stderr";
 if [ $rc -eq 2 ] && grep -qF -- "--sweep: needs --in and --chart" "$TMP/stderr"; then ok "clbench sweep is pairs --sweep"; else bad "clbench sweep without --chart (exit $rc)"; fi
 "$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" --chart "$TMP/s.svg" --csv "$TMP/s.csv" --repeat 1 --min-batch 2048 > "$TMP/sweep.txt" 2> "$TMP/stderr"; rc=$?
 rows=$(tail -n +2 "$TMP/s.csv" 2>/dev/null | wc -l)
-if [ $rc -eq 0 ] && [ "$rows" -eq 16 ] && head -1 "$TMP/s.csv" | grep -q '^method,setting,build_option,ns_per_test,dist_err_mean,dist_err_max' \
-   && grep -q '^budan,K=8,' "$TMP/s.csv" && grep -q '^linear,eps x1,' "$TMP/s.csv" && grep -q '^uniform,N=16,' "$TMP/s.csv"; then
-    ok "--sweep --csv: 16 settings"
+if [ $rc -eq 0 ] && [ "$rows" -eq 21 ] && head -1 "$TMP/s.csv" | grep -q '^method,setting,build_option,ns_per_test,dist_err_mean,dist_err_max' \
+   && grep -q '^budan,K=8,' "$TMP/s.csv" && grep -q '^linear,eps x1,' "$TMP/s.csv" && grep -q '^uniform,N=16,' "$TMP/s.csv" \
+   && grep -q '^linear,eps x1/256,-DBRT_LINEAR_EPS=0.000390625f -DBRT_LINEAR_MAX_DEPTH=14,' "$TMP/s.csv"; then
+    ok "--sweep --csv: 19 settings and the two rows"
 else bad "--sweep --csv (exit $rc, $rows rows)"; cat "$TMP/stderr"; fi
+# The two rows: each names one of linear's settings (or "not reached"), the one that the CSV's
+# settings say it is: the cheapest within 1000x of budan K=8's mean error, the cheapest at its
+# mean and max; the ratio is a positive number, linear's ns over budan's. The error axes leave
+# thin out: budan's max there is within test_budan's bound, thin's own is reported apart.
+if python3 - "$TMP/s.csv" "$TMP/sweep.txt" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+table = open(sys.argv[2]).read()
+settings = [r for r in rows if r["row"] == ""]
+linear = [r for r in settings if r["method"] == "linear"]
+assert [r["setting"] for r in linear] == ["eps x4", "eps x1", "eps x1/4", "eps x1/16", "eps x1/64",
+                                          "eps x1/256"], linear
+b = [r for r in settings if r["method"] == "budan" and r["setting"] == "K=8"][0]
+bmean, bmax, bns = float(b["dist_err_mean"]), float(b["dist_err_max"]), float(b["ns_per_test"])
+assert 0 < bmean <= 1e-6 and bmax <= 1e-4 and float(b["thin_dist_err_max"]) > bmax, b
+def cheapest(ok):
+    c = [r for r in linear if ok(float(r["dist_err_mean"]), float(r["dist_err_max"]))]
+    return min(c, key=lambda r: float(r["ns_per_test"]))["setting"] if c else "not reached"
+want = {"paper_operating_point": cheapest(lambda m, x: m <= 1000 * bmean),
+        "matched_accuracy": cheapest(lambda m, x: m <= bmean and x <= bmax)}
+for name, label in (("paper_operating_point", "at the paper's operating point"),
+                    ("matched_accuracy", "at matched accuracy")):
+    r = [r for r in rows if r["row"] == name]
+    assert len(r) == 1 and r[0]["setting"] == want[name], (name, r, want)
+    line = [l for l in table.splitlines() if l.startswith(label)]
+    assert len(line) == 1 and line[0][len(label):].split()[:2] == want[name].split(), line
+    if want[name] != "not reached":
+        ratio = float(r[0]["ratio_to_budan"])
+        assert ratio > 0 and abs(ratio - float(r[0]["ns_per_test"]) / bns) <= 1e-3 * ratio, r
+        assert line[0].endswith("x") and float(line[0].split()[-1][:-1]) > 0, line
+assert want["paper_operating_point"] != "not reached"
+PY
+then ok "--sweep: the paper's operating point and matched accuracy rows"; else bad "--sweep rows"; cat "$TMP/sweep.txt"; fi
+"$CLBENCH" pairs --sweep --in "$DATA/pairs.txt" --chart "$TMP/s2.svg" --json "$TMP/s.json" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF -- "no --method, --out, --json" "$TMP/stderr"; then ok "--sweep refuses --json"; else bad "--sweep --json (exit $rc)"; fi
 if python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$TMP/s.svg" 2>/dev/null \
    && grep -q "Pareto front" "$TMP/s.svg" && grep -q "kernel time per test (ns)" "$TMP/s.svg" \
-   && grep -q ">budan<" "$TMP/s.svg" && grep -q ">uniform<" "$TMP/s.svg"; then
+   && grep -q ">budan<" "$TMP/s.svg" && grep -q ">uniform<" "$TMP/s.svg" && grep -q ">eps x1/256<" "$TMP/s.svg"; then
     ok "--sweep --chart: well-formed SVG with axis labels, legend, Pareto front"
 else bad "--sweep --chart"; fi
 
@@ -179,6 +215,54 @@ for j, c in zip(rows, cr):
         assert abs(float(c[k]) - j[k]) <= 1e-5 * max(1.0, abs(j[k])), (k, c[k], j[k])
 PY
 then ok "scenes: CSV frames, pairing and BVH columns as in the JSON"; else bad "scenes CSV columns"; fi
+# --operating-point is off by default; on, each scene's candidate pairs are timed and scored
+# with budan and each of linear's settings, and the two rows name the setting that the runs
+# say they are (lock at 32x32 reaches the paper's operating point: its finer settings are
+# within 1000x of budan's error).
+if python3 -c "import json, sys; assert 'operating_point' not in json.load(open(sys.argv[1]))" "$TMP/s.json"; then
+    ok "scenes: no operating point unless asked"; else bad "scenes: operating point by default"; fi
+mkdir -p "$TMP/op"
+"$GEN" --out "$TMP/op" --only lock > /dev/null
+"$CLBENCH" scenes --scenes "$TMP/op" --methods budan --width 32 --height 32 --repeat 1 --operating-point --json "$TMP/op.json" --report "$TMP/op.md" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && python3 - "$TMP/op.json" "$TMP/stdout" "$TMP/op.md" <<'PY'
+import json, sys
+ops = json.load(open(sys.argv[1]))["operating_point"]
+out, md = open(sys.argv[2]).read(), open(sys.argv[3]).read()
+labels = ["eps x4", "eps x1", "eps x1/4", "eps x1/16", "eps x1/64", "eps x1/256"]
+assert len(ops) == 1 and ops[0]["scene"] == "lock" and ops[0]["pairs"] > 0, ops
+o = ops[0]
+runs = o["runs"]
+assert [r["method"] for r in runs] == ["budan"] + ["linear"] * 6, runs
+assert [r["setting"] for r in runs[1:]] == labels, runs
+assert all(r["ns_per_test"] > 0 and r["scored"] > 0 and r["dist_err_avg"] >= 0 for r in runs), runs
+b, lin = runs[0], runs[1:]
+def cheapest(ok):
+    c = [r for r in lin if ok(r["dist_err_avg"], r["dist_err_max"])]
+    return min(c, key=lambda r: r["ns_per_test"]) if c else None
+want = {"paper_operating_point": cheapest(lambda a, m: a <= 1000 * b["dist_err_avg"]),
+        "matched_accuracy": cheapest(lambda a, m: a <= b["dist_err_avg"] and m <= b["dist_err_max"])}
+assert want["paper_operating_point"] is not None, runs
+for key, label in (("paper_operating_point", "at the paper's operating point"),
+                   ("matched_accuracy", "at matched accuracy")):
+    row, w = o[key], want[key]
+    line = [l for l in out.splitlines() if l.startswith("lock") and label in l]
+    assert len(line) == 1, (label, out)
+    if w is None:
+        assert row is None and "not reached" in line[0], (row, line)
+        continue
+    assert row["setting"] == w["setting"] and row["setting"] in labels, (row, w)
+    assert row["ratio_to_budan"] > 0 and row["budan_ns_per_test"] == b["ns_per_test"], row
+    assert abs(row["ratio_to_budan"] - w["ns_per_test"] / b["ns_per_test"]) <= 1e-3 * row["ratio_to_budan"], row
+    assert line[0].split(label)[1].split()[:2] == w["setting"].split(), line
+    assert float(line[0].split()[-1].rstrip("x")) > 0, line
+assert "| scene | budan | paper's operating point |" in md, md
+assert [l for l in md.splitlines() if l.startswith("| lock | ") and o["paper_operating_point"]["setting"] in l], md
+PY
+then ok "scenes --operating-point: the two rows per scene, in JSON, table and report"; else bad "scenes --operating-point (exit $rc)"; cat "$TMP/stderr" "$TMP/stdout"; fi
+"$CLBENCH" scenes --scenes "$TMP/op" --operating-point yes 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "unknown option 'yes'" "$TMP/stderr"; then ok "scenes: --operating-point takes no value"; else bad "scenes --operating-point yes (exit $rc)"; fi
+"$CLBENCH" pairs --method budan --in "$DATA/pairs.txt" --operating-point 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF "unknown option '--operating-point'" "$TMP/stderr"; then ok "pairs: --operating-point is the scenes' option"; else bad "pairs --operating-point (exit $rc)"; fi
 "$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 
