@@ -256,8 +256,10 @@ bench: deps
 	    --csv $(BUILD)/scenes.csv --chart $(BUILD)/scenes.svg --images $(BUILD)/images \
 	    --report $(BUILD)/results.md --operating-point \
 	    --commit "$$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+	$(BUILD)/clbench stages --scenes $(SCENES_DIR) --json $(BUILD)/stages.json
 	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_surface.json, $(BUILD)/pairs_sweep.{svg,csv}," \
-	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png, $(BUILD)/results.md (the README's table)"
+	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png, $(BUILD)/results.md (the README's table)," \
+	      "$(BUILD)/stages.json"
 
 install: all
 	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR)

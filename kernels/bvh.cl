@@ -330,9 +330,6 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
                           tmin, best_s, st_node, st_enter, &sp);
     }
     const brt_ray_frame f = brt_ray_frame_make(org, dir); /* once for all the ray's segments */
-#if BRT_LANES > 1
-    brt_lanes_ray lr = brt_lanes_ray_of(&f, tmin, tmax);
-#endif
     while (sp > 0) {
         --sp;
         if (st_enter[sp] > best_s)
@@ -362,11 +359,11 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
             }                                                                                      \
         }                                                                                          \
     }
-#if BRT_LANES > 1
+#if BRT_LANES > 1 && BRT_LANES_TRAVERSAL
         /* The leaf's segments W at a time through the lanes' cull (bounded by best_s when the
          * leaf is reached, which only lets more through), those it keeps then in order as
          * below: the same tests, with the same best_s each, as without the cull. */
-        if (brt_method_culled(method)) {
+        if (brt_method_culled(method) && count >= BRT_LANES_LEAF_MIN) {
             const uint end = first + count;
             for (uint k0 = first; k0 < end; k0 += BRT_LANES) {
                 const uint n = min(end - k0, (uint)BRT_LANES);
@@ -377,7 +374,9 @@ BRT_INLINE brt_leaf_hit brt_bvh_trace_from(__global const brt_curve *curves,
                     for (int i = 0; i < 4; ++i)
                         cv[i][l] = vload4(i, (__global const float *)&curves[k0 + min(l, n - 1u)]);
                 const brt_lanes_segs ls = brt_lanes_segs_of(cv);
-                lr.tmax = (brt_fw)(best_s);
+                /* Made here from f, not kept across the walk: its vectors would take registers
+                 * from the traversal's loop. */
+                const brt_lanes_ray lr = brt_lanes_ray_of(&f, tmin, best_s);
                 uint may = brt_lanes_cull(&lr, &ls, (uint)((1ul << n) - 1ul));
                 while (may) {
                     const uint k = k0 + 31u - clz(may & (0u - may));

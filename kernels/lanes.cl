@@ -90,6 +90,19 @@ typedef int8 brt_iw;
 #endif
 #define BRT_LANES_PIECES (1 << BRT_LANES_HALVINGS)
 
+/* BRT_LANES_TRAVERSAL (default 0): 1 takes a leaf's segments through the lanes' cull in the
+ * traversal too, W at a time, when it holds at least BRT_LANES_LEAF_MIN segments (default 2).
+ * Off by default: the leaves hold one to a few segments, and on PoCL's CPU device the lanes'
+ * loads, transposition and tests then cost more than the scalar hull cull they replace (whole
+ * frames measured slower, docs/performance.md); the pairs kernel, whose lanes are all in use,
+ * gains. The answers are the same either way. */
+#ifndef BRT_LANES_TRAVERSAL
+#define BRT_LANES_TRAVERSAL 0
+#endif
+#ifndef BRT_LANES_LEAF_MIN
+#define BRT_LANES_LEAF_MIN 2
+#endif
+
 /* W segments as structure of arrays, lane l segment l: control point i's x, y, z and radius in
  * x[i], y[i], z[i], r[i]. */
 typedef struct brt_lanes_segs {
