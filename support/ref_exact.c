@@ -250,22 +250,57 @@ int brt_ref_intersect(const brt_ray *ray, const brt_curve *cv, unsigned ends, br
         for (int i = 0; i < nlo; ++i)
             if (lo[i] > 0 && lo[i] < 1)
                 cuts[nc++] = lo[i];
+        /* The junction of the halves. Each expansion sees F at t = 1/2 through its own
+         * rounding, so a root lying within that rounding of 1/2 (a symmetric segment) may be
+         * placed on the other side of the junction by each (found by neither: the minimum is
+         * lost), or on its own side by each (found twice). Either way the two signs at 1/2
+         * disagree, and the expansion about 0 tells them apart: it has a root just past 1/2,
+         * before the first root of the other half, only in the first case. */
+        const real f_fwd = peval(&f.fwd.F, 0.5L), f_rev = -peval(&f.rev.F, 0.5L);
+        int skip_hi = -1; /* index in hi[] of a root found twice */
+        if (sgn(f_fwd) * sgn(f_rev) < 0) {
+            int first = -1; /* the other half's first root past 1/2 */
+            for (int i = 0; i < nhi; ++i)
+                if (1 - hi[i] > 0.5L && (first < 0 || hi[i] > hi[first]))
+                    first = i;
+            real past[6];
+            const real end = first >= 0 ? 1 - hi[first] : 1;
+            const int np = roots_in(&f.fwd.F, 0.5L, end, past);
+            int k = 0;
+            while (k < np && !(past[k] > 0.5L && past[k] < end))
+                ++k;
+            if (k < np && past[k] < 1 && cuts[nc - 1] < past[k])
+                cuts[nc++] = past[k];
+            else if (k == np && first >= 0)
+                skip_hi = first;
+        }
         for (int i = nhi - 1; i >= 0; --i) {
             real t = 1 - hi[i];
-            if (t > 0 && t < 1 && !(t <= cuts[nc - 1] + 1e-18L))
+            if (i != skip_hi && t > 0 && t < 1 && !(t <= cuts[nc - 1] + 1e-18L))
                 cuts[nc++] = t;
         }
         cuts[nc++] = 1;
-        /* Sign of F on each open piece between consecutive roots, at the piece's midpoint. */
+        /* Sign of F on each open piece between consecutive roots, at the piece's midpoint. A
+         * sliver between two roots a few ulps apart (one root found by both halves) can give an
+         * exact zero there: such a piece has no sign of its own, and the signs on either side
+         * of it decide. */
         int piece_sign[14];
         for (int i = 0; i + 1 < nc; ++i)
             piece_sign[i] = sgn(eval_F(&f, 0.5L * (cuts[i] + cuts[i + 1])));
-        if (piece_sign[0] > 0)
+        int first = 0;
+        while (first + 2 < nc && piece_sign[first] == 0)
+            ++first;
+        int last = piece_sign[first];
+        if (last > 0)
             mins[nmin++] = make_min(&f, 0);
-        for (int i = 1; i + 1 < nc; ++i)
-            if (piece_sign[i - 1] < 0 && piece_sign[i] > 0 && nmin < BRT_REF_MAX_MIN)
+        for (int i = first + 1; i + 1 < nc; ++i) {
+            if (piece_sign[i] == 0)
+                continue;
+            if (last < 0 && piece_sign[i] > 0 && nmin < BRT_REF_MAX_MIN)
                 mins[nmin++] = make_min(&f, cuts[i]);
-        if (piece_sign[nc - 2] < 0 && nmin < BRT_REF_MAX_MIN)
+            last = piece_sign[i];
+        }
+        if (last < 0 && nmin < BRT_REF_MAX_MIN)
             mins[nmin++] = make_min(&f, 1);
     }
     out->nmin = nmin;

@@ -163,6 +163,54 @@ static void test_reference_crossing_and_end_policy(void **state)
     assert_true(r.min.t == 1.0);
 }
 
+/* A root of F within rounding of the junction of the reference's two expansions (t = 1/2,
+ * each used on its own half), where each expansion's sign of F is rounding. Three symmetric
+ * segments, rotated and rounded to float32 (tests/test_split_roots.c, rotated, seeds 1234, 99
+ * and 15): a cusp crossed at right angles to its plane on its axis, where each expansion placed
+ * the root on the other's side (the minimum was lost, and t = 1, where D grows towards the end,
+ * was listed as one); a cusp seen along its plane, where each placed it on its own side (two
+ * minima a few ulps apart, one of them spurious, had only the first case been mended); and
+ * another cusp crossed on its axis, where the root was found by both a few ulps apart and F
+ * rounded to an exact zero on the sliver between them: no minimum at all was listed. Each has one
+ * minimum, at t = 1/2 (sampled around below). */
+static void test_reference_root_on_the_junction(void **state)
+{
+    (void)state;
+    const brt_ray rays[3] = {{-0x1.6f5a84p-8f, 0x1.751e58p-7f, 0x1.ac4762p-9f, 0.0f,
+                              -0x1.c905e6p+1f, -0x1.af0352p+4f, -0x1.12a492p+4f, INFINITY},
+                             {-0x1.6d2bb6p+5f, 0x1.34fdcep+7f, -0x1.b6e588p+4f, 0.0f,
+                              0x1.e476bp-3f, -0x1.644b3ep-3f, -0x1.41aa8cp-3f, 0x1.19177ep+9f},
+                             {0x1.bc511p+7f, -0x1.970182p+7f, 0x1.2c6e2ap+8f, 0.0f,
+                              -0x1.d52ceap-6f, 0x1.6e4a72p-15f, -0x1.70df2ap-4f, INFINITY}};
+    const brt_curve curves[3] = {
+        {{{-0x1.f824e8p-8f, 0x1.ae677ep-10f, -0x1.61ae02p-9f, 0x1.14179cp-14f},
+          {-0x1.d458cap-8f, -0x1.e39562p-10f, -0x1.56aaep-8f, 0x1.14179cp-14f},
+          {-0x1.b5ad2ep-8f, 0x1.ba02dap-10f, -0x1.867062p-9f, 0x1.14179cp-14f},
+          {-0x1.0b6842p-7f, -0x1.ef30bep-10f, -0x1.4449bp-8f, 0x1.14179cp-14f}}},
+        {{{0x1.08ea9cp+6f, 0x1.41cb24p+5f, -0x1.54bb58p+6f, 0x1.e419a2p-1f},
+          {0x1.1acd5ap+6f, 0x1.5ab02cp+6f, -0x1.03cb04p+7f, 0x1.a7966ep-1f},
+          {0x1.46a68ep+6f, 0x1.bd994p+5f, -0x1.3c51ecp+6f, 0x1.6b133ap-1f},
+          {0x1.ba22dp+5f, 0x1.1cc91ep+6f, -0x1.0fffbap+7f, 0x1.2e9006p-1f}}},
+        {{{0x1.396dcp+5f, -0x1.336b5cp+7f, -0x1.78361cp+7f, 0x1.29bc3ep+0f},
+          {0x1.d6481ep+6f, -0x1.b70326p+7f, -0x1.c6d0f8p+5f, 0x1.29bc3ep+0f},
+          {0x1.21d63ap+6f, -0x1.b6dfeep+7f, -0x1.8d70b4p+7f, 0x1.29bc3ep+0f},
+          {0x1.5128c4p+6f, -0x1.338e94p+7f, -0x1.71e698p+5f, 0x1.29bc3ep+0f}}}};
+    for (int k = 0; k < 3; ++k) {
+        brt_ref_result r;
+        assert_int_equal(brt_ref_intersect(&rays[k], &curves[k], BRT_END_T0 | BRT_END_T1, &r), 0);
+        print_message("junction %d: hit %d, %d minima, t %.17g dist %.9g w %.9g\n", k, r.hit,
+                      r.nmin, r.min.t, r.min.dist, r.min.width);
+        assert_int_equal(r.hit, 1);
+        assert_int_equal(r.nmin, 1);
+        assert_true(fabs(r.min.t - 0.5) < 1e-12);
+        for (int i = 1; i <= 8; ++i) {
+            const double dt = ldexp(1, -2 * i);
+            assert_true(brt_ref_distance(&rays[k], &curves[k], 0.5 - dt) > r.min.dist);
+            assert_true(brt_ref_distance(&rays[k], &curves[k], 0.5 + dt) > r.min.dist);
+        }
+    }
+}
+
 static void test_reference_zero_direction(void **state)
 {
     (void)state;
@@ -180,6 +228,7 @@ int main(void)
         cmocka_unit_test(test_reference_matches_quad_precision),
         cmocka_unit_test(test_reference_constant_distance),
         cmocka_unit_test(test_reference_crossing_and_end_policy),
+        cmocka_unit_test(test_reference_root_on_the_junction),
         cmocka_unit_test(test_reference_zero_direction),
     };
     return cmocka_run_group_tests_name("reference", tests, NULL, NULL);
