@@ -29,6 +29,17 @@
 #ifndef BRT_BUDAN_EARLY_CULL
 #define BRT_BUDAN_EARLY_CULL 1
 #endif
+/* A piece that reaches the depth cap with two or more sign variations is split further
+ * without the stack (brt_budan_deeper): at most BRT_BUDAN_CAP_LEVELS more levels, and no more
+ * splits once BRT_BUDAN_CAP_EVALS evaluations of F's data are spent, which bounds the cost where
+ * rounding keeps the counts up. 16 levels take a piece at the default cap to float32's
+ * resolution in t. */
+#ifndef BRT_BUDAN_CAP_LEVELS
+#define BRT_BUDAN_CAP_LEVELS 16
+#endif
+#ifndef BRT_BUDAN_CAP_EVALS
+#define BRT_BUDAN_CAP_EVALS 64
+#endif
 /* At most 3 slab intervals are pushed; every split then pops one entry and pushes two. */
 #define BRT_BUDAN_STACK (BRT_BUDAN_MAX_DEPTH + 3)
 
@@ -351,6 +362,166 @@ BRT_INLINE void brt_budan_accept(const brt_budan_seg *g, float t, float q, float
     }
 }
 
+/* Whether a point where F is exactly zero is a minimum of D: F changes sign from - to + across
+ * it exactly when its first non-zero derivative there has odd order and is positive. e holds
+ * (F, F', F'') at the point and p its q and c data; with q''' = 0 the higher derivatives are
+ * F''' = 3 q''^2 + 3 c''^2 + 4 c' c''', F'''' = 10 c'' c''' and F^(5) = 10 c'''^2 >= 0, where
+ * c''' = 6 c3. All of them zero: F vanishes identically (a constant distance), and no point is
+ * a minimum of its own (brt_budan_intersect_frame takes t = 0 for that). */
+BRT_INLINE int brt_budan_zero_is_min(brt_budan_pt p, float3 e, float c3)
+{
+    if (e.y != 0.0f)
+        return e.y > 0.0f;
+    if (e.z != 0.0f)
+        return 0;
+    const float f3 = fma(3.0f, fma(p.ddq, p.ddq, p.ddc * p.ddc), 24.0f * c3 * p.dc);
+    if (f3 != 0.0f)
+        return f3 > 0.0f;
+    if (c3 * p.ddc != 0.0f)
+        return 0;
+    return c3 != 0.0f;
+}
+
+/* An inner point m of a piece (a split point of the main loop or of brt_budan_deeper) where F is
+ * exactly zero: a root of F lies on m itself. Both sides then see its sign change at one of
+ * their ends, and neither can bracket it, so it is decided here, as the curve ends are: by the
+ * first non-zero derivative of F on each side, and accepted at m itself when it is a minimum.
+ * No parameter is better in float32: F rounds to zero at m. */
+BRT_INLINE void brt_budan_on_point(const brt_budan_seg *g, float m, brt_budan_pt p, float3 e,
+                                   float tmin, float tmax, brt_pair_hit *best)
+{
+    if (e.x == 0.0f && brt_budan_zero_is_min(p, e, g->c[3]))
+        brt_budan_accept(g, m, p.q, p.c, p.z, tmin, tmax, best);
+}
+
+/* A bracket [a, b] of a minimum (F < 0 just right of a, > 0 just left of b), refined and
+ * offered for acceptance. */
+BRT_INLINE void brt_budan_bracket(const brt_budan_seg *g, float a, float b, float fa, float fb,
+                                  float tmin, float tmax, brt_pair_hit *best)
+{
+    float q, c;
+    const float t = brt_budan_refine(g, a, b, fa, fb, &q, &c);
+    brt_budan_accept(g, t, q, c, brt_budan_eval(g, t).z, tmin, tmax, best);
+}
+
+/* A bound on the rounding of F = q q' + c c' as brt_budan_fdata evaluates it at t from the
+ * power-basis coefficients: each of q, c and their derivatives is within 4 u (u = 2^-24) times
+ * the sum of its terms' magnitudes (their own rounding and Horner's), and F within the sum of
+ * those bounds times the other factor. The frame's own error is not in it: it moves the whole
+ * polynomial smoothly (the float32 band of the input), while this is what can flip the sign of
+ * F from one point to the next. */
+BRT_INLINE float brt_budan_fnoise(const brt_budan_seg *g, brt_budan_pt p, float t)
+{
+    const float nq = fma(fma(fabs(g->q[2]), t, fabs(g->q[1])), t, fabs(g->q[0]));
+    const float ndq = fma(2.0f * fabs(g->q[2]), t, fabs(g->q[1]));
+    const float nc =
+        fma(fma(fma(fabs(g->c[3]), t, fabs(g->c[2])), t, fabs(g->c[1])), t, fabs(g->c[0]));
+    const float ndc = fma(fma(3.0f * fabs(g->c[3]), t, 2.0f * fabs(g->c[2])), t, fabs(g->c[1]));
+    return 2.0f * FLT_EPSILON *
+           (nq * fabs(p.dq) + nc * fabs(p.dc) + fabs(p.q) * ndq + fabs(p.c) * ndc);
+}
+
+/* A leaf [x0, x1] of brt_budan_deeper with the same sign sigma of F just inside both ends that
+ * still has two or more sign variations: it can hold a maximum of D and a minimum (F crosses
+ * to -sigma and back), or merely a place where F comes close to zero without crossing (a
+ * double root, or a complex pair nearby: a stationary inflection of D, no minimum). Only a
+ * point where F has the sign -sigma tells them apart, and the likeliest one is F's extremum in
+ * the leaf, so that is searched for: bisection on the sign of F', which points towards it. The
+ * first point where F has the sign -sigma by more than its rounding (brt_budan_fnoise; within
+ * it, an exact zero included, the sign of F is no evidence) closes a bracket of the minimum
+ * with the far end (sigma > 0) or the near end (sigma < 0), which is refined. Without one at
+ * float32's resolution in t, the leaf holds no minimum that float32 resolves. */
+BRT_INLINE void brt_budan_extremum(const brt_budan_seg *g, float x0, float x1, float3 e0,
+                                   float3 e1, int sigma, float tmin, float tmax,
+                                   brt_pair_hit *best)
+{
+    float lo = x0, hi = x1;
+    for (int k = 0; k < 24; ++k) {
+        const float u = 0.5f * (lo + hi);
+        if (!(u > lo && u < hi))
+            return;
+        const brt_budan_pt p = brt_budan_eval(g, u);
+        const float3 e = brt_budan_fdata(p, g->c[3]);
+        const float noise = brt_budan_fnoise(g, p, u);
+        if (sigma * e.x < -noise) {
+            if (sigma > 0)
+                brt_budan_bracket(g, u, x1, e.x, e1.x, tmin, tmax, best);
+            else
+                brt_budan_bracket(g, x0, u, e0.x, e.x, tmin, tmax, best);
+            return;
+        }
+        if (!(sigma * e.x > noise) || e.y == 0.0f)
+            return; /* F within its rounding of zero, or F's extremum itself, of the sign sigma */
+        if (sigma * e.y < 0.0f)
+            lo = u;
+        else
+            hi = u;
+    }
+}
+
+/* A piece [a, b] that still has two or more sign variations at the depth cap. Its end signs
+ * alone can miss a minimum (a maximum and a minimum between ends of one sign, or two minima
+ * around a maximum between a bracket's ends), so instead of being dropped it is split further,
+ * by the same rule, without the stack: a depth-first walk over its dyadic sub-intervals (level
+ * L, index i: [a + i h / 2^L, a + (i + 1) h / 2^L]), which needs only the current interval's
+ * left end (carried over from the interval before) and costs one evaluation of F's data per
+ * interval, at its right end (a right half's is its parent's, evaluated again: the walk keeps
+ * no stack of them). It stops splitting at BRT_BUDAN_CAP_LEVELS more levels, at float32's
+ * resolution in t, or once BRT_BUDAN_CAP_EVALS evaluations are spent, and then only finishes
+ * the right halves still open, one a level: at most BRT_BUDAN_CAP_EVALS + BRT_BUDAN_CAP_LEVELS
+ * evaluations, however long rounding keeps the counts up (F near zero over a stretch). Each
+ * interval it does not split is decided as a leaf of the main loop is, an exact zero of F on a
+ * split point as there (brt_budan_on_point), and a leaf whose ends have one sign but that still
+ * has two or more variations is searched for a bracket (brt_budan_extremum). */
+BRT_INLINE void brt_budan_deeper(const brt_budan_seg *g, float a, float b, float3 ea, float3 eb,
+                                 float tmin, float tmax, brt_pair_hit *best)
+{
+    const float h = b - a;
+    float x0 = a;
+    float3 e0 = ea;
+    int level = 0, evals = 0;
+    uint idx = 0;
+    for (;;) {
+        float x1 = b;
+        float3 e1 = eb;
+        if (idx + 1u < (1u << level)) {
+            x1 = fma((float)(idx + 1u), ldexp(h, -level), a);
+            const brt_budan_pt p1 = brt_budan_eval(g, x1);
+            e1 = brt_budan_fdata(p1, g->c[3]);
+            ++evals;
+            if (x1 > x0 && x1 < b)
+                brt_budan_on_point(g, x1, p1, e1, tmin, tmax, best);
+        }
+        float v[6];
+        brt_budan_vag(e0, e1, x1 - x0, v);
+        const int nv = brt_sign_changes6(v);
+        if (nv >= 2 && level < BRT_BUDAN_CAP_LEVELS && evals < BRT_BUDAN_CAP_EVALS) {
+            const float xm = fma((float)(2u * idx + 1u), ldexp(h, -(level + 1)), a);
+            if (xm > x0 && xm < x1) {
+                ++level; /* the left half next: same left end */
+                idx *= 2u;
+                continue;
+            }
+        }
+        const int s0 = brt_first_sign3(e0.x, e0.y, e0.z);
+        const int s1 = brt_first_sign3(e1.x, -e1.y, e1.z);
+        if (s0 < 0 && s1 > 0)
+            brt_budan_bracket(g, x0, x1, e0.x, e1.x, tmin, tmax, best);
+        else if (nv >= 2 && s0 == s1 && s0 != 0)
+            brt_budan_extremum(g, x0, x1, e0, e1, s0, tmin, tmax, best);
+        /* The next interval: up past every right half just finished, then the right sibling. */
+        while (idx & 1u) {
+            idx >>= 1;
+            --level;
+        }
+        if (level == 0)
+            return;
+        ++idx;
+        x0 = x1;
+        e0 = e1;
+    }
+}
+
 /* Bounds of a cubic on [t0, t0 + h] from its values and derivatives at the ends: the min and
  * max of its Bernstein coefficients there. */
 BRT_INLINE float2 brt_cubic_bound(float v0, float d0, float v1, float d1, float h)
@@ -461,7 +632,11 @@ BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, floa
         const int nv = brt_sign_changes6(v);
         if (nv >= 2 && depth < BRT_BUDAN_MAX_DEPTH) {
             const float m = 0.5f * (a + b);
-            const float3 em = brt_budan_fdata(brt_budan_eval(&g, m), g.c[3]);
+            const brt_budan_pt pm = brt_budan_eval(&g, m);
+            const float3 em = brt_budan_fdata(pm, g.c[3]);
+            /* A root of F exactly on m is at an end of both halves: neither would refine it. */
+            if (m > a && m < b)
+                brt_budan_on_point(&g, m, pm, em, tmin, tmax, &best);
             st_a[sp] = m;
             st_b[sp] = b;
             st_ea[sp] = em;
@@ -488,12 +663,10 @@ BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, floa
             brt_budan_accept(&g, 0.0f, g.q[0], g.c[0], g.z[0], tmin, tmax, &best);
         if (b == 1.0f && (ends & BRT_END_T1) && sb < 0)
             brt_budan_accept(&g, 1.0f, g.q1[0], g.c1[0], g.z1[0], tmin, tmax, &best);
-        if (sa < 0 && sb > 0) {
-            float q, c;
-            const float t = brt_budan_refine(&g, a, b, ea.x, eb.x, &q, &c);
-            const float z = brt_budan_eval(&g, t).z;
-            brt_budan_accept(&g, t, q, c, z, tmin, tmax, &best);
-        }
+        if (nv >= 2) /* at the depth cap */
+            brt_budan_deeper(&g, a, b, ea, eb, tmin, tmax, &best);
+        else if (sa < 0 && sb > 0)
+            brt_budan_bracket(&g, a, b, ea.x, eb.x, tmin, tmax, &best);
     }
     if (!best.hit)
         best.s = NAN;
