@@ -266,6 +266,29 @@ if [ $rc -eq 2 ] && grep -qF "unknown option '--operating-point'" "$TMP/stderr";
 "$CLBENCH" scenes --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "scenes: missing directory"; else bad "scenes missing directory (exit $rc)"; fi
 
+# clbench stages: the fraction reaching each stage falls from 1 (stage 0) and never rises, every
+# fraction and the hits are in [0, 1], the hits are at most what reaches root isolation, and
+# the JSON and the table say the same; a bad option and a missing folder are refused.
+"$CLBENCH" stages --scenes "$TMP/op" --width 32 --height 32 --repeat 1 --json "$TMP/st.json" > "$TMP/stdout" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && python3 - "$TMP/st.json" "$TMP/stdout" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+out = open(sys.argv[2]).read()
+assert j["lanes"] in (1, 4, 8) and len(j["scenes"]) == 1
+sc = j["scenes"][0]
+st = sc["stages"]
+assert sc["pairs"] > 0 and len(st) == 6 and st[0]["reach"] == 1.0
+reach = [s["reach"] for s in st]
+assert all(0 <= r <= 1 for r in reach) and all(b <= a for a, b in zip(reach, reach[1:])), reach
+assert 0 <= sc["hits"] <= reach[-1] and st[-1]["ns_cum"] > 0
+assert "root isolation" in out and ("%.1f%%" % (100 * sc["hits"])) in out
+PY
+then ok "stages: reach falls stage by stage, hits within it, table and JSON agree"; else bad "stages (exit $rc)"; cat "$TMP/stderr" "$TMP/stdout"; fi
+"$CLBENCH" stages --scenes "$TMP/none" 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 1 ] && grep -qF "cannot read the directory" "$TMP/stderr"; then ok "stages: missing directory"; else bad "stages missing directory (exit $rc)"; fi
+"$CLBENCH" stages --repeat 0 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 2 ] && grep -qF -- "--repeat" "$TMP/stderr"; then ok "stages: --repeat out of range"; else bad "stages --repeat 0 (exit $rc)"; fi
+
 # The surface semantics: pairs (phantom against the exact surface reference), a rendered image
 # with true normals and its error map, scene rows with their own keys, and refusals.
 "$CLBENCH" pairs --semantics surface --method phantom --in "$DATA/pairs.txt" --caps sphere --repeat 1 --min-batch 4096 --json "$TMP/sp.json" > /dev/null 2> "$TMP/stderr"; rc=$?
