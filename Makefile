@@ -126,8 +126,12 @@ $(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(TEST_COMMON_OBJ) $(SUPPORT_LIB)
 tests: $(TEST_BIN)
 
 # The kernel build uses -Werror in tests so that kernel warnings fail the suite; programs are
-# cached under $(BUILD)/cache, away from the user's cache.
-TEST_ENV := BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache BRT_BUILD_OPTIONS=-Werror \
+# cached under $(BUILD)/cache, away from the user's cache (TEST_CACHE; the asan build shares the
+# native build's: its kernels are the same, and the driver's compiler runs several times slower
+# under the sanitizers, over the dozens of programs that the sweep, the stages and the
+# operating point build).
+TEST_CACHE ?= $(CURDIR)/$(BUILD)/cache
+TEST_ENV := BRT_CACHE_DIR=$(TEST_CACHE) BRT_BUILD_OPTIONS=-Werror \
             BRT_TESTDATA=$(CURDIR)/tests/data
 run-tests: $(TEST_BIN) check-exports check-kernels $(BUILD)/clbench $(BUILD)/gen_scenes
 	@rm -f $(BUILD)/test-output.log
@@ -165,7 +169,7 @@ asan:
 	$(MAKE) BUILD=$(BUILD)/asan CFLAGS="-O1 -g $(SAN)" LDFLAGS="$(SAN)" all tests
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	UBSAN_OPTIONS=print_stacktrace=1 $(MAKE) BUILD=$(BUILD)/asan CFLAGS="-O1 -g $(SAN)" \
-	    LDFLAGS="$(SAN)" run-tests
+	    LDFLAGS="$(SAN)" TEST_CACHE=$(CURDIR)/$(BUILD)/cache run-tests
 
 # The host-only code under valgrind: the parsers' tests, clbench's helpers, and the reference
 # and scoring through clbench's host path. (test_reference's accuracy asserts are not run here:

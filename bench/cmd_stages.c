@@ -54,7 +54,7 @@ static int run_scene(brt_context *ctx, brt_context *const *built, const stages_o
 {
     brt_scene_run r;
     memset(&r, 0, sizeof r);
-    int rc = brt_scene_run_prepare(ctx, path, (int)o->w, (int)o->h, 0, BRT_CAPS_OPEN, &r, 1);
+    int rc = brt_scene_run_prepare(ctx, path, (int)o->w, (int)o->h, 0, BRT_CAPS_OPEN, &r, 1) != 0;
     brt_ray *rays = NULL;
     brt_curve *curves = NULL;
     size_t tests = 0, n = 0;
@@ -63,6 +63,10 @@ static int run_scene(brt_context *ctx, brt_context *const *built, const stages_o
         n = brt_scene_run_pairs(&r, 1u << 20, &rays, &curves, &tests);
         hits = malloc((n ? n : 1) * sizeof *hits);
         rc = !hits || n == 0;
+        if (rc)
+            fprintf(stderr, "clbench stages: %s: %s\n", path,
+                    n == 0 ? "no ray of the camera meets a leaf: no candidate pairs to time"
+                           : "out of memory");
     }
     snprintf(row->scene, sizeof row->scene, "%.127s", r.sd.name[0] ? r.sd.name : path);
     row->pairs = n;

@@ -178,7 +178,7 @@ static void print_row(const char *name, int k, const sweep_setting *s, const swe
         const sweep_result *u = &res[SWEEP_BUDAN_DEFAULT];
         printf("%-31s %-11s", name, "not reached");
         if (b >= SWEEP_LINEAR)
-            printf(" (the least error: %s, mean %.0fx and max %.0fx budan's)", s[b].label,
+            printf(" (the least error: %s, mean %.3gx and max %.3gx budan's)", s[b].label,
                    resolved_mean(&res[b]) / resolved_mean(u),
                    resolved_max(&res[b]) / resolved_max(u));
         printf("\n");

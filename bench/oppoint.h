@@ -1,4 +1,4 @@
-/* oppoint.h - linear against budan where the paper compares them (ALGORITHM.md section 3): the
+/* oppoint.h - linear against budan where the paper compares them (docs/algorithm.md, the paper's table): the
  * eps settings of linear that clbench pairs --sweep runs and clbench scenes --operating-point
  * times, and the choice of the two rows both report, "at the paper's operating point" and "at
  * matched accuracy". */

@@ -172,7 +172,7 @@ static void print_row(const brt_scenes_oppoint *o, const char *name, int k)
         const int b = brt_oppoint_least(o->dist_avg + 1, BRT_LINEAR_SETTINGS);
         printf("%-12s %9s %-31s %-11s", o->scene, "", name, "not reached");
         if (b >= 0)
-            printf(" (the least error: %s, dist avg %.0fx and max %.0fx budan's)",
+            printf(" (the least error: %s, dist avg %.3gx and max %.3gx budan's)",
                    brt_linear_settings[b].label, o->dist_avg[b + 1] / o->dist_avg[0],
                    o->dist_max[b + 1] / o->dist_max[0]);
         printf("\n");
@@ -265,7 +265,7 @@ static void report_row(FILE *f, const brt_scenes_oppoint *o, int k)
     if (k < 0) {
         const int b = brt_oppoint_least(o->dist_avg + 1, BRT_LINEAR_SETTINGS);
         if (b >= 0)
-            fprintf(f, " not reached (%s: %.0fx budan's average error) | - | - |",
+            fprintf(f, " not reached (%s: %.3gx budan's average error) | - | - |",
                     brt_linear_settings[b].label, o->dist_avg[b + 1] / o->dist_avg[0]);
         else
             fprintf(f, " not reached | - | - |");

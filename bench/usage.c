@@ -29,6 +29,7 @@ void brt_bench_usage(FILE *f)
                "                      [--semantics distance|surface] [--caps open|flat|sphere]\n"
                "       clbench stages [--scenes DIR] [--json FILE] [--width W] [--height H]\n"
                "                      [--repeat N]   budan's time and reach, stage by stage\n"
+               "                      (--repeat: default 3)\n"
                "  --out FILE    one line per pair: hit t s dist (one method only)\n"
                "  --json FILE   {method, pairs, hits, ns_per_test, device, ...}\n"
                "  --repeat N    timed runs (median reported) after one warm-up; default 5\n"

@@ -219,10 +219,32 @@ static brt_status own_options(brt_context *ctx, char *buf, size_t cap)
     return BRT_OK;
 }
 
+/* Whether build options define BRT_LANES itself (-DBRT_LANES or -D BRT_LANES, not a longer name
+ * such as BRT_LANES_HALVINGS): the host must know the lanes its pairs kernels take, so they come
+ * from $BRT_LANES only. */
+static int defines_lanes(const char *opts)
+{
+    static const char name[] = "BRT_LANES";
+    for (const char *p = opts ? strstr(opts, name) : NULL; p; p = strstr(p + 1, name)) {
+        const char next = p[sizeof name - 1];
+        const int whole = next == 0 || next == '=' || next == ' ' || next == '\t';
+        const int after_d = (p - opts >= 2 && p[-2] == '-' && p[-1] == 'D') ||
+                            (p - opts >= 3 && p[-3] == '-' && p[-2] == 'D' && p[-1] == ' ');
+        if (whole && after_d)
+            return 1;
+    }
+    return 0;
+}
+
 brt_status brt__program_build(brt_context *ctx, const char *cache_dir, const char *extra_options)
 {
     brt_context_info *info = &ctx->info;
     const char *env_opts = getenv("BRT_BUILD_OPTIONS");
+    if (defines_lanes(extra_options) || defines_lanes(env_opts))
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG,
+                         "%s defines BRT_LANES: set the lanes with the environment's BRT_LANES "
+                         "(1, 4 or 8), which the host must know",
+                         defines_lanes(extra_options) ? "build_options" : "BRT_BUILD_OPTIONS");
     char own[64];
     brt_status st = own_options(ctx, own, sizeof own);
     if (st != BRT_OK)

@@ -91,7 +91,10 @@ typedef struct brt_context_desc {
      * radius, default 0.1f), -DBRT_LINEAR_MAX_DEPTH=n (linear's cap on its halvings, default 10,
      * pbrt's), -DBRT_UNIFORM_N=n (pieces, default 4); -DBRT_PREFETCH=0 or 1,
      * traversal's prefetch at a push (default 1 on PoCL's CPU devices, for which the library
-     * adds -DBRT_POCL_CPU=1 before these; 1 needs a clang-based OpenCL compiler).
+     * adds -DBRT_POCL_CPU=1 before these; 1 needs a clang-based OpenCL compiler);
+     * -DBRT_LANES_HALVINGS=n (the lanes' cull's pieces, 2^n, default 2),
+     * -DBRT_LANES_TRAVERSAL=1 (leaves through the lanes' cull too, default 0). The library also
+     * adds -DBRT_LANES=W, from $BRT_LANES or the device (see brt_context_info.lanes), which these must not define.
      * $BRT_BUILD_OPTIONS is appended after these. NULL: none. */
     const char *build_options;
 } brt_context_desc;
@@ -104,9 +107,9 @@ typedef struct brt_context_info {
     char device_version[64]; /* CL_DEVICE_VERSION */
     char build_options[512]; /* the final build options, as hashed into the cache key */
     unsigned compute_units;  /* CL_DEVICE_MAX_COMPUTE_UNITS */
-    unsigned lanes;          /* segments the exact cull takes at once (BRT_LANES) */
     int from_cache;          /* 1: the program binary came from the disk cache */
     double build_ms;         /* wall time of program creation and build (or cache load) */
+    unsigned lanes;          /* segments the exact cull takes at once (BRT_LANES) */
 } brt_context_info;
 
 /* brt_context_create() :

@@ -33,7 +33,8 @@ typedef enum brt_semantics {
  * calls X(name, NAME, id, SEM, CULL) once a method:
  *   name  its name (brt_method_name) and the stem of its OpenCL names: the entry kernels
  *         brt_pairs_<name>, brt_trace_<name>, brt_render_<name> (kernels/entry.cl) and the
- *         intersectors they call, brt_<name>_intersect and brt_<name>_intersect_frame;
+ *         intersectors they call, brt_<name>_intersect and brt_<name>_intersect_frame (and,
+ *         for a LANES method, brt_<name>_intersect_survivor);
  *   NAME  its enum constant BRT_METHOD_<NAME>;
  *   id    its value, pinned (append only: 0, 1, 2, ... in order);
  *   SEM   DISTANCE or SURFACE: the semantics it computes (BRT_SEMANTICS_<SEM>), which fixes its

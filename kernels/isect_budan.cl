@@ -544,12 +544,14 @@ BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, floa
     const float3 org = f->org, dh = f->dh;
     const float dlen = f->dlen;
     /* Under BRT_STAGE (`clbench stages`): stop after stage k, a pair that passed it marked.
-     * 0: the loads and the ray frame (where the lanes do not run); 2: the hull cull; 3: the
-     * frame and the q slab; 4: the c and z bounds (what reaches root isolation). */
+     * 0 and 1: the kernel and the loads (where no lanes' cull runs: the lanes' pairs kernel
+     * stops those builds itself); 2: the hull cull; 3: the frame and the q slab; 4: the c and
+     * z bounds (what reaches root isolation). */
 #define BRT_BUDAN_STAGE_END(k)                                                                     \
     if (BRT_STAGE_AT(k))                                                                           \
         return brt_pair_marked();
     BRT_BUDAN_STAGE_END(0)
+    BRT_BUDAN_STAGE_END(1)
     if (!(dlen > 0.0f)) {
         best.s = NAN;
         return best;

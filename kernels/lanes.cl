@@ -5,7 +5,7 @@
  * the method's scalar intersector, unchanged, so answers are those of the scalar path bit for
  * bit (docs/algorithm.md, "Lanes").
  *
- * BRT_LANES (1, 4, 8 or 16): the host sets it for its device (host/program.c: the device's
+ * BRT_LANES (1, 4 or 8): the host sets it for its device (host/program.c: the device's
  * native float vector width on CPU devices, 1 elsewhere; BRT_LANES in the environment overrides).
  * With 1 nothing here is used and every method runs its scalar code alone. An OpenCL renderer
  * that embeds these kernels may define it, or leave the default, 1. */
@@ -179,7 +179,8 @@ BRT_INLINE brt_lanes_ray brt_lanes_ray_load(const float4 c[2][BRT_LANES])
     r.tmin = BRT_LANES_T(c[0], w);
     const brt_fw dx = BRT_LANES_T(c[1], x), dy = BRT_LANES_T(c[1], y), dz = BRT_LANES_T(c[1], z);
     r.tmax = BRT_LANES_T(c[1], w);
-    r.dlen = sqrt(dx * dx + dy * dy + dz * dz);
+    const brt_fw d2 = dx * dx + dy * dy + dz * dz;
+    r.dlen = sqrt(d2);
     const brt_fw inv = 1.0f / r.dlen;
     r.hx = dx * inv;
     r.hy = dy * inv;
@@ -194,8 +195,9 @@ BRT_INLINE brt_lanes_ray brt_lanes_ray_load(const float4 c[2][BRT_LANES])
     r.byx = b;
     r.byy = sg + r.hy * r.hy * a;
     r.byz = -r.hy;
-    /* A zero, overflowing or non-finite |d|: a NaN frame, let through. */
-    const brt_iw odd = !(r.dlen > 0.0f && r.dlen < INFINITY);
+    /* A zero, tiny (|d|^2 subnormal: its sum lost digits), overflowing or non-finite |d|: a
+     * NaN frame, let through. */
+    const brt_iw odd = !(d2 >= FLT_MIN && d2 < INFINITY);
     r.hx = odd ? (brt_fw)(NAN) : r.hx;
     return r;
 }
@@ -222,9 +224,9 @@ BRT_INLINE void brt_lanes_halve(const brt_fw c[4], brt_fw a[4], brt_fw b[4])
 /* Whether a piece with ray-space control values x, y (across the ray) and z (along it) may lie
  * within m of the ray within [zlo, zhi]: its depths, and the box of its hull across and along
  * its chord in the plane perpendicular to the ray (the chord frame that linearization tests in:
- * tight for a thin piece whatever its direction on the screen). slack: the rounding of the
- * control values (absolute); the dot products' own is covered by 8u of the largest coordinate
- * cmax times |u.x| + |u.y| (u = 2^-24). */
+ * tight for a thin piece whatever its direction on the screen). m holds the rounding of the
+ * control values; the dot products' own, at most about 4u of the largest coordinate cmax times
+ * |u.x| + |u.y| (u = 2^-24), is covered 8x. */
 BRT_INLINE brt_iw brt_lanes_piece(const brt_fw x[4], const brt_fw y[4], const brt_fw z[4], brt_fw m,
                                   brt_fw zlo, brt_fw zhi, brt_fw cmax)
 {
@@ -235,11 +237,13 @@ BRT_INLINE brt_iw brt_lanes_piece(const brt_fw x[4], const brt_fw y[4], const br
         cn[i] = x[i] * uy - y[i] * ux;
         cl[i] = x[i] * ux + y[i] * uy;
     }
-    const brt_fw thr = m * sqrt(ux * ux + uy * uy) * (1.0f + 4.0f * FLT_EPSILON) +
-                       (8.0f * FLT_EPSILON) * cmax * (fabs(ux) + fabs(uy));
-    return !(BRT_LANES_MAX4(z) < zlo || BRT_LANES_MIN4(z) > zhi) &
-           brt_lanes_reach(BRT_LANES_MIN4(cn), BRT_LANES_MAX4(cn), thr) &
-           brt_lanes_reach(BRT_LANES_MIN4(cl), BRT_LANES_MAX4(cl), thr);
+    const brt_fw u2 = ux * ux + uy * uy;
+    const brt_fw thr = m * sqrt(u2) * (1.0f + 4.0f * FLT_EPSILON) +
+                       (16.0f * FLT_EPSILON) * cmax * (fabs(ux) + fabs(uy));
+    /* A chord whose square is subnormal (or 0: the piece seen end-on) tests nothing. */
+    const brt_iw across = brt_lanes_reach(BRT_LANES_MIN4(cn), BRT_LANES_MAX4(cn), thr) &
+                          brt_lanes_reach(BRT_LANES_MIN4(cl), BRT_LANES_MAX4(cl), thr);
+    return !(BRT_LANES_MAX4(z) < zlo || BRT_LANES_MIN4(z) > zhi) & (across | !(u2 >= FLT_MIN));
 }
 
 /* brt_lanes_cull() : the lanes of s whose segment can be within its largest radius of the ray
@@ -251,8 +255,8 @@ BRT_INLINE brt_iw brt_lanes_piece(const brt_fw x[4], const brt_fw y[4], const br
  * which the frame already holds: first the whole segment's box and depths; then each of its
  * BRT_LANES_PIECES pieces across and along its own chord (brt_lanes_piece). Any axis gives a
  * valid test: only rounding matters, which the margins bound (the projections are within
- * 4u sum |P_i - o| of exact, as in budan's early cull, u = 2^-24; each halving adds at most 2u
- * of the largest coordinate, covered 4x). The surface semantics' tube, its caps too, lies
+ * 8u sum |P_i - o| of exact, as in budan's early cull, u = 2^-24; each halving adds at most 2u
+ * of the largest coordinate, covered 4x by 16u). The surface semantics' tube, its caps too, lies
  * within w_max of the centreline, so the same cull serves phantom. */
 BRT_INLINE uint brt_lanes_cull(const brt_lanes_ray *r, const brt_lanes_segs *s, uint live)
 {

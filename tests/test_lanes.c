@@ -2,7 +2,8 @@
  * kernels give the same bits with BRT_LANES = 1 (the scalar code alone), 4 and 8, on the test
  * pairs and on pairs that mostly pass near the segments (what the cull decides); the traversal
  * with its leaves through the lanes (-DBRT_LANES_TRAVERSAL=1) gives the same hits as without;
- * and a bad BRT_LANES is refused with a message naming it. */
+ * the cull keeps every pair that hits and drops some that miss; and a bad BRT_LANES, or build
+ * options that define it, are refused with a message naming it. */
 #include <math.h>
 
 #include "bvh_common.h"
@@ -47,7 +48,7 @@ static void near_pairs(brt_ray *rays, brt_curve *curves, size_t n, unsigned long
                             (float)d[0],
                             (float)d[1],
                             (float)d[2],
-                            i % 7 == 3 ? (float)(back * len * 0.999) : INFINITY};
+                            i % 7 == 3 ? (float)(back / len * 0.999) : INFINITY};
     }
 }
 
@@ -131,6 +132,20 @@ static void test_pairs_same_bits_every_width(void **state)
     }
     /* The near pairs are meant to decide the cull both ways: some hits, some misses. */
     assert_true(hits > n / 10 && hits < n - n / 10);
+    /* What the cull lets through (a build that stops after it and marks the survivors): fewer
+     * than all the pairs, and every pair that hits among them. */
+    brt_context *ctx = context_with("8", "-DBRT_STAGE=1");
+    assert_int_equal(
+        brt_intersect_pairs(ctx, BRT_METHOD_BUDAN, e->p.rays, e->p.curves, h, n, NULL), BRT_OK);
+    brt_context_release(ctx);
+    size_t kept = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        kept += h[i].hit == 2u;
+        if (ref[i].hit)
+            assert_int_equal(h[i].hit, 2u);
+    }
+    print_message("the lanes' cull keeps %zu of %u pairs, %zu of them hits\n", kept, n, hits);
+    assert_true(kept >= hits && kept < n - n / 10);
     free(ref);
     free(h);
     free(sref);
@@ -200,6 +215,27 @@ static void test_bad_lanes_refused(void **state)
         assert_non_null(strstr(brt_last_error(NULL), bad[i]));
     }
     unsetenv("BRT_LANES");
+    /* The host must know the lanes: build options may not define BRT_LANES itself. */
+    static const char *const opts[] = {"-DBRT_LANES=4", "-DBRT_BUDAN_K=6 -D BRT_LANES=8"};
+    for (int i = 0; i < 2; ++i) {
+        brt_context_desc desc = {NULL, NULL, NULL, opts[i]};
+        brt_context *ctx = NULL;
+        assert_int_equal(brt_context_create(&desc, &ctx), BRT_ERR_INVALID_ARG);
+        assert_null(ctx);
+        assert_non_null(strstr(brt_last_error(NULL), "defines BRT_LANES"));
+    }
+    const char *was = getenv("BRT_BUILD_OPTIONS");
+    char saved[512];
+    snprintf(saved, sizeof saved, "%s", was ? was : "");
+    setenv("BRT_BUILD_OPTIONS", "-Werror -DBRT_LANES=1", 1);
+    brt_context *ctx = NULL;
+    const brt_status st = brt_context_create(NULL, &ctx);
+    if (was)
+        setenv("BRT_BUILD_OPTIONS", saved, 1);
+    else
+        unsetenv("BRT_BUILD_OPTIONS");
+    assert_int_equal(st, BRT_ERR_INVALID_ARG);
+    assert_non_null(strstr(brt_last_error(NULL), "BRT_BUILD_OPTIONS defines BRT_LANES"));
 }
 
 int main(void)
