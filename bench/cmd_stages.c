@@ -89,9 +89,9 @@ static int run_scene(brt_context *ctx, brt_context *const *built, const stages_o
 
 static void print_rows(const stage_row *rows, int n, unsigned lanes)
 {
-    printf("\nbudan's stages on the candidate pairs (%u lanes%s): the fraction of candidates that"
+    printf("\nbudan's stages on the candidate pairs (%u lane%s): the fraction of candidates that"
            " reach each stage, the time per test up to it and its own\n",
-           lanes, lanes > 1 ? "" : ": no lanes' cull, its row is the loads again");
+           lanes, lanes > 1 ? "s" : ": no lanes' cull, its row is the loads again");
     printf("%-12s %-30s %8s %12s %10s\n", "scene", "stage", "reach", "ns/test cum", "stage ns");
     for (int i = 0; i < n; ++i)
         for (int k = 0; k < NSTAGES; ++k)
