@@ -165,11 +165,11 @@ BRT_INLINE brt_lanes_ray brt_lanes_ray_of(const brt_ray_frame *f, float tmin, fl
     return r;
 }
 
-/* ... lane by lane from W rays (c[0][l]: org, tmin; c[1][l]: dir, tmax, as brt_ray holds them). The
- * frame needs only to be orthonormal to a few ulps (the cull's margins cover that), not
- * brt_ray_frame_make's bits. A lane whose direction is zero or not finite, or whose square
- * overflows, gets NaN or zero in its frame, which the cull lets through (to the scalar code, which
- * decides it as it always has). */
+/* ... lane by lane from W rays (c[0][l]: org, tmin; c[1][l]: dir, tmax, as brt_ray holds them).
+ * The frame needs only to be orthonormal to a few ulps (the cull's margins cover that), not
+ * brt_ray_frame_make's bits. A lane whose direction is zero, tiny, huge or not finite gets a
+ * NaN frame, which the cull lets through (to the scalar code, which decides it as it always
+ * has). */
 BRT_INLINE brt_lanes_ray brt_lanes_ray_load(const float4 c[2][BRT_LANES])
 {
     brt_lanes_ray r;
@@ -182,9 +182,12 @@ BRT_INLINE brt_lanes_ray brt_lanes_ray_load(const float4 c[2][BRT_LANES])
     const brt_fw d2 = dx * dx + dy * dy + dz * dz;
     r.dlen = sqrt(d2);
     const brt_fw inv = 1.0f / r.dlen;
-    r.hx = dx * inv;
-    r.hy = dy * inv;
-    r.hz = dz * inv;
+    /* A zero, tiny (|d|^2 subnormal: its sum lost digits), overflowing or non-finite |d|: a
+     * NaN direction, and so a NaN basis below, which the cull lets through. */
+    const brt_iw odd = !(d2 >= FLT_MIN && d2 < INFINITY);
+    r.hx = odd ? (brt_fw)(NAN) : dx * inv;
+    r.hy = odd ? (brt_fw)(NAN) : dy * inv;
+    r.hz = odd ? (brt_fw)(NAN) : dz * inv;
     /* brt_basis_perp, lane by lane. */
     const brt_fw sg = copysign((brt_fw)(1.0f), r.hz);
     const brt_fw a = -1.0f / (sg + r.hz);
@@ -195,10 +198,6 @@ BRT_INLINE brt_lanes_ray brt_lanes_ray_load(const float4 c[2][BRT_LANES])
     r.byx = b;
     r.byy = sg + r.hy * r.hy * a;
     r.byz = -r.hy;
-    /* A zero, tiny (|d|^2 subnormal: its sum lost digits), overflowing or non-finite |d|: a
-     * NaN frame, let through. */
-    const brt_iw odd = !(d2 >= FLT_MIN && d2 < INFINITY);
-    r.hx = odd ? (brt_fw)(NAN) : r.hx;
     return r;
 }
 
