@@ -28,44 +28,13 @@
 #include "score.h"
 #include "score_surface.h"
 #include "test_common.h"
+#include "test_vec3.h"
 
 #define N_PAIRS 400
 #define LINEAR_EPS 0.1  /* BRT_LINEAR_EPS's default */
 #define LINEAR_CAP 10   /* BRT_LINEAR_MAX_DEPTH */
 #define PI 3.14159265358979323846
 
-typedef struct vec3 {
-    double x, y, z;
-} vec3;
-
-static vec3 v3(double x, double y, double z)
-{
-    return (vec3){x, y, z};
-}
-static vec3 add(vec3 a, vec3 b)
-{
-    return v3(a.x + b.x, a.y + b.y, a.z + b.z);
-}
-static vec3 sub(vec3 a, vec3 b)
-{
-    return v3(a.x - b.x, a.y - b.y, a.z - b.z);
-}
-static vec3 mul(vec3 a, double s)
-{
-    return v3(a.x * s, a.y * s, a.z * s);
-}
-static double dot(vec3 a, vec3 b)
-{
-    return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-static vec3 cross(vec3 a, vec3 b)
-{
-    return v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
-}
-static vec3 unit(vec3 a)
-{
-    return mul(a, 1.0 / sqrt(dot(a, a)));
-}
 
 static unsigned long long rng;
 static double rnd(void)
@@ -90,28 +59,6 @@ static vec3 rnd_box(double h)
     return v3(urange(-h, h), urange(-h, h), urange(-h, h));
 }
 
-/* A unit vector perpendicular to a. */
-static vec3 perp(vec3 a)
-{
-    vec3 t = fabs(a.x) < 0.6 ? v3(1, 0, 0) : v3(0, 1, 0);
-    return unit(cross(a, t));
-}
-
-static vec3 bezier(const vec3 P[4], double t)
-{
-    double s = 1 - t;
-    vec3 r = mul(P[0], s * s * s);
-    r = add(r, mul(P[1], 3 * s * s * t));
-    r = add(r, mul(P[2], 3 * s * t * t));
-    return add(r, mul(P[3], t * t * t));
-}
-static vec3 bezier_d(const vec3 P[4], double t)
-{
-    double s = 1 - t;
-    vec3 r = mul(sub(P[1], P[0]), 3 * s * s);
-    r = add(r, mul(sub(P[2], P[1]), 6 * s * t));
-    return add(r, mul(sub(P[3], P[2]), 3 * t * t));
-}
 
 static void set_curve(brt_curve *c, const vec3 P[4], const double r[4])
 {
