@@ -62,8 +62,6 @@
 #include "test_vec3.h"
 
 #define N_PAIRS 480
-#define LINEAR_EPS 0.1 /* BRT_LINEAR_EPS's default */
-#define LINEAR_CAP 10  /* BRT_LINEAR_MAX_DEPTH */
 #define PI 3.14159265358979323846
 
 /* budan's depth caps under test: the default and two forced ones, a context each. */
@@ -441,30 +439,6 @@ static void write_pair(const pair_spec *p, const placement *pl, brt_ray *ray, br
 
 /* ---- running a case ---- */
 
-/* pbrt's depth for the pair, in double, in the kernel's frame (as tests/test_stability.c). */
-static int linear_depth(const brt_ray *ray, const brt_curve *c)
-{
-    vec3 d = unit(v3(ray->dir_x, ray->dir_y, ray->dir_z)), P[4];
-    double rmax = 0;
-    for (int i = 0; i < 4; ++i) {
-        P[i] = v3(c->cp[i][0], c->cp[i][1], c->cp[i][2]);
-        rmax = fmax(rmax, c->cp[i][3]);
-    }
-    vec3 y = cross(d, sub(P[3], P[0]));
-    vec3 ey = dot(y, y) > 0 ? unit(y) : perp(d), ex = cross(ey, d);
-    double L0 = 0;
-    for (int i = 0; i < 2; ++i) {
-        vec3 s = add(sub(P[i], mul(P[i + 1], 2)), P[i + 2]);
-        L0 = fmax(L0, fmax(fabs(dot(s, ex)), fmax(fabs(dot(s, ey)), fabs(dot(s, d)))));
-    }
-    if (L0 == 0)
-        return 0;
-    double r0 = 1.41421356 * 6 * L0 / (8 * LINEAR_EPS * rmax);
-    if (r0 < 1)
-        return 0;
-    int depth = ilogb(r0) / 2;
-    return depth > LINEAR_CAP ? LINEAR_CAP : depth;
-}
 
 typedef struct case_result {
     brt_score budan[N_CAPS];      /* the pairs whose minimum is not flat */
@@ -520,7 +494,7 @@ static void check_linear(case_result *res, const char *name, int i, const brt_ra
                          const brt_curve *c, const brt_ref_result *ref, const brt_pair_hit *hit,
                          const brt_score *before, const pair_spec *p)
 {
-    if (linear_depth(ray, c) >= LINEAR_CAP)
+    if (test_linear_depth(ray, c) >= LINEAR_CAP)
         return;
     const double w = ref->min.width, eps = LINEAR_EPS * w;
     const int end = ref->min.t == 0 || ref->min.t == 1;

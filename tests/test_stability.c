@@ -31,8 +31,6 @@
 #include "test_vec3.h"
 
 #define N_PAIRS 400
-#define LINEAR_EPS 0.1  /* BRT_LINEAR_EPS's default */
-#define LINEAR_CAP 10   /* BRT_LINEAR_MAX_DEPTH */
 #define PI 3.14159265358979323846
 
 
@@ -305,33 +303,6 @@ static void gen_curve_behind_ray(int i, brt_ray *ray, brt_curve *c)
 
 /* ---- running a case ---- */
 
-/* pbrt's depth for the pair, in double, in the kernel's frame (brt_chord_frame). */
-static int linear_depth(const brt_ray *ray, const brt_curve *c)
-{
-    vec3 d = unit(v3(ray->dir_x, ray->dir_y, ray->dir_z)),
-         o = v3(ray->org_x, ray->org_y, ray->org_z);
-    vec3 P[4];
-    double rmax = 0;
-    for (int i = 0; i < 4; ++i) {
-        P[i] = v3(c->cp[i][0], c->cp[i][1], c->cp[i][2]);
-        rmax = fmax(rmax, c->cp[i][3]);
-    }
-    vec3 y = cross(d, sub(P[3], P[0]));
-    vec3 ey = dot(y, y) > 0 ? unit(y) : perp(d), ex = cross(ey, d);
-    double L0 = 0;
-    for (int i = 0; i < 2; ++i) {
-        vec3 s = add(sub(P[i], mul(P[i + 1], 2)), P[i + 2]);
-        (void)o;
-        L0 = fmax(L0, fmax(fabs(dot(s, ex)), fmax(fabs(dot(s, ey)), fabs(dot(s, d)))));
-    }
-    if (L0 == 0)
-        return 0;
-    double r0 = 1.41421356 * 6 * L0 / (8 * LINEAR_EPS * rmax);
-    if (r0 < 1)
-        return 0;
-    int depth = ilogb(r0) / 2;
-    return depth > LINEAR_CAP ? LINEAR_CAP : depth;
-}
 
 typedef struct case_result {
     brt_score score[BRT_METHOD_COUNT];
@@ -400,7 +371,7 @@ static void run_case(void **state, const char *name, case_fn gen, unsigned long 
                 if (e > res->reported_dist_err[m])
                     res->reported_dist_err[m] = e;
             }
-            if (m != BRT_METHOD_LINEAR || linear_depth(&rays[i], &curves[i]) >= LINEAR_CAP)
+            if (m != BRT_METHOD_LINEAR || test_linear_depth(&rays[i], &curves[i]) >= LINEAR_CAP)
                 continue;
             /* linear, where its depth formula applies. */
             const double eps = LINEAR_EPS * w;

@@ -1,10 +1,15 @@
-/* test_vec3.h - the double-precision 3-vectors that the generated-pair tests build their segments
- * and rays with (tests/test_stability.c, tests/test_split_roots.c). Static inline: each test
- * takes what it uses. */
+/* test_vec3.h - the double-precision geometry that the generated-pair tests build their segments
+ * and rays with and check linear by (tests/test_stability.c, tests/test_split_roots.c). Static
+ * inline: each test takes what it uses. */
 #ifndef BRT_TEST_VEC3_H
 #define BRT_TEST_VEC3_H
 
 #include <math.h>
+
+#include "bezierrt.h"
+
+#define LINEAR_EPS 0.1 /* BRT_LINEAR_EPS's default */
+#define LINEAR_CAP 10  /* BRT_LINEAR_MAX_DEPTH's */
 
 typedef struct vec3 {
     double x, y, z;
@@ -60,6 +65,31 @@ static inline vec3 bezier_d(const vec3 P[4], double t)
     vec3 r = mul(sub(P[1], P[0]), 3 * s * s);
     r = add(r, mul(sub(P[2], P[1]), 6 * s * t));
     return add(r, mul(sub(P[3], P[2]), 3 * t * t));
+}
+
+/* pbrt's subdivision depth for the pair, in double, in the kernel's frame (brt_chord_frame). */
+static inline int test_linear_depth(const brt_ray *ray, const brt_curve *c)
+{
+    vec3 d = unit(v3(ray->dir_x, ray->dir_y, ray->dir_z)), P[4];
+    double rmax = 0;
+    for (int i = 0; i < 4; ++i) {
+        P[i] = v3(c->cp[i][0], c->cp[i][1], c->cp[i][2]);
+        rmax = fmax(rmax, c->cp[i][3]);
+    }
+    vec3 y = cross(d, sub(P[3], P[0]));
+    vec3 ey = dot(y, y) > 0 ? unit(y) : perp(d), ex = cross(ey, d);
+    double L0 = 0;
+    for (int i = 0; i < 2; ++i) {
+        vec3 s = add(sub(P[i], mul(P[i + 1], 2)), P[i + 2]);
+        L0 = fmax(L0, fmax(fabs(dot(s, ex)), fmax(fabs(dot(s, ey)), fabs(dot(s, d)))));
+    }
+    if (L0 == 0)
+        return 0;
+    double r0 = 1.41421356 * 6 * L0 / (8 * LINEAR_EPS * rmax);
+    if (r0 < 1)
+        return 0;
+    int depth = ilogb(r0) / 2;
+    return depth > LINEAR_CAP ? LINEAR_CAP : depth;
 }
 
 #endif
