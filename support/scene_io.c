@@ -8,6 +8,7 @@
  *
  * `#` starts a comment line. Every refusal names the file, the line and the field. */
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -65,6 +66,44 @@ static int reserve(brt_scene_data *s, size_t nseg, size_t nstrands)
     return 0;
 }
 
+/* x moved by k ulps (k < 0: down). */
+static float ulps_away(float x, int k)
+{
+    for (; k > 0; --k)
+        x = nextafterf(x, INFINITY);
+    for (; k < 0; ++k)
+        x = nextafterf(x, -INFINITY);
+    return x;
+}
+
+/* The control points on either side of an interior joint a (one coordinate) for the tangent
+ * vector h (P1 - P0 of the later segment, P3 - P2 of the earlier): *next near a + h and *prev near
+ * a - h, chosen so that next - a and a - prev round to the same float, as the kernels compute
+ * them. That is what the joint rule needs to count a minimum on the joint exactly once
+ * (docs/algorithm.md, "Joints"). Where a and a +- h share a binade, a +- h are exact and the
+ * first try works; elsewhere a few ulps around them are searched, both ways round (the side with
+ * the finer spacing is the one that can match the other's difference). The tangent moves by an
+ * ulp or two of the coordinates at most. */
+static void joint_points(float a, float h, float *next, float *prev)
+{
+    static const int steps[7] = {0, 1, -1, 2, -2, 3, -3};
+    for (int way = 0; way < 2; ++way) /* 0: next first; 1: prev first */
+        for (int i = 0; i < 5; ++i) {
+            const float n = ulps_away(way ? a - h : a + h, steps[i]);
+            const float t = way ? a - n : n - a;
+            for (int j = 0; j < 7; ++j) {
+                const float y = ulps_away(way ? a + t : a - t, steps[j]);
+                if ((way ? y - a : a - y) == t) {
+                    *next = way ? y : n;
+                    *prev = way ? n : y;
+                    return;
+                }
+            }
+        }
+    *next = a + h; /* no match so near (tests/test_scene_io.c finds none in its strands) */
+    *prev = a - h;
+}
+
 int brt_scene_add_strand(brt_scene_data *s, const float (*p)[4], size_t n)
 {
     if (n < 2)
@@ -84,6 +123,9 @@ int brt_scene_add_strand(brt_scene_data *s, const float (*p)[4], size_t n)
             c->cp[1][k] = p[i][k] + (p[i + 1][k] - prev[k]) / 6.0f;
             c->cp[2][k] = p[i + 1][k] - (next[k] - p[i][k]) / 6.0f;
             c->cp[3][k] = p[i + 1][k];
+            if (i > 0) /* the joint at p[i], shared with the segment before */
+                joint_points(p[i][k], (p[i + 1][k] - prev[k]) / 6.0f, &c->cp[1][k],
+                             &s->curves[s->nseg + i - 1].cp[2][k]);
         }
         c->cp[0][3] = p[i][3];
         c->cp[1][3] = (2 * p[i][3] + p[i + 1][3]) / 3;

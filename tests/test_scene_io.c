@@ -1,5 +1,6 @@
 /* test_scene_io.c - the scene format and the cyHair reader: round trips, the Catmull-Rom
  * conversion, and refusals that name the file, the line or offset, and the field. Host only. */
+#include <float.h>
 #include <math.h>
 #include <unistd.h>
 
@@ -66,15 +67,65 @@ static void test_catmull_rom_strands_are_c1_through_their_points(void **state)
             assert_true(s.curves[i].cp[3][k] == p[i + 1][k]); /* tips kept */
         }
         if (i < 3)
-            for (int k = 0; k < 3; ++k) /* equal tangents at the joint */
-                assert_true(fabsf((s.curves[i].cp[3][k] - s.curves[i].cp[2][k]) -
-                                  (s.curves[i + 1].cp[1][k] - s.curves[i + 1].cp[0][k])) < 1e-6f);
+            for (int k = 0; k < 3; ++k) /* equal tangents at the joint, as float32 computes them */
+                assert_true(s.curves[i].cp[3][k] - s.curves[i].cp[2][k] ==
+                            s.curves[i + 1].cp[1][k] - s.curves[i + 1].cp[0][k]);
         /* The radius linear along each segment: Bernstein thirds. */
         assert_true(fabsf(s.curves[i].cp[1][3] - (2 * p[i][3] + p[i + 1][3]) / 3) < 1e-7f);
     }
     assert_int_equal(s.ends[0], BRT_END_T0);
     assert_int_equal(s.ends[1], 0);
     assert_int_equal(s.ends[3], BRT_END_T1);
+    brt_scene_data_free(&s);
+}
+
+/* The joint rule needs P3 - P2 of a segment and P1 - P0 of the next to be the same float32
+ * vector. Random strands of every scale and place, crossing zero and binade edges, with long and
+ * short steps: the tangents must match bit for bit at every joint, within a few ulps of the
+ * Catmull-Rom tangent. */
+static void test_catmull_rom_joints_are_bit_exact(void **state)
+{
+    (void)state;
+    unsigned long long st = test_seed(34) | 1;
+    brt_scene_data s;
+    brt_scene_data_init(&s, "t");
+    enum { STRANDS = 4000, N = 9 };
+    for (int k = 0; k < STRANDS; ++k) {
+        float p[N][4];
+        const double scale = ldexp(1.0, (int)(test_rand(&st) * 40) - 20);
+        const double step = scale * ldexp(1.0, -(int)(test_rand(&st) * 12));
+        double x[3];
+        for (int a = 0; a < 3; ++a)
+            x[a] = (k % 4 == 0) ? 0.0 : (test_rand(&st) - 0.5) * 4 * scale;
+        for (int i = 0; i < N; ++i) {
+            for (int a = 0; a < 3; ++a) {
+                p[i][a] = (float)x[a];
+                x[a] += (test_rand(&st) - 0.5) * step;
+            }
+            p[i][3] = (float)(0.01 * step);
+        }
+        assert_int_equal(brt_scene_add_strand(&s, (const float (*)[4])p, N), 0);
+    }
+    size_t joints = 0, moved = 0;
+    for (size_t i = 0; i + 1 < s.nseg; ++i) {
+        if (s.ends[i] & BRT_END_T1)
+            continue; /* a strand's last segment */
+        ++joints;
+        const brt_curve *l = &s.curves[i], *r = &s.curves[i + 1];
+        for (int a = 0; a < 3; ++a) {
+            const float tl = l->cp[3][a] - l->cp[2][a], tr = r->cp[1][a] - r->cp[0][a];
+            assert_true(l->cp[3][a] == r->cp[0][a]);
+            assert_true(tl == tr);
+            /* Within a few ulps of the rounded Catmull-Rom tangent of the points around it. */
+            const float h = (r->cp[3][a] - l->cp[0][a]) / 6.0f;
+            const float tol = 8 * FLT_EPSILON * (fabsf(r->cp[0][a]) + fabsf(h));
+            assert_true(fabsf(tl - h) <= tol);
+            moved += tl != h;
+        }
+    }
+    print_message("%zu joints, equal tangents at all; %zu coordinates moved from the rounded "
+                  "tangent\n", joints, moved);
+    assert_int_equal(joints, (size_t)STRANDS * (N - 2));
     brt_scene_data_free(&s);
 }
 
@@ -246,6 +297,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_catmull_rom_strands_are_c1_through_their_points),
+        cmocka_unit_test(test_catmull_rom_joints_are_bit_exact),
         cmocka_unit_test(test_text_round_trip),
         cmocka_unit_test(test_text_refusals),
         cmocka_unit_test(test_cyhair_read),
