@@ -166,8 +166,11 @@ BRT_API brt_status brt_intersect_pairs_surface(brt_context *ctx,
  * segment's box is the control points' hull grown by its largest radius, or, for a long or
  * diagonal segment, 2 or 4 boxes, one per stretch of its parameter range) and uploads the
  * segments, the nodes and the per-segment `ends` once. ends[i] holds BRT_END_T0 / BRT_END_T1
- * for the curve ends of segment i that may count as end-point minima: the strand's own ends, so
- * that a joint shared by two segments of a (C1) strand never gives a double hit or a gap.
+ * for the curve ends of segment i that may count as end-point minima: the strand's own ends. Every
+ * other end is a joint, and the joint rule (docs/algorithm.md, "Joints") makes a minimum lying on
+ * a joint count exactly once: where the distance's derivative there is zero within rounding, the
+ * later segment (its t = 0) takes it, the earlier one never does. That needs the two tangents at
+ * the joint, P3 - P2 and the next segment's P1 - P0, to be the same float32 vector.
  * ends == NULL: every segment is a lone segment (both bits). Segments are reported by their
  * index in `curves`. The tree is built on $BRT_BUILD_THREADS threads (1 to 256; unset: the
  * processors online, at most 64), the calling one among them; it is the same, bit for bit, on

@@ -617,6 +617,18 @@ BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, floa
         st_b[sp] = t1;
         st_ea[sp] = brt_budan_fdata(e0, g.c[3]);
         st_eb[sp] = brt_budan_fdata(e1, g.c[3]);
+        /* A joint's F as the joint rule sees it (math.cl, brt_joint_f): the same sign from
+         * both of its segments, and exactly 0 where it is zero within rounding. */
+        if (t0 == 0.0f && !(ends & BRT_END_T0)) {
+            const float3 T = p1.xyz - p0.xyz;
+            st_ea[sp].x = brt_joint_f(st_ea[sp].x, 3.0f * brt_joint_noise(org, p0.xyz, T), org,
+                                      f->dir, dlen * dlen, p0.xyz, T);
+        }
+        if (t1 == 1.0f && !(ends & BRT_END_T1)) {
+            const float3 T = p3.xyz - p2.xyz;
+            st_eb[sp].x = brt_joint_f(st_eb[sp].x, 3.0f * brt_joint_noise(org, p3.xyz, T), org,
+                                      f->dir, dlen * dlen, p3.xyz, T);
+        }
         st_depth[sp] = 0;
         ++sp;
     }
@@ -661,7 +673,9 @@ BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, floa
          * the distance is constant (a zero-length segment, all control points equal). Its
          * minimum is taken at t = 0, the reference's convention. */
         const int flat = sa == 0 && sb == 0 && nv == 0;
-        if (a == 0.0f && (ends & BRT_END_T0) && (sa > 0 || flat))
+        /* A joint where F is zero (the joint rule) is the later segment's: its t = 0 counts as
+         * an end point then, and the earlier segment's t = 1 never does. */
+        if (a == 0.0f && ((ends & BRT_END_T0) || ea.x == 0.0f) && (sa > 0 || flat))
             brt_budan_accept(&g, 0.0f, g.q[0], g.c[0], g.z[0], tmin, tmax, &best);
         if (b == 1.0f && (ends & BRT_END_T1) && sb < 0)
             brt_budan_accept(&g, 1.0f, g.q1[0], g.c1[0], g.z1[0], tmin, tmax, &best);

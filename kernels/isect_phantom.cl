@@ -319,6 +319,17 @@ BRT_INLINE brt_surface_hit brt_surface_miss(void)
     return h;
 }
 
+/* Which side of the plane through the joint J = p_end, normal to the strand's tangent there, the
+ * ray's point at s lies on: (o + s d - J) . (J - p_next), with p_next the end's neighbouring
+ * control point (P2 at t = 1, P1 at t = 0). Positive: beyond this segment's end, on the other
+ * segment's side; zero: on the plane. */
+BRT_INLINE float brt_phantom_joint_side(float3 org, float3 dir, float s, float4 p_end,
+                                        float4 p_next)
+{
+    const float3 T = p_end.xyz - p_next.xyz;
+    return dot(org - p_end.xyz, T) + s * dot(dir, T);
+}
+
 /* brt_phantom_intersect_frame() : the first crossing in [tmin, tmax] of the ray of frame f
  * (o + s d) with the swept surface of segment p0..p3 (w = radius), caps (BRT_CAPS_*) on the
  * ends `ends` allows (BRT_END_T0 / BRT_END_T1). On a hit: s, t, the world-space unit normal
@@ -455,7 +466,19 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
         return out;
     const float3 n = best.n.x * ex + best.n.y * ey + best.n.z * dh;
     /* Back from the anchor; the rounding of that step must not take s out of [tmin, tmax]. */
-    out.s = clamp(s0 + best.z / dlen, tmin, tmax);
+    const float s_hit = clamp(s0 + best.z / dlen, tmin, tmax);
+    /* The joint rule on the surface: a strand's wall is cut at each joint by the joint's plane
+     * (through J, normal to the tangent there), a crossing on the plane itself going to the
+     * later segment. So a crossing in the piece at a joint that lies on the other segment's
+     * side is not this segment's (and it reports none: its next crossing is not looked for).
+     * Both sides measure the side from the same J, T and ray. */
+    if (!(ends & BRT_END_T1) && best.t >= 1.0f - h &&
+        brt_phantom_joint_side(org, dir, s_hit, p3, p2) >= 0.0f)
+        return out;
+    if (!(ends & BRT_END_T0) && best.t <= h &&
+        brt_phantom_joint_side(org, dir, s_hit, p0, p1) > 0.0f)
+        return out;
+    out.s = s_hit;
     out.t = best.t;
     out.segment = 0u;
     out.flags = best.flags;

@@ -158,6 +158,74 @@ BRT_INLINE float3 brt_anchor(float3 o, float3 d, float s, float3 *err)
     return a;
 }
 
+/* a b - c d to within about 1.5 ulps of the result, however much the products cancel (Kahan's
+ * determinant: the rounding of c d is put back by fma). */
+BRT_INLINE float brt_det2(float a, float b, float c, float d)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    const float w = c * d;
+    const float e = fma(c, d, -w);
+    return fma(a, b, -w) - e;
+}
+
+/* The joint rule (docs/algorithm.md, "Joints"): at a joint J of a strand, with tangent T (the
+ * direction of growing t; P3 - P2 or P1 - P0), the ray o + s d. Returns
+ * sigma = ((J - o) x d) . (T x d) = |d|^2 (J - o)_perp . T_perp, which is |d|^2 / 3 times
+ * F = D'/2 there, and *tau, a bound on its rounding. (J - o) is carried exactly (two-sum) and its
+ * cross product with d by brt_det2, so that the bound scales with the ray's distance from J, not
+ * with J's distance from o: sigma is exact in sign wherever |sigma| > tau. Both segments of a
+ * joint evaluate it from the same J, T and ray, in the same operations, and so agree on it. */
+BRT_INLINE float brt_joint_sigma(float3 org, float3 dir, float3 J, float3 T, float *tau)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    const float3 v = J - org;
+    const float3 bb = v - J;
+    const float3 vl = (J - (v - bb)) + (-org - bb);
+    float3 u = (float3)(brt_det2(v.y, dir.z, v.z, dir.y), brt_det2(v.z, dir.x, v.x, dir.z),
+                        brt_det2(v.x, dir.y, v.y, dir.x));
+    u += cross(vl, dir);
+    const float3 w = cross(T, dir);
+    const float3 au = fabs(u), at = fabs(T), ad = fabs(dir);
+    *tau = 8.0f * FLT_EPSILON * (au.x + au.y + au.z) * (at.x + at.y + at.z) * (ad.x + ad.y + ad.z);
+    return dot(u, w);
+}
+
+/* F at a joint as the segment should see it: its own value f (in any positive multiple of F)
+ * where that is beyond its rounding `noise`; otherwise the joint's own value, of the same
+ * scale as F = 3 sigma / |d|^2 (dlen2 = |d|^2), or exactly 0 where that is within its rounding.
+ * Zero is then the joint rule's case: the minimum lies on the joint itself, and belongs to the
+ * segment that starts there. */
+BRT_INLINE float brt_joint_f(float f, float noise, float3 org, float3 dir, float dlen2, float3 J,
+                             float3 T)
+{
+    if (!(fabs(f) <= noise))
+        return f;
+    float tau;
+    const float sigma = brt_joint_sigma(org, dir, J, T, &tau);
+    return fabs(sigma) <= tau ? 0.0f : 3.0f * sigma / dlen2;
+}
+
+/* The rounding bound that the intersectors give their own F at a joint J with tangent T: a
+ * generous multiple of the projections' rounding, |J - o| |T| u (the frames' own error is of that
+ * order). Within it, brt_joint_f() decides. */
+BRT_INLINE float brt_joint_noise(float3 org, float3 J, float3 T)
+{
+    const float3 v = fabs(J - org), t = fabs(T);
+    return 64.0f * FLT_EPSILON * (v.x + v.y + v.z) * (t.x + t.y + t.z);
+}
+
+/* Whether a segment's end that is a joint (its BRT_END_T0 / BRT_END_T1 bit clear) is this
+ * segment's to count (end 0: t = 0, the joint's later segment; end 1: t = 1, the earlier one),
+ * from f, the segment's own value of F there (any positive multiple) within `noise`: a joint
+ * whose F is zero, or negative (the minimum lies beyond it, in the later segment), is the later
+ * segment's; a positive F, the earlier one's. Both sides come to the same answer. */
+BRT_INLINE int brt_joint_owned(int end, float f, float noise, float3 org, float3 dir, float3 J,
+                               float3 T)
+{
+    const float g = brt_joint_f(f, noise, org, dir, 1.0f, J, T); /* its sign is all that counts */
+    return end ? g > 0.0f : g <= 0.0f;
+}
+
 /* The cubic with control points c0..c3 (4D: position and radius) at u, by Bernstein weights. */
 BRT_INLINE float4 brt_bezier4(float4 c0, float4 c1, float4 c2, float4 c3, float u)
 {

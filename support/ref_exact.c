@@ -5,6 +5,7 @@
  * isolated by the derivative chain: between consecutive roots of F' the function F is monotone,
  * so a sign change there holds exactly one root, found by bisection to the last bit. This never
  * depends on a tolerance and never uses a fast method. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -217,12 +218,50 @@ static brt_ref_min make_min(const frame_polys *f, real t)
     m.s = (double)(peval(&e->z, u) / f->dlen);
     m.dist = (double)sqrtl(q * q + c * c);
     m.width = (double)peval(&e->r, u);
+    m.counts = 1;
     return m;
 }
 
 static int is_zero_poly(const poly *p)
 {
     return p->deg == 0 && p->c[0] == 0;
+}
+
+/* The joint rule (docs/algorithm.md, "Joints") at the segment's end `end` (0: t = 0, 1: t = 1),
+ * a joint of its strand: F there as both of the joint's segments see it. The expansion's own F
+ * at that end carries the rounding of the frame (a few units of long double's precision in
+ * |C - o| |C'|); where it is within that, the joint's own value decides: sigma =
+ * ((J - o) x d) . (T x d) = |d|^2 F / 3, from the joint J, its tangent T (the way t grows) and
+ * the ray alone, which the other segment forms from the same values. F is then set to 3 sigma /
+ * |d|^2, or to exactly zero where sigma is zero within its own rounding. */
+static void joint_f(const brt_ray *ray, const brt_curve *cv, int end, frame_polys *f)
+{
+    const int j = end ? 3 : 0, nb = end ? 2 : 1;
+    real v[3], T[3], d[3] = {ray->dir_x, ray->dir_y, ray->dir_z};
+    const real o[3] = {ray->org_x, ray->org_y, ray->org_z};
+    real nv = 0, nt = 0, nd = 0;
+    for (int k = 0; k < 3; ++k) {
+        v[k] = (real)cv->cp[j][k] - o[k];
+        T[k] = end ? (real)cv->cp[j][k] - cv->cp[nb][k] : (real)cv->cp[nb][k] - cv->cp[j][k];
+        nv += fabsl(v[k]);
+        nt += fabsl(T[k]);
+        nd += fabsl(d[k]);
+    }
+    poly *F = end ? &f->rev.F : &f->fwd.F;
+    const real own = end ? -F->c[0] : F->c[0]; /* rev's parameter runs the other way */
+    if (!(fabsl(own) <= 64 * LDBL_EPSILON * nv * 3 * nt))
+        return;
+    const real u[3] = {v[1] * d[2] - v[2] * d[1], v[2] * d[0] - v[0] * d[2],
+                       v[0] * d[1] - v[1] * d[0]};
+    const real w[3] = {T[1] * d[2] - T[2] * d[1], T[2] * d[0] - T[0] * d[2],
+                       T[0] * d[1] - T[1] * d[0]};
+    const real sigma = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+    const real nu = fabsl(u[0]) + fabsl(u[1]) + fabsl(u[2]);
+    const real nw = fabsl(w[0]) + fabsl(w[1]) + fabsl(w[2]);
+    /* The rounding of u (its products: long double's precision in |v| |d|) and of the dot. */
+    const real tau = 8 * LDBL_EPSILON * (nu + nv * nd) * nw;
+    const real g = fabsl(sigma) <= tau ? 0 : 3 * sigma / (f->dlen * f->dlen);
+    F->c[0] = end ? -g : g;
 }
 
 int brt_ref_intersect(const brt_ray *ray, const brt_curve *cv, unsigned ends, brt_ref_result *out)
@@ -235,6 +274,13 @@ int brt_ref_intersect(const brt_ray *ray, const brt_curve *cv, unsigned ends, br
     }
     out->L = (double)f.L;
     out->dlen = (double)f.dlen;
+    if (!(ends & BRT_END_T0))
+        joint_f(ray, cv, 0, &f);
+    if (!(ends & BRT_END_T1))
+        joint_f(ray, cv, 1, &f);
+    /* A joint where F is zero is the later segment's (the joint rule): its t = 0 counts as an
+     * end point, the earlier segment's t = 1 never does. */
+    const int own0 = (ends & BRT_END_T0) || f.fwd.F.c[0] == 0;
 
     int nmin = 0;
     brt_ref_min mins[BRT_REF_MAX_MIN];
@@ -303,19 +349,19 @@ int brt_ref_intersect(const brt_ray *ray, const brt_curve *cv, unsigned ends, br
         if (last < 0 && nmin < BRT_REF_MAX_MIN)
             mins[nmin++] = make_min(&f, 1);
     }
-    out->nmin = nmin;
-    memcpy(out->mins, mins, (size_t)nmin * sizeof mins[0]);
 
     int best = -1, global = -1;
     for (int i = 0; i < nmin; ++i) {
         const brt_ref_min *m = &mins[i];
         if (global < 0 || m->dist < mins[global].dist)
             global = i;
-        int end_ok = !((m->t == 0 && !(ends & BRT_END_T0)) || (m->t == 1 && !(ends & BRT_END_T1)));
-        if (end_ok && m->dist <= m->width && m->s >= ray->tmin && m->s <= ray->tmax &&
+        mins[i].counts = !((m->t == 0 && !own0) || (m->t == 1 && !(ends & BRT_END_T1)));
+        if (m->counts && m->dist <= m->width && m->s >= ray->tmin && m->s <= ray->tmax &&
             (best < 0 || m->s < mins[best].s))
             best = i;
     }
+    out->nmin = nmin;
+    memcpy(out->mins, mins, (size_t)nmin * sizeof mins[0]);
     out->hit = best >= 0;
     out->min = mins[best >= 0 ? best : global];
     return 0;

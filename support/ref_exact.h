@@ -12,6 +12,8 @@ typedef struct brt_ref_min {
     double s;     /* ray parameter of the foot point */
     double dist;  /* distance from C(t) to the ray's line */
     double width; /* interpolated radius at t */
+    int counts;   /* 0 for an end point that may not count: its ends bit is clear, and it is no
+                     minimum of the strand's that the joint rule gives this segment */
 } brt_ref_min;
 
 #define BRT_REF_MAX_MIN 8

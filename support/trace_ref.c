@@ -168,8 +168,7 @@ static void visit_distance(void *ctx, const brt_ray *ray, uint32_t seg, const br
         out->ambiguous = 1;
     for (int i = 0; i < r.nmin; ++i) {
         const brt_ref_min *m = &r.mins[i];
-        int end_ok = !((m->t == 0 && !(ends & BRT_END_T0)) || (m->t == 1 && !(ends & BRT_END_T1)));
-        if (!end_ok || !(m->dist <= m->width) || m->s < ray->tmin || m->s > ray->tmax)
+        if (!m->counts || !(m->dist <= m->width) || m->s < ray->tmin || m->s > ray->tmax)
             continue;
         if (!out->hit || m->s < out->min.s) {
             if (out->hit)

@@ -237,9 +237,7 @@ static void test_strand_joints_no_gap_no_double(void **state)
             }
             for (int m = 0; m < a.nmin; ++m) {
                 const brt_ref_min *x = &a.mins[m];
-                const int allowed = !((x->t == 1 && !(sd.ends[k] & BRT_END_T1)) ||
-                                      (x->t == 0 && !(sd.ends[k] & BRT_END_T0)));
-                if (allowed && x->dist <= x->width && (x->t == 0 || x->t == 1))
+                if (x->counts && x->dist <= x->width && (x->t == 0 || x->t == 1))
                     ++accepted_at_joint;
             }
         }

@@ -651,14 +651,25 @@ static void test_degenerate_geometry_no_nan(void **state)
                         hits[i].s <= rays[i].tmax);
             assert_true(isfinite(hits[i].dist) && hits[i].dist >= 0);
         }
-        if (m != BRT_METHOD_BUDAN)
-            continue;
+        /* Every distance method takes a zero-length segment (a point with a radius) at t = 0,
+         * as the reference does (the README says so); budan agrees on the rest too. */
+        size_t points = 0, point_agree = 0;
         for (int i = 0; i < N; ++i) {
             brt_ref_result r;
             brt_ref_intersect(&rays[i], &curves[i], BRT_END_T0 | BRT_END_T1, &r);
-            ref_hits += r.hit;
-            budan_agree += (int)r.hit == (int)hits[i].hit || brt_score_in_band(&rays[i], &r);
+            const int agree = (int)r.hit == (int)hits[i].hit || brt_score_in_band(&rays[i], &r);
+            if (i % 3 == 0) {
+                ++points;
+                point_agree += agree && (!hits[i].hit || hits[i].t == 0.0f);
+            }
+            if (m == BRT_METHOD_BUDAN) {
+                ref_hits += r.hit;
+                budan_agree += agree;
+            }
         }
+        print_message("degenerate: %s takes %zu of the %zu points as the reference does\n",
+                      brt_method_name((brt_method)m), point_agree, points);
+        assert_int_equal(point_agree, points);
     }
     print_message("degenerate: %zu of %d pairs hit in the reference; budan agrees on %zu\n",
                   ref_hits, N, budan_agree);
