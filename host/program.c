@@ -1,7 +1,9 @@
 /* program.c - the embedded kernel source to a built cl_program, through a disk cache of program
  * binaries keyed by FNV-1a 64 over everything that changes the binary (CLBlast/Cycles style).
- * Runs inside brt_context_create: failures are reported on the thread's message. */
+ * An entry carries its payload's length and CRC-64, and is checked whole before the driver sees
+ * a byte of it. Runs inside brt_context_create: failures are reported on the thread's message. */
 #include <errno.h>
+#include <stdatomic.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,7 +13,13 @@
 
 #include "internal.h"
 
-#define CACHE_MAGIC "BRTCACHE1"
+/* The entry format: the magic with its NUL, then the key, the payload's length and its CRC-64,
+ * each a native-endian uint64, then the payload (the driver's binary). A new layout takes a new
+ * magic, so that entries of another are read as absent (BRTCACHE1 had no checksum). */
+#define CACHE_MAGIC "BRTCACHE2"
+#define CACHE_HEADER (sizeof CACHE_MAGIC + 3 * sizeof(uint64_t))
+/* Longer payloads are not ours (PoCL's binaries of these kernels are a few MB). */
+#define CACHE_MAX_PAYLOAD (1u << 30)
 
 static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
 {
@@ -24,6 +32,25 @@ static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
     h ^= 0xff;
     h *= 0x100000001b3ULL;
     return h;
+}
+
+/* CRC-64/XZ (ECMA-182's polynomial, reflected; the checksum of xz files), a byte at a time from
+ * a table made on each call (2 KB of work, against megabytes of payload). Unlike a hash, a CRC of
+ * degree 64 detects every error confined to 64 consecutive bits, such as an overwritten word;
+ * other damage goes unseen with probability 2^-64. */
+static uint64_t crc64(const unsigned char *p, size_t n)
+{
+    uint64_t table[256];
+    for (unsigned i = 0; i < 256; ++i) {
+        uint64_t c = i;
+        for (int b = 0; b < 8; ++b)
+            c = (c >> 1) ^ (0xc96c5795d7870f42ULL & (0 - (c & 1)));
+        table[i] = c;
+    }
+    uint64_t c = ~0ULL;
+    for (size_t i = 0; i < n; ++i)
+        c = table[(c ^ p[i]) & 0xff] ^ (c >> 8);
+    return ~c;
 }
 
 static uint64_t cache_key(const brt_context *ctx, const char *options)
@@ -77,50 +104,59 @@ static int mkdir_p(const char *path)
     return 0;
 }
 
-/* Reads a cache entry: magic, key, length, bytes. NULL if absent, short or not ours. */
+/* Reads a cache entry and returns its payload, or NULL (the entry then counts as absent) unless
+ * the whole file is one entry of ours for `key`: the magic, the key, a length that is exactly
+ * what follows the header, and the CRC-64 of those bytes. Nothing the driver reads comes from
+ * a file that fails one of these. */
 static unsigned char *cache_read(const char *file, uint64_t key, size_t *len)
 {
     FILE *f = fopen(file, "rb");
     if (!f)
         return NULL;
     char magic[sizeof CACHE_MAGIC];
-    uint64_t k = 0, n = 0;
+    uint64_t k = 0, n = 0, crc = 0;
     unsigned char *bin = NULL;
-    if (fread(magic, 1, sizeof magic, f) == sizeof magic &&
+    struct stat sb;
+    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > (off_t)CACHE_HEADER &&
+        fread(magic, 1, sizeof magic, f) == sizeof magic &&
         memcmp(magic, CACHE_MAGIC, sizeof magic) == 0 && fread(&k, sizeof k, 1, f) == 1 &&
-        k == key && fread(&n, sizeof n, 1, f) == 1 && n > 0 && n < (1u << 30)) {
+        k == key && fread(&n, sizeof n, 1, f) == 1 && fread(&crc, sizeof crc, 1, f) == 1 && n > 0 &&
+        n < CACHE_MAX_PAYLOAD && n == (uint64_t)sb.st_size - CACHE_HEADER) {
         bin = malloc((size_t)n);
-        if (bin && fread(bin, 1, (size_t)n, f) != (size_t)n) {
-            free(bin);
-            bin = NULL;
-        }
-        if (bin && fgetc(f) != EOF) { /* trailing bytes: not a file we wrote */
+        if (bin && (fread(bin, 1, (size_t)n, f) != (size_t)n || /* short: changed under us */
+                    fgetc(f) != EOF ||                          /* grown: likewise */
+                    crc64(bin, (size_t)n) != crc)) {
             free(bin);
             bin = NULL;
         }
     }
     fclose(f);
-    *len = (size_t)n;
+    *len = bin ? (size_t)n : 0;
     return bin;
 }
 
 /* Writes an entry to a temporary file and renames it into place, so that a crash or a full disk
- * never leaves half an entry. Failure is not an error: the program is built either way. */
+ * never leaves half an entry (and a reader never sees one). The temporary's name is the
+ * process's and a counter's, so that two contexts built at once, in two processes or two
+ * threads, never write the same file. Failure is not an error: the program is built either
+ * way. */
 static void cache_write(const char *dir, const char *file, uint64_t key, const unsigned char *bin,
                         size_t len)
 {
-    if (mkdir_p(dir) != 0)
+    static atomic_uint serial;
+    if (len == 0 || len >= CACHE_MAX_PAYLOAD || mkdir_p(dir) != 0)
         return;
     char tmp[1200];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", file, (long)getpid()) >= (int)sizeof tmp)
+    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld.%u", file, (long)getpid(),
+                 atomic_fetch_add(&serial, 1u)) >= (int)sizeof tmp)
         return;
     FILE *f = fopen(tmp, "wb");
     if (!f)
         return;
-    uint64_t n = len;
+    const uint64_t n = len, crc = crc64(bin, len);
     int ok = fwrite(CACHE_MAGIC, 1, sizeof CACHE_MAGIC, f) == sizeof CACHE_MAGIC &&
              fwrite(&key, sizeof key, 1, f) == 1 && fwrite(&n, sizeof n, 1, f) == 1 &&
-             fwrite(bin, 1, len, f) == len;
+             fwrite(&crc, sizeof crc, 1, f) == 1 && fwrite(bin, 1, len, f) == len;
     ok = (fclose(f) == 0) && ok;
     if (!ok || rename(tmp, file) != 0)
         remove(tmp);

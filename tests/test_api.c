@@ -1,6 +1,7 @@
 /* test_api.c - the public API's contracts: NULL handles, status strings, release(NULL), version,
  * method names, device selection errors, build failures reaching the caller, and the disk cache
- * (miss -> store -> hit; a corrupt or unwritable cache falls back to building from source). */
+ * (miss -> store -> hit; a corrupt or unwritable cache falls back to building from source;
+ * tests/test_cache.c damages entries). */
 #include <math.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -210,7 +211,7 @@ static void test_disk_cache_miss_store_hit_and_corruption(void **state)
     /* Corrupt the entry: same name, garbage inside. It is rejected and rebuilt. */
     FILE *f = fopen(file, "wb");
     assert_non_null(f);
-    fputs("BRTCACHE1 garbage garbage garbage", f);
+    fputs("BRTCACHE2 garbage garbage garbage", f);
     fclose(f);
     assert_int_equal(brt_context_create(&d, &ctx), BRT_OK);
     brt_context_get_info(ctx, &info);
