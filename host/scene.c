@@ -308,10 +308,17 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
     if (!ctx)
         return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_rays: ctx is NULL");
     brt__clear_error(ctx);
-    if (!cam || !rays || width == 0 || height == 0 || (uint64_t)width * height > UINT32_MAX)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_camera_rays: %s",
-                         !cam || !rays ? "NULL argument" : "bad image size");
+    if (!cam || !rays)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_camera_rays: NULL argument");
+    if (width == 0 || height == 0 || (uint64_t)width * height > UINT32_MAX)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_camera_rays: image size %ux%u: %s", width,
+                         height,
+                         width == 0 || height == 0 ? "a side is 0" : "more than 2^32 - 1 pixels");
     const size_t n = (size_t)width * height;
+    brt_status st = brt__check_alloc(ctx, "brt_camera_rays: the rays", n * sizeof(brt_ray),
+                                     n * sizeof(brt_ray));
+    if (st != BRT_OK)
+        return st;
     cl_int err = CL_SUCCESS;
     cl_mem out = clCreateBuffer(ctx->cl, CL_MEM_WRITE_ONLY, n * sizeof(brt_ray), NULL, &err);
     BRT_TRY_CL(ctx, err);
@@ -328,7 +335,7 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
         clReleaseMemObject(out);
         BRT_TRY_CL(ctx, err);
     }
-    brt_status st = brt__launch(ctx, k, n, 0, out, n * sizeof(brt_ray), rays, NULL, NULL);
+    st = brt__launch(ctx, k, n, 0, out, n * sizeof(brt_ray), rays, NULL, NULL);
     clReleaseMemObject(out);
     return st;
 }
@@ -345,10 +352,20 @@ static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, unsigned
                          size_t hit_bytes, double *kernel_ns)
 {
     brt_context *ctx = scene->ctx;
-    if (!cam || !hits || width == 0 || height == 0 ||
-        (uint64_t)(width + BRT_RENDER_TILE) * (height + BRT_RENDER_TILE) > UINT32_MAX)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s", fn,
-                         !cam || !hits ? "NULL argument" : "bad image size");
+    if (!cam || !hits)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: NULL argument", fn);
+    /* The kernels number the pixels of the image padded to whole tiles in 32 bits. The padded
+     * sides are taken in 64 bits and their product is compared by a division, which cannot
+     * wrap. */
+    const uint64_t pw = (uint64_t)width + BRT_RENDER_TILE, ph = (uint64_t)height + BRT_RENDER_TILE;
+    if (width == 0 || height == 0)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: image size %ux%u: a side is 0", fn, width,
+                         height);
+    if (pw > UINT32_MAX / ph)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG,
+                         "%s: image size %ux%u: too large, (width + %d) * (height + %d) must be "
+                         "below 2^32 (the pixels of whole tiles)",
+                         fn, width, height, BRT_RENDER_TILE, BRT_RENDER_TILE);
     const size_t n = (size_t)width * height;
     brt_status st = ensure(ctx, &scene->hits, &scene->hit_capacity, n * hit_bytes,
                            CL_MEM_WRITE_ONLY);

@@ -235,7 +235,9 @@ BRT_API brt_status brt_camera_look_at(brt_camera *cam,
                                       uint32_t height);
 
 /* brt_camera_rays() : the rays the render kernels trace, made on the device (row-major, y down),
- * written to rays[width * height]. */
+ * written to rays[width * height].
+ * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size or more than 2^32 - 1 pixels;
+ *         BRT_ERR_OUT_OF_MEMORY, before OpenCL is asked, for rays the device cannot hold. */
 BRT_API brt_status brt_camera_rays(brt_context *ctx,
                                    const brt_camera *cam,
                                    uint32_t width,
@@ -244,7 +246,10 @@ BRT_API brt_status brt_camera_rays(brt_context *ctx,
 
 /* brt_scene_render() : closest hits of the camera's width x height primary rays, made on the
  * device, written row-major to hits[width * height]. Blocks. kernel_ns: the whole frame's
- * kernel time (ray generation, traversal and intersection). */
+ * kernel time (ray generation, traversal and intersection).
+ * @return BRT_OK; BRT_ERR_INVALID_ARG for NULL, an unknown method, a zero size, or a size whose
+ *         (width + BRT_RENDER_TILE) * (height + BRT_RENDER_TILE) exceeds 2^32 - 1 (the message
+ *         names it); BRT_ERR_OUT_OF_MEMORY for hits the device cannot hold. */
 BRT_API brt_status brt_scene_render(brt_scene *scene,
                                     brt_method method,
                                     const brt_camera *cam,

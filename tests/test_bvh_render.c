@@ -34,6 +34,89 @@ static void test_camera(void **state)
     free(rays);
 }
 
+/* Image sizes at the edge of what the render kernels number in 32 bits, (width + tile) *
+ * (height + tile) below 2^32: beyond it BRT_ERR_INVALID_ARG naming the size (also where the
+ * 32-bit sums wrap, as 4294967281 + 16 does), at it the size passes and the hits' buffer is
+ * what is refused (on a context whose device memory is capped, so that nothing is allocated).
+ * brt_camera_rays refuses a ray buffer too large for the device before OpenCL is asked. */
+static void test_image_size_limits(void **state)
+{
+    (void)state;
+    assert_int_equal(setenv("BRT_DEVICE_MEMORY_LIMIT", "1000000", 1), 0);
+    brt_context *ctx = NULL;
+    assert_int_equal(brt_context_create(NULL, &ctx), BRT_OK);
+    unsetenv("BRT_DEVICE_MEMORY_LIMIT");
+    const brt_curve c = {
+        {{-1, 0, 0, 0.1f}, {-0.3f, 0, 0, 0.1f}, {0.3f, 0, 0, 0.1f}, {1, 0, 0, 0.1f}}};
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, &c, NULL, 1, &sc), BRT_OK);
+    brt_camera cam;
+    const float eye[3] = {0, 0, 5}, look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
+    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 40, 10, 10), BRT_OK);
+    brt_hit hits[4];
+    brt_surface_hit shits[4];
+    const struct {
+        uint32_t w, h;
+        brt_status want;
+    } sizes[] = {
+        {4294967281u, 268435457u, BRT_ERR_INVALID_ARG}, /* width + 16 wraps to 1 in 32 bits */
+        {268435457u, 4294967281u, BRT_ERR_INVALID_ARG},
+        {4294967280u, 1, BRT_ERR_INVALID_ARG}, /* width + 16 wraps to 0 */
+        {4294967279u, 1, BRT_ERR_INVALID_ARG},
+        {UINT32_MAX, UINT32_MAX, BRT_ERR_INVALID_ARG},
+        {65522, 65519, BRT_ERR_INVALID_ARG},   /* 65538 * 65535 */
+        {65521, 65520, BRT_ERR_INVALID_ARG},   /* 65537 * 65536 = 2^32 + 65536 */
+        {65521, 65519, BRT_ERR_OUT_OF_MEMORY}, /* 65537 * 65535 = 2^32 - 1 */
+        {65519, 65521, BRT_ERR_OUT_OF_MEMORY},
+        {0, 10, BRT_ERR_INVALID_ARG},
+    };
+    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; ++i) {
+        const uint32_t w = sizes[i].w, h = sizes[i].h;
+        char size[64];
+        snprintf(size, sizeof size, "image size %ux%u: ", w, h);
+        for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
+            const int surface = brt_method_semantics((brt_method)m) == BRT_SEMANTICS_SURFACE;
+            const brt_status st = surface
+                                      ? brt_scene_render_surface(sc, (brt_method)m, BRT_CAPS_SPHERE,
+                                                                 &cam, w, h, shits, NULL)
+                                      : brt_scene_render(sc, (brt_method)m, &cam, w, h, hits, NULL);
+            const char *msg = brt_last_error(ctx);
+            if (st != sizes[i].want)
+                fail_msg("%s %ux%u: %s, expected %s: %s", brt_method_name((brt_method)m), w, h,
+                         brt_status_string(st), brt_status_string(sizes[i].want), msg);
+            if (st == BRT_ERR_OUT_OF_MEMORY) {
+                assert_non_null(strstr(msg, "a query buffer"));
+                assert_non_null(strstr(msg, "lowered by BRT_DEVICE_MEMORY_LIMIT"));
+            } else {
+                assert_non_null(
+                    strstr(msg, surface ? "brt_scene_render_surface: " : "brt_scene_render: "));
+                assert_non_null(strstr(msg, size));
+                assert_non_null(strstr(msg, w && h ? "too large, (width + 16) * (height + 16) "
+                                                     "must be below 2^32"
+                                                   : "a side is 0"));
+            }
+        }
+    }
+    /* What fits still renders. */
+    assert_int_equal(brt_scene_render(sc, BRT_METHOD_BUDAN, &cam, 2, 2, hits, NULL), BRT_OK);
+
+    brt_ray rays[4];
+    assert_int_equal(brt_camera_rays(ctx, &cam, 65536, 65535, rays), BRT_ERR_OUT_OF_MEMORY);
+    const char *msg = brt_last_error(ctx);
+    print_message("  %s\n", msg);
+    assert_non_null(strstr(msg, "brt_camera_rays: the rays: "));
+    assert_non_null(strstr(msg, "bytes in one buffer"));
+    assert_non_null(strstr(msg, "lowered by BRT_DEVICE_MEMORY_LIMIT"));
+    assert_int_equal(brt_camera_rays(ctx, &cam, 65536, 65536, rays), BRT_ERR_INVALID_ARG);
+    assert_string_equal(brt_last_error(ctx),
+                        "brt_camera_rays: image size 65536x65536: more than 2^32 - 1 pixels");
+    assert_int_equal(brt_camera_rays(ctx, &cam, 0, 3, rays), BRT_ERR_INVALID_ARG);
+    assert_string_equal(brt_last_error(ctx), "brt_camera_rays: image size 0x3: a side is 0");
+    assert_int_equal(brt_camera_rays(ctx, &cam, 2, 2, rays), BRT_OK);
+    brt_scene_release(sc);
+    brt_context_release(ctx);
+}
+
 /* Fails unless the w x h records of `size` bytes in render and trace are the same bits; returns
  * the pixels hit. s_at, seg_at: where a record holds s and segment. */
 static int same_pixels(int method, const void *render, const void *trace, size_t size, int w, int h,
@@ -233,6 +316,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera),
+        cmocka_unit_test(test_image_size_limits),
         cmocka_unit_test(test_render_matches_trace),
         cmocka_unit_test(test_render_fronts_drop_nothing),
         cmocka_unit_test(test_render_shares_out_tiles),
