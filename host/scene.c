@@ -252,6 +252,14 @@ brt_status brt_camera_look_at(brt_camera *cam, const float eye[3], const float l
 {
     if (!cam || !eye || !look || !up)
         return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_look_at: NULL argument");
+    /* Non-finite vectors first: the tests below would take them for a degenerate view. */
+    const float *const vecs[3] = {eye, look, up};
+    for (int v = 0; v < 3; ++v)
+        for (int k = 0; k < 3; ++k)
+            if (!isfinite(vecs[v][k]))
+                return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_look_at: %s.%c is %s",
+                                 (const char *[]){"eye", "look", "up"}[v], "xyz"[k],
+                                 isnan(vecs[v][k]) ? "NaN" : "infinite");
     if (width == 0 || height == 0)
         return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_camera_look_at: image size %ux%u",
                          width, height);

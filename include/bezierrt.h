@@ -224,8 +224,9 @@ BRT_API brt_status brt_scene_intersect_surface(brt_scene *scene,
 
 /* brt_camera_look_at() : a pinhole camera at `eye` looking at `look`, `up` giving the image's
  * up direction, `fov_y_deg` the vertical field of view, for a width x height image.
- * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size, eye == look, up parallel to the
- *         view direction, or fov_y_deg outside (0, 180). */
+ * @return BRT_ERR_INVALID_ARG for a NULL pointer, a NaN or infinite component (named, checked
+ *         first), a zero size, eye == look, up parallel to the view direction, or fov_y_deg
+ *         outside (0, 180). */
 BRT_API brt_status brt_camera_look_at(brt_camera *cam,
                                       const float eye[3],
                                       const float look[3],

@@ -31,6 +31,26 @@ static void test_camera(void **state)
     assert_int_equal(brt_camera_look_at(&cam, eye, look, up_bad, 40, 10, 10), BRT_ERR_INVALID_ARG);
     assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 180, 10, 10), BRT_ERR_INVALID_ARG);
     assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 40, 0, 10), BRT_ERR_INVALID_ARG);
+    /* NaN and Inf in any vector get their own message, naming the vector and the component,
+     * before anything takes them for a degenerate view (eye == look, up parallel). */
+    const struct {
+        int vec, k;
+        float v;
+        const char *msg;
+    } bad[] = {{0, 0, NAN, "brt_camera_look_at: eye.x is NaN"},
+               {0, 1, -INFINITY, "brt_camera_look_at: eye.y is infinite"},
+               {0, 2, INFINITY, "brt_camera_look_at: eye.z is infinite"},
+               {1, 2, NAN, "brt_camera_look_at: look.z is NaN"},
+               {1, 0, -INFINITY, "brt_camera_look_at: look.x is infinite"},
+               {2, 0, INFINITY, "brt_camera_look_at: up.x is infinite"},
+               {2, 1, NAN, "brt_camera_look_at: up.y is NaN"}};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        float v[3][3] = {{0, 0, 5}, {0, 0, 0}, {0, 1, 0}};
+        v[bad[i].vec][bad[i].k] = bad[i].v;
+        assert_int_equal(brt_camera_look_at(&cam, v[0], v[1], v[2], 40, 10, 10),
+                         BRT_ERR_INVALID_ARG);
+        assert_string_equal(brt_last_error(NULL), bad[i].msg);
+    }
     free(rays);
 }
 
