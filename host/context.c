@@ -6,6 +6,8 @@
 
 #include "internal.h"
 
+#include <CL/cl_ext.h> /* CL_PLATFORM_ICD_SUFFIX_KHR (cl_khr_icd) */
+
 #define MAX_IDS 64
 
 /* From the method table (BRT_METHOD_LIST): each method's name, BRT_SEMANTICS_*, kernels, and
@@ -128,10 +130,13 @@ static brt_status device_string(cl_device_id dev, cl_device_info param, const ch
 }
 
 /* Index of the entry `want` names among names[0..n): a decimal index, or the first name that
- * contains it (case-insensitive); with want == NULL, the first name containing `prefer` (if any),
- * else 0. On no match, records "no OpenCL <what> matches ..." with the list and returns -1. */
-static int pick_by_name(char (*names)[128], cl_uint n, const char *want, const char *const *prefer,
-                        const char *what)
+ * contains it (case-insensitive), else the first whose also[j] contains it, for each of the
+ * `nalso` further tables in turn (a platform's vendor and ICD suffix; NULL for devices); with
+ * want == NULL, the first name containing `prefer` (if any), else 0. On no match, records
+ * "no OpenCL <what> matches ..." with the list (each name with its further ones in brackets)
+ * and returns -1. */
+static int pick_by_name(char (*names)[128], cl_uint n, char (*const *also)[128], int nalso,
+                        const char *want, const char *const *prefer, const char *what)
 {
     int pick = -1;
     if (!want) {
@@ -148,21 +153,39 @@ static int pick_by_name(char (*names)[128], cl_uint n, const char *want, const c
         if (k < n)
             pick = (int)k;
     } else {
-        for (cl_uint i = 0; i < n && pick < 0; ++i)
-            if (contains_nocase(names[i], want))
-                pick = (int)i;
+        for (int j = -1; j < nalso && pick < 0; ++j)
+            for (cl_uint i = 0; i < n && pick < 0; ++i)
+                if (contains_nocase(j < 0 ? names[i] : also[j][i], want))
+                    pick = (int)i;
     }
     if (pick < 0) {
         brt__fail(NULL, BRT_ERR_NO_DEVICE, "no OpenCL %s matches '%s'; there are:", what, want);
         for (cl_uint i = 0; i < n; ++i) {
             char line[192];
-            snprintf(line, sizeof line, " [%u] %s;", i, names[i]);
+            snprintf(line, sizeof line, " [%u] %s", i, names[i]);
             brt__append_error(NULL, line);
+            for (int j = 0; j < nalso; ++j) {
+                snprintf(line, sizeof line, "%s%s", j ? ", " : " (", also[j][i]);
+                brt__append_error(NULL, line);
+            }
+            brt__append_error(NULL, nalso ? ");" : ";");
         }
     }
     return pick;
 }
 
+/* A platform string into out (cap 128): "" where the platform does not say. */
+static void platform_string(cl_platform_id id, cl_platform_info param, char *out)
+{
+    out[0] = '\0';
+    if (clGetPlatformInfo(id, param, 128, out, NULL) != CL_SUCCESS)
+        out[0] = '\0';
+    out[127] = '\0';
+}
+
+/* The platform `want` names (pick_by_name): by CL_PLATFORM_NAME, else CL_PLATFORM_VENDOR, else
+ * cl_khr_icd's CL_PLATFORM_ICD_SUFFIX_KHR, so that "pocl" finds the platform named "Portable
+ * Computing Language" (vendor "The pocl project", suffix "POCL"). */
 static brt_status pick_platform(const char *want, cl_platform_id *out, char *name, size_t cap)
 {
     cl_platform_id ids[MAX_IDS];
@@ -177,14 +200,15 @@ static brt_status pick_platform(const char *want, cl_platform_id *out, char *nam
     BRT_TRY_CL(NULL, err);
     if (n > MAX_IDS)
         n = MAX_IDS;
-    char names[MAX_IDS][128];
+    char names[MAX_IDS][128], vendors[MAX_IDS][128], suffixes[MAX_IDS][128];
     for (cl_uint i = 0; i < n; ++i) {
-        names[i][0] = '\0';
-        clGetPlatformInfo(ids[i], CL_PLATFORM_NAME, sizeof names[i], names[i], NULL);
-        names[i][sizeof names[i] - 1] = '\0';
+        platform_string(ids[i], CL_PLATFORM_NAME, names[i]);
+        platform_string(ids[i], CL_PLATFORM_VENDOR, vendors[i]);
+        platform_string(ids[i], CL_PLATFORM_ICD_SUFFIX_KHR, suffixes[i]);
     }
     static const char *const pocl[] = {"Portable Computing Language", "pocl", NULL};
-    const int pick = pick_by_name(names, n, want, pocl, "platform");
+    char(*const also[2])[128] = {vendors, suffixes};
+    const int pick = pick_by_name(names, n, also, 2, want, pocl, "platform");
     if (pick < 0)
         return BRT_ERR_NO_DEVICE;
     *out = ids[pick];
@@ -208,7 +232,7 @@ static brt_status pick_device(cl_platform_id platform, const char *want, cl_devi
         clGetDeviceInfo(ids[i], CL_DEVICE_NAME, sizeof names[i], names[i], NULL);
         names[i][sizeof names[i] - 1] = '\0';
     }
-    const int pick = pick_by_name(names, n, want, NULL, "device");
+    const int pick = pick_by_name(names, n, NULL, 0, want, NULL, "device");
     if (pick < 0)
         return BRT_ERR_NO_DEVICE;
     *out = ids[pick];

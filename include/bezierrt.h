@@ -77,7 +77,9 @@ typedef struct brt_bvh_info {
 
 /* How to create a context. A NULL descriptor, or a zero-initialised one, means the defaults. */
 typedef struct brt_context_desc {
-    /* Platform: a decimal index, or a case-insensitive substring of CL_PLATFORM_NAME.
+    /* Platform: a decimal index, or a case-insensitive substring of CL_PLATFORM_NAME, else of
+     * CL_PLATFORM_VENDOR, else of CL_PLATFORM_ICD_SUFFIX_KHR (the first platform that matches,
+     * names before vendors before suffixes): "pocl" finds "Portable Computing Language".
      * NULL: $BRT_PLATFORM if set, else the PoCL platform if present, else the first one. */
     const char *platform;
     /* Device of that platform: a decimal index, or a substring of CL_DEVICE_NAME.

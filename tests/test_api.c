@@ -79,6 +79,38 @@ static void test_no_such_platform_or_device(void **state)
     assert_non_null(strstr(brt_last_error(NULL), "'99'"));
 }
 
+/* BRT_PLATFORM (or desc.platform) names a platform by a substring of its name, else of its
+ * vendor, else of its ICD suffix: "pocl" finds PoCL, "Portable Computing Language" by name. */
+static void test_platform_by_short_name(void **state)
+{
+    (void)state;
+    brt_context *ctx = NULL;
+    brt_context_info info;
+    assert_int_equal(setenv("BRT_PLATFORM", "pocl", 1), 0);
+    assert_int_equal(brt_context_create(NULL, &ctx), BRT_OK);
+    brt_context_get_info(ctx, &info);
+    assert_non_null(strstr(info.platform, "Portable Computing Language"));
+    brt_context_release(ctx);
+    const char *names[] = {"POCL", "The pocl project", "portable computing"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; ++i) {
+        brt_context_desc d = {names[i], NULL, "", NULL};
+        assert_int_equal(brt_context_create(&d, &ctx), BRT_OK);
+        brt_context_get_info(ctx, &info);
+        assert_non_null(strstr(info.platform, "Portable Computing Language"));
+        brt_context_release(ctx);
+    }
+    /* A name that none has still fails, listing each platform with its vendor and suffix. */
+    assert_int_equal(setenv("BRT_PLATFORM", "no-such-platform", 1), 0);
+    ctx = (brt_context *)&ctx;
+    assert_int_equal(brt_context_create(NULL, &ctx), BRT_ERR_NO_DEVICE);
+    assert_null(ctx);
+    const char *msg = brt_last_error(NULL);
+    print_message("  %s\n", msg);
+    assert_non_null(strstr(msg, "no OpenCL platform matches 'no-such-platform'"));
+    assert_non_null(strstr(msg, "[0] Portable Computing Language (The pocl project, POCL);"));
+    unsetenv("BRT_PLATFORM");
+}
+
 /* A kernel that fails to compile: the status says so and the message holds the build log. */
 static void test_build_failure_reports_log(void **state)
 {
@@ -305,6 +337,7 @@ int main(void)
         cmocka_unit_test(test_method_names),
         cmocka_unit_test(test_null_arguments),
         cmocka_unit_test(test_no_such_platform_or_device),
+        cmocka_unit_test(test_platform_by_short_name),
         cmocka_unit_test(test_build_failure_reports_log),
         cmocka_unit_test(test_intersect_argument_errors),
         cmocka_unit_test(test_buffer_reuse),
