@@ -1,6 +1,19 @@
 /* math.cl - small helpers shared by the intersectors. Prefixed brt_ so that they never collide
  * with OpenCL builtins (dot, cross, mix, clamp, ...). */
 
+/* The kernels need IEEE arithmetic: brt_anchor's error terms hold only for correctly rounded
+ * operations in the written order, the intersectors and the lanes' cull let non-finite values
+ * through as NaN on purpose, and the lanes' answers are the scalar path's bits. Fast relaxed
+ * math breaks all of these and finite-only math the second, so a build with either stops here
+ * (__FINITE_MATH_ONLY__ is clang's, which PoCL's and most vendors' compilers are). Options that
+ * define no macro cannot be caught: do not build the kernels with -cl-unsafe-math-optimizations,
+ * -cl-mad-enable or -cl-no-signed-zeros either. */
+#if defined(__FAST_RELAXED_MATH__)
+#error "bezierrt: the kernels need IEEE arithmetic; build them without -cl-fast-relaxed-math"
+#elif defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error "bezierrt: the kernels need IEEE arithmetic (NaN and Inf); build them without -cl-finite-math-only"
+#endif
+
 /* Clang-based OpenCL compilers (PoCL, and most vendors') leave large helpers out of line, and a
  * call inside a work-item loop costs PoCL its loop optimizations; elsewhere plain inline. */
 #if defined(__clang__)

@@ -1,7 +1,7 @@
 /* test_api.c - the public API's contracts: NULL handles, status strings, release(NULL), version,
- * method names, device selection errors, build failures reaching the caller, and the disk cache
- * (miss -> store -> hit; a corrupt or unwritable cache falls back to building from source;
- * tests/test_cache.c damages entries). */
+ * method names, device selection and its errors, build failures reaching the caller (and the
+ * relaxed math that the kernels refuse), and the disk cache (miss -> store -> hit; a corrupt or
+ * unwritable cache falls back to building from source; tests/test_cache.c damages entries). */
 #include <math.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -109,6 +109,34 @@ static void test_platform_by_short_name(void **state)
     assert_non_null(strstr(msg, "no OpenCL platform matches 'no-such-platform'"));
     assert_non_null(strstr(msg, "[0] Portable Computing Language (The pocl project, POCL);"));
     unsetenv("BRT_PLATFORM");
+}
+
+/* The kernels need IEEE arithmetic: a build with -cl-fast-relaxed-math (here from
+ * BRT_BUILD_OPTIONS) or -cl-finite-math-only stops at math.cl's #error, and says why. */
+static void test_build_refuses_relaxed_math(void **state)
+{
+    (void)state;
+    const char *old = getenv("BRT_BUILD_OPTIONS");
+    char opts[512];
+    snprintf(opts, sizeof opts, "%s -cl-fast-relaxed-math", old ? old : "");
+    assert_int_equal(setenv("BRT_BUILD_OPTIONS", opts, 1), 0);
+    brt_context *ctx = (brt_context *)&ctx;
+    assert_int_equal(brt_context_create(NULL, &ctx), BRT_ERR_BUILD);
+    assert_null(ctx);
+    const char *msg = brt_last_error(NULL);
+    assert_non_null(strstr(msg, "build log"));
+    assert_non_null(strstr(msg, "kernels/math.cl"));
+    assert_non_null(strstr(msg, "the kernels need IEEE arithmetic; build them without "
+                                "-cl-fast-relaxed-math"));
+    if (old)
+        setenv("BRT_BUILD_OPTIONS", old, 1);
+    else
+        unsetenv("BRT_BUILD_OPTIONS");
+    brt_context_desc d = {NULL, NULL, "", "-cl-finite-math-only"};
+    assert_int_equal(brt_context_create(&d, &ctx), BRT_ERR_BUILD);
+    msg = brt_last_error(NULL);
+    assert_non_null(strstr(msg, "kernels/math.cl"));
+    assert_non_null(strstr(msg, "(NaN and Inf); build them without -cl-finite-math-only"));
 }
 
 /* A kernel that fails to compile: the status says so and the message holds the build log. */
@@ -338,6 +366,7 @@ int main(void)
         cmocka_unit_test(test_null_arguments),
         cmocka_unit_test(test_no_such_platform_or_device),
         cmocka_unit_test(test_platform_by_short_name),
+        cmocka_unit_test(test_build_refuses_relaxed_math),
         cmocka_unit_test(test_build_failure_reports_log),
         cmocka_unit_test(test_intersect_argument_errors),
         cmocka_unit_test(test_buffer_reuse),
