@@ -77,7 +77,9 @@ typedef struct brt_bvh_info {
 
 /* How to create a context. A NULL descriptor, or a zero-initialised one, means the defaults. */
 typedef struct brt_context_desc {
-    /* Platform: a decimal index, or a case-insensitive substring of CL_PLATFORM_NAME.
+    /* Platform: a decimal index, or a case-insensitive substring of CL_PLATFORM_NAME, else of
+     * CL_PLATFORM_VENDOR, else of CL_PLATFORM_ICD_SUFFIX_KHR (the first platform that matches,
+     * names before vendors before suffixes): "pocl" finds "Portable Computing Language".
      * NULL: $BRT_PLATFORM if set, else the PoCL platform if present, else the first one. */
     const char *platform;
     /* Device of that platform: a decimal index, or a substring of CL_DEVICE_NAME.
@@ -227,8 +229,9 @@ BRT_API brt_status brt_scene_intersect_surface(brt_scene *scene,
 
 /* brt_camera_look_at() : a pinhole camera at `eye` looking at `look`, `up` giving the image's
  * up direction, `fov_y_deg` the vertical field of view, for a width x height image.
- * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size, eye == look, up parallel to the
- *         view direction, or fov_y_deg outside (0, 180). */
+ * @return BRT_ERR_INVALID_ARG for a NULL pointer, a NaN or infinite component (named, checked
+ *         first), a zero size, eye == look, up parallel to the view direction, or fov_y_deg
+ *         outside (0, 180). */
 BRT_API brt_status brt_camera_look_at(brt_camera *cam,
                                       const float eye[3],
                                       const float look[3],
@@ -238,7 +241,9 @@ BRT_API brt_status brt_camera_look_at(brt_camera *cam,
                                       uint32_t height);
 
 /* brt_camera_rays() : the rays the render kernels trace, made on the device (row-major, y down),
- * written to rays[width * height]. */
+ * written to rays[width * height].
+ * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size or more than 2^32 - 1 pixels;
+ *         BRT_ERR_OUT_OF_MEMORY, before OpenCL is asked, for rays the device cannot hold. */
 BRT_API brt_status brt_camera_rays(brt_context *ctx,
                                    const brt_camera *cam,
                                    uint32_t width,
@@ -247,7 +252,10 @@ BRT_API brt_status brt_camera_rays(brt_context *ctx,
 
 /* brt_scene_render() : closest hits of the camera's width x height primary rays, made on the
  * device, written row-major to hits[width * height]. Blocks. kernel_ns: the whole frame's
- * kernel time (ray generation, traversal and intersection). */
+ * kernel time (ray generation, traversal and intersection).
+ * @return BRT_OK; BRT_ERR_INVALID_ARG for NULL, an unknown method, a zero size, or a size whose
+ *         (width + BRT_RENDER_TILE) * (height + BRT_RENDER_TILE) exceeds 2^32 - 1 (the message
+ *         names it); BRT_ERR_OUT_OF_MEMORY for hits the device cannot hold. */
 BRT_API brt_status brt_scene_render(brt_scene *scene,
                                     brt_method method,
                                     const brt_camera *cam,

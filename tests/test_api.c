@@ -1,6 +1,7 @@
 /* test_api.c - the public API's contracts: NULL handles, status strings, release(NULL), version,
- * method names, device selection errors, build failures reaching the caller, and the disk cache
- * (miss -> store -> hit; a corrupt or unwritable cache falls back to building from source). */
+ * method names, device selection and its errors, build failures reaching the caller (and the
+ * relaxed math that the kernels refuse), and the disk cache (miss -> store -> hit; a corrupt or
+ * unwritable cache falls back to building from source; tests/test_cache.c damages entries). */
 #include <math.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -76,6 +77,66 @@ static void test_no_such_platform_or_device(void **state)
     brt_context_desc d2 = {NULL, "99", "", NULL};
     assert_int_equal(brt_context_create(&d2, &ctx), BRT_ERR_NO_DEVICE);
     assert_non_null(strstr(brt_last_error(NULL), "'99'"));
+}
+
+/* BRT_PLATFORM (or desc.platform) names a platform by a substring of its name, else of its
+ * vendor, else of its ICD suffix: "pocl" finds PoCL, "Portable Computing Language" by name. */
+static void test_platform_by_short_name(void **state)
+{
+    (void)state;
+    brt_context *ctx = NULL;
+    brt_context_info info;
+    assert_int_equal(setenv("BRT_PLATFORM", "pocl", 1), 0);
+    assert_int_equal(brt_context_create(NULL, &ctx), BRT_OK);
+    brt_context_get_info(ctx, &info);
+    assert_non_null(strstr(info.platform, "Portable Computing Language"));
+    brt_context_release(ctx);
+    const char *names[] = {"POCL", "The pocl project", "portable computing"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; ++i) {
+        brt_context_desc d = {names[i], NULL, "", NULL};
+        assert_int_equal(brt_context_create(&d, &ctx), BRT_OK);
+        brt_context_get_info(ctx, &info);
+        assert_non_null(strstr(info.platform, "Portable Computing Language"));
+        brt_context_release(ctx);
+    }
+    /* A name that none has still fails, listing each platform with its vendor and suffix. */
+    assert_int_equal(setenv("BRT_PLATFORM", "no-such-platform", 1), 0);
+    ctx = (brt_context *)&ctx;
+    assert_int_equal(brt_context_create(NULL, &ctx), BRT_ERR_NO_DEVICE);
+    assert_null(ctx);
+    const char *msg = brt_last_error(NULL);
+    print_message("  %s\n", msg);
+    assert_non_null(strstr(msg, "no OpenCL platform matches 'no-such-platform'"));
+    assert_non_null(strstr(msg, "[0] Portable Computing Language (The pocl project, POCL);"));
+    unsetenv("BRT_PLATFORM");
+}
+
+/* The kernels need IEEE arithmetic: a build with -cl-fast-relaxed-math (here from
+ * BRT_BUILD_OPTIONS) or -cl-finite-math-only stops at math.cl's #error, and says why. */
+static void test_build_refuses_relaxed_math(void **state)
+{
+    (void)state;
+    const char *old = getenv("BRT_BUILD_OPTIONS");
+    char opts[512];
+    snprintf(opts, sizeof opts, "%s -cl-fast-relaxed-math", old ? old : "");
+    assert_int_equal(setenv("BRT_BUILD_OPTIONS", opts, 1), 0);
+    brt_context *ctx = (brt_context *)&ctx;
+    assert_int_equal(brt_context_create(NULL, &ctx), BRT_ERR_BUILD);
+    assert_null(ctx);
+    const char *msg = brt_last_error(NULL);
+    assert_non_null(strstr(msg, "build log"));
+    assert_non_null(strstr(msg, "kernels/math.cl"));
+    assert_non_null(strstr(msg, "the kernels need IEEE arithmetic; build them without "
+                                "-cl-fast-relaxed-math"));
+    if (old)
+        setenv("BRT_BUILD_OPTIONS", old, 1);
+    else
+        unsetenv("BRT_BUILD_OPTIONS");
+    brt_context_desc d = {NULL, NULL, "", "-cl-finite-math-only"};
+    assert_int_equal(brt_context_create(&d, &ctx), BRT_ERR_BUILD);
+    msg = brt_last_error(NULL);
+    assert_non_null(strstr(msg, "kernels/math.cl"));
+    assert_non_null(strstr(msg, "(NaN and Inf); build them without -cl-finite-math-only"));
 }
 
 /* A kernel that fails to compile: the status says so and the message holds the build log. */
@@ -210,7 +271,7 @@ static void test_disk_cache_miss_store_hit_and_corruption(void **state)
     /* Corrupt the entry: same name, garbage inside. It is rejected and rebuilt. */
     FILE *f = fopen(file, "wb");
     assert_non_null(f);
-    fputs("BRTCACHE1 garbage garbage garbage", f);
+    fputs("BRTCACHE2 garbage garbage garbage", f);
     fclose(f);
     assert_int_equal(brt_context_create(&d, &ctx), BRT_OK);
     brt_context_get_info(ctx, &info);
@@ -304,6 +365,8 @@ int main(void)
         cmocka_unit_test(test_method_names),
         cmocka_unit_test(test_null_arguments),
         cmocka_unit_test(test_no_such_platform_or_device),
+        cmocka_unit_test(test_platform_by_short_name),
+        cmocka_unit_test(test_build_refuses_relaxed_math),
         cmocka_unit_test(test_build_failure_reports_log),
         cmocka_unit_test(test_intersect_argument_errors),
         cmocka_unit_test(test_buffer_reuse),
