@@ -621,13 +621,13 @@ BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, floa
          * both of its segments, and exactly 0 where it is zero within rounding. */
         if (t0 == 0.0f && !(ends & BRT_END_T0)) {
             const float3 T = p1.xyz - p0.xyz;
-            st_ea[sp].x = brt_joint_f(st_ea[sp].x, 3.0f * brt_joint_noise(org, p0.xyz, T), org,
-                                      f->dir, dlen * dlen, p0.xyz, T);
+            st_ea[sp].x = brt_joint_f(st_ea[sp].x, 3.0f * brt_joint_noise(org, p0.xyz, T), 1,
+                                      org, dh, p0.xyz, T);
         }
         if (t1 == 1.0f && !(ends & BRT_END_T1)) {
             const float3 T = p3.xyz - p2.xyz;
-            st_eb[sp].x = brt_joint_f(st_eb[sp].x, 3.0f * brt_joint_noise(org, p3.xyz, T), org,
-                                      f->dir, dlen * dlen, p3.xyz, T);
+            st_eb[sp].x = brt_joint_f(st_eb[sp].x, 3.0f * brt_joint_noise(org, p3.xyz, T), 1,
+                                      org, dh, p3.xyz, T);
         }
         st_depth[sp] = 0;
         ++sp;

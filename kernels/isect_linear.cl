@@ -55,7 +55,7 @@ BRT_INLINE int brt_chord_joint(const brt_ray_frame *f, const float4 c[4], float4
     const float3 av = fabs(cj.xyz), at = fabs(tc);
     const float noise = 64.0f * FLT_EPSILON * (av.x + av.y + av.z) *
                         (at.x + at.y + at.z + fabs(cj.x) + fabs(cj.y));
-    return brt_joint_owned(end, dot(tc.xy, cj.xy), noise, f->org, f->dir, p_end.xyz, T);
+    return brt_joint_owned(end, dot(tc.xy, cj.xy), noise, f->org, f->dh, p_end.xyz, T);
 }
 
 /* pbrt's leaf test on the sub-curve c0..c3 covering [u0, u1] of the segment. j0, j1: for a leaf

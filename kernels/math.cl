@@ -182,40 +182,51 @@ BRT_INLINE float brt_det2(float a, float b, float c, float d)
 }
 
 /* The joint rule (docs/algorithm.md, "Joints"): at a joint J of a strand, with tangent T (the
- * direction of growing t; P3 - P2 or P1 - P0), the ray o + s d. Returns
- * sigma = ((J - o) x d) . (T x d) = |d|^2 (J - o)_perp . T_perp, which is |d|^2 / 3 times
- * F = D'/2 there, and *tau, a bound on its rounding. (J - o) is carried exactly (two-sum) and its
- * cross product with d by brt_det2, so that the bound scales with the ray's distance from J, not
- * with J's distance from o: sigma is exact in sign wherever |sigma| > tau. Both segments of a
- * joint evaluate it from the same J, T and ray, in the same operations, and so agree on it. */
-BRT_INLINE float brt_joint_sigma(float3 org, float3 dir, float3 J, float3 T, float *tau)
+ * direction of growing t; P3 - P2 or P1 - P0), the ray o + s d with unit direction dh. Returns
+ * 2^-k sigma, with sigma = ((J - o) x dh) . (T x dh) = (J - o)_perp . T_perp, which is F / 3 for
+ * F = D'/2 there, and *tau, 2^-k times a bound on its rounding; *k is the exponent of the power of
+ * two that J - o and T were scaled by, so that neither the products overflow nor the bound
+ * underflows in any coordinate range. (J - o) is carried exactly (two-sum) and its cross product
+ * with dh by brt_det2, so that the bound scales with the ray's distance from J, not with J's
+ * distance from o: sigma is exact in sign wherever |sigma| > tau. Both segments of a joint
+ * evaluate it from the same J, T and ray, in the same operations, and so agree on it. */
+BRT_INLINE float brt_joint_sigma(float3 org, float3 dh, float3 J, float3 T, float *tau, int *k)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    const float3 v = J - org;
+    float3 v = J - org;
     const float3 bb = v - J;
-    const float3 vl = (J - (v - bb)) + (-org - bb);
-    float3 u = (float3)(brt_det2(v.y, dir.z, v.z, dir.y), brt_det2(v.z, dir.x, v.x, dir.z),
-                        brt_det2(v.x, dir.y, v.y, dir.x));
-    u += cross(vl, dir);
-    const float3 w = cross(T, dir);
-    const float3 au = fabs(u), at = fabs(T), ad = fabs(dir);
+    float3 vl = (J - (v - bb)) + (-org - bb);
+    const float mv = brt_max_abs3(v), mt = brt_max_abs3(T);
+    const int kv = mv > 0.0f ? -ilogb(mv) : 0, kt = mt > 0.0f ? -ilogb(mt) : 0;
+    v = ldexp(v, kv);
+    vl = ldexp(vl, kv);
+    T = ldexp(T, kt);
+    float3 u = (float3)(brt_det2(v.y, dh.z, v.z, dh.y), brt_det2(v.z, dh.x, v.x, dh.z),
+                        brt_det2(v.x, dh.y, v.y, dh.x));
+    u += cross(vl, dh);
+    const float3 w = cross(T, dh);
+    const float3 au = fabs(u), at = fabs(T), ad = fabs(dh);
     *tau = 8.0f * FLT_EPSILON * (au.x + au.y + au.z) * (at.x + at.y + at.z) * (ad.x + ad.y + ad.z);
+    *k = kv + kt;
     return dot(u, w);
 }
 
-/* F at a joint as the segment should see it: its own value f (in any positive multiple of F)
- * where that is beyond its rounding `noise`; otherwise the joint's own value, of the same
- * scale as F = 3 sigma / |d|^2 (dlen2 = |d|^2), or exactly 0 where that is within its rounding.
- * Zero is then the joint rule's case: the minimum lies on the joint itself, and belongs to the
- * segment that starts there. */
-BRT_INLINE float brt_joint_f(float f, float noise, float3 org, float3 dir, float dlen2, float3 J,
+/* F at a joint as the segment should see it: its own value f (F itself, or for `scaled` == 0
+ * any positive multiple of it) where that is beyond its rounding `noise`; otherwise the joint's
+ * own value (3 sigma; for `scaled` == 0, just its sign), or exactly 0 where that is within its
+ * rounding. Zero is then the joint rule's case: the minimum lies on the joint itself, and
+ * belongs to the segment that starts there. */
+BRT_INLINE float brt_joint_f(float f, float noise, int scaled, float3 org, float3 dh, float3 J,
                              float3 T)
 {
     if (!(fabs(f) <= noise))
         return f;
     float tau;
-    const float sigma = brt_joint_sigma(org, dir, J, T, &tau);
-    return fabs(sigma) <= tau ? 0.0f : 3.0f * sigma / dlen2;
+    int k;
+    const float sigma = brt_joint_sigma(org, dh, J, T, &tau, &k);
+    if (fabs(sigma) <= tau)
+        return 0.0f;
+    return scaled ? ldexp(3.0f * sigma, -k) : sigma;
 }
 
 /* The rounding bound that the intersectors give their own F at a joint J with tangent T: a
@@ -232,10 +243,10 @@ BRT_INLINE float brt_joint_noise(float3 org, float3 J, float3 T)
  * from f, the segment's own value of F there (any positive multiple) within `noise`: a joint
  * whose F is zero, or negative (the minimum lies beyond it, in the later segment), is the later
  * segment's; a positive F, the earlier one's. Both sides come to the same answer. */
-BRT_INLINE int brt_joint_owned(int end, float f, float noise, float3 org, float3 dir, float3 J,
+BRT_INLINE int brt_joint_owned(int end, float f, float noise, float3 org, float3 dh, float3 J,
                                float3 T)
 {
-    const float g = brt_joint_f(f, noise, org, dir, 1.0f, J, T); /* its sign is all that counts */
+    const float g = brt_joint_f(f, noise, 0, org, dh, J, T);
     return end ? g > 0.0f : g <= 0.0f;
 }
 
