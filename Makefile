@@ -36,7 +36,7 @@ LIB := $(BUILD)/libbezierrt.so
 SUPPORT_SRC := $(wildcard support/*.c)
 SUPPORT_LIB := $(BUILD)/libbrtsupport.a
 
-TESTS_DEVICE := test_api test_kernels test_budan test_stability test_split_roots test_lanes test_bvh_build test_bvh_trace test_bvh_render
+TESTS_DEVICE := test_api test_validate test_kernels test_budan test_stability test_range test_split_roots test_lanes test_bvh_build test_bvh_trace test_bvh_render
 TESTS_HOST := test_reference test_pairs_io test_scene_io test_surface test_bench
 TESTS := $(TESTS_HOST) $(TESTS_DEVICE)
 TEST_BIN := $(TESTS:%=$(BUILD)/tests/%)

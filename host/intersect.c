@@ -36,10 +36,11 @@ static brt_status ensure_capacity(brt_context *ctx, const char *fn, size_t count
     return BRT_OK;
 }
 
-/* Checks the arguments both pair calls share; `want` is the semantics the call computes. */
+/* Checks the arguments both pair calls share, the pairs themselves last (the input contract);
+ * `want` is the semantics the call computes, and caps are checked for the surface one. */
 static brt_status check_pairs(brt_context *ctx, const char *fn, brt_method method, int want,
-                              const void *rays, const void *curves, const void *hits,
-                              uint32_t count)
+                              unsigned caps, const brt_ray *rays, const brt_curve *curves,
+                              const void *hits, uint32_t count)
 {
     if (!ctx)
         return brt__fail(NULL, BRT_ERR_INVALID_ARG, "%s: ctx is NULL", fn);
@@ -49,7 +50,12 @@ static brt_status check_pairs(brt_context *ctx, const char *fn, brt_method metho
                          !rays ? "rays" : !curves ? "curves" : "hits");
     if (count == 0)
         return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: count is 0", fn);
-    return brt__check_method(ctx, fn, method, want);
+    brt_status st = brt__check_method(ctx, fn, method, want);
+    if (st == BRT_OK && want == BRT_SEMANTICS_SURFACE)
+        st = brt__check_caps(ctx, fn, caps);
+    if (st == BRT_OK)
+        st = brt__validate_pairs(ctx, fn, method, rays, curves, count);
+    return st;
 }
 
 /* Uploads, runs the method's pairs kernel (its hit and count arguments and any extra set here;
@@ -86,7 +92,8 @@ brt_status brt_intersect_pairs(brt_context *ctx,
                                double *kernel_ns)
 {
     static const char fn[] = "brt_intersect_pairs";
-    brt_status st = check_pairs(ctx, fn, method, BRT_SEMANTICS_DISTANCE, rays, curves, hits, count);
+    brt_status st =
+        check_pairs(ctx, fn, method, BRT_SEMANTICS_DISTANCE, 0u, rays, curves, hits, count);
     if (st == BRT_OK)
         st = ensure_capacity(ctx, fn, count);
     if (st != BRT_OK)
@@ -104,9 +111,8 @@ brt_status brt_intersect_pairs_surface(brt_context *ctx,
                                        double *kernel_ns)
 {
     static const char fn[] = "brt_intersect_pairs_surface";
-    brt_status st = check_pairs(ctx, fn, method, BRT_SEMANTICS_SURFACE, rays, curves, hits, count);
-    if (st == BRT_OK)
-        st = brt__check_caps(ctx, fn, caps);
+    brt_status st =
+        check_pairs(ctx, fn, method, BRT_SEMANTICS_SURFACE, caps, rays, curves, hits, count);
     if (st == BRT_OK)
         st = ensure_capacity(ctx, fn, count);
     if (st != BRT_OK)

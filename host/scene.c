@@ -5,31 +5,20 @@
 
 #include "internal.h"
 
+/* The segments against the input contract (every method's range; host/validate.c), what they
+ * reach kept for the methods' own ranges at query time, then the ends bits. */
 static brt_status validate(brt_context *ctx, const brt_curve *curves, const uint8_t *ends,
-                           uint32_t count)
+                           uint32_t count, brt__sizes *sizes)
 {
-    for (uint32_t i = 0; i < count; ++i) {
-        for (int p = 0; p < 4; ++p) {
-            for (int k = 0; k < 4; ++k) {
-                const float v = curves[i].cp[p][k];
-                if (!isfinite(v))
-                    return brt__fail(ctx, BRT_ERR_INVALID_ARG,
-                                     "brt_scene_create: segment %u, control point %d: %s is %s", i,
-                                     p, (const char *[]){"x", "y", "z", "radius"}[k],
-                                     isnan(v) ? "NaN" : "infinite");
-            }
-            if (curves[i].cp[p][3] < 0)
-                return brt__fail(ctx, BRT_ERR_INVALID_ARG,
-                                 "brt_scene_create: segment %u, control point %d: negative radius "
-                                 "%g",
-                                 i, p, (double)curves[i].cp[p][3]);
-        }
-        if (ends && (ends[i] & ~(BRT_END_T0 | BRT_END_T1)))
+    brt_status st = brt__validate_segments(ctx, "brt_scene_create", curves, count, sizes);
+    if (st != BRT_OK)
+        return st;
+    for (uint32_t i = 0; ends && i < count; ++i)
+        if (ends[i] & ~(BRT_END_T0 | BRT_END_T1))
             return brt__fail(ctx, BRT_ERR_INVALID_ARG,
                              "brt_scene_create: segment %u: ends %u has bits other than "
                              "BRT_END_T0 | BRT_END_T1",
                              i, (unsigned)ends[i]);
-    }
     return BRT_OK;
 }
 
@@ -106,7 +95,8 @@ brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uin
     if (!curves || count == 0)
         return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_create: %s",
                          !curves ? "curves is NULL" : "count is 0 (a scene needs a segment)");
-    brt_status st = validate(ctx, curves, ends, count);
+    brt__sizes sizes;
+    brt_status st = validate(ctx, curves, ends, count, &sizes);
     if (st != BRT_OK)
         return st;
     brt_scene *sc = calloc(1, sizeof *sc);
@@ -114,6 +104,7 @@ brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uin
         return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: out of host memory");
     sc->ctx = ctx;
     sc->count = count;
+    sc->sizes = sizes;
     st = brt__bvh_build(curves, count, &sc->bvh);
     if (st == BRT_OK)
         st = brt__bvh_widen(&sc->bvh, curves);
@@ -174,7 +165,8 @@ static brt_status set_scene_args(brt_scene *sc, cl_kernel k)
     return BRT_OK;
 }
 
-/* Checks what every scene query shares. */
+/* Checks what every scene query shares, the scene's segments against the method's range (the
+ * input contract) among it. */
 static brt_status check_query(brt_scene *scene, const char *fn, brt_method method, int want,
                               unsigned caps)
 {
@@ -184,6 +176,8 @@ static brt_status check_query(brt_scene *scene, const char *fn, brt_method metho
     brt_status st = brt__check_method(scene->ctx, fn, method, want);
     if (st == BRT_OK && want == BRT_SEMANTICS_SURFACE)
         st = brt__check_caps(scene->ctx, fn, caps);
+    if (st == BRT_OK)
+        st = brt__check_sizes(scene->ctx, fn, method, &scene->sizes);
     return st;
 }
 
@@ -198,8 +192,11 @@ static brt_status trace(brt_scene *scene, const char *fn, cl_kernel k, brt_query
                          !rays ? "rays is NULL" : !hits ? "hits is NULL" : "count is 0");
     if (query != BRT_QUERY_CLOSEST && query != BRT_QUERY_ANY)
         return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: unknown query %d", fn, (int)query);
-    brt_status st = ensure(ctx, &scene->rays, &scene->ray_capacity,
-                           (size_t)count * sizeof(brt_ray), CL_MEM_READ_ONLY);
+    brt_status st = brt__validate_rays(ctx, fn, rays, count);
+    if (st != BRT_OK)
+        return st;
+    st = ensure(ctx, &scene->rays, &scene->ray_capacity, (size_t)count * sizeof(brt_ray),
+                CL_MEM_READ_ONLY);
     if (st == BRT_OK)
         st = ensure(ctx, &scene->hits, &scene->hit_capacity, (size_t)count * hit_bytes,
                     CL_MEM_WRITE_ONLY);

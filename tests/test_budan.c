@@ -140,7 +140,8 @@ static void test_budan_matches_reference_on_random_pairs(void **state)
     free(curves);
 }
 
-/* A miss is reported as hit 0 with NaN fields; a zero direction never hits. */
+/* A miss is reported as hit 0 with NaN fields. A zero direction is refused (include/bezierrt.h,
+ * "The input range"), the hits left as they were. */
 static void test_budan_miss_fields(void **state)
 {
     brt_context *ctx = *state;
@@ -148,11 +149,15 @@ static void test_budan_miss_fields(void **state)
     brt_curve c = {{{-1, 0, 0, 0.1f}, {-0.3f, 0, 0, 0.1f}, {0.3f, 0, 0, 0.1f}, {1, 0, 0, 0.1f}}};
     brt_curve curves[2] = {c, c};
     brt_pair_hit h[2];
-    assert_int_equal(brt_intersect_pairs(ctx, BRT_METHOD_BUDAN, rays, curves, h, 2, NULL), BRT_OK);
-    for (int i = 0; i < 2; ++i) {
-        assert_int_equal(h[i].hit, 0);
-        assert_true(isnan(h[i].t) && isnan(h[i].s) && isnan(h[i].dist));
-    }
+    assert_int_equal(brt_intersect_pairs(ctx, BRT_METHOD_BUDAN, rays, curves, h, 1, NULL), BRT_OK);
+    assert_int_equal(h[0].hit, 0);
+    assert_true(isnan(h[0].t) && isnan(h[0].s) && isnan(h[0].dist));
+    memset(h, 0x5a, sizeof h);
+    const brt_pair_hit before = h[1];
+    assert_int_equal(brt_intersect_pairs(ctx, BRT_METHOD_BUDAN, rays, curves, h, 2, NULL),
+                     BRT_ERR_INVALID_ARG);
+    assert_string_equal(brt_last_error(ctx), "brt_intersect_pairs: pair 1, ray: direction is zero");
+    assert_memory_equal(&h[1], &before, sizeof before);
 }
 
 int main(void)

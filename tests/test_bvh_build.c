@@ -160,13 +160,14 @@ static void test_bvh_invariants(void **state)
  * centre (with 8 children everywhere its device tree would need more than 64 entries: the
  * scene is refused). Its device tree stays within the stack (the lower nodes get fewer
  * children), is still wider than binary, and a ray aimed at each segment gets the pair
- * kernel's hit on it. */
+ * kernel's hit on it. The outer cube's half-side is 2^32, so that the innermost segments, 4^-26
+ * of it, still lie inside budan's input range (include/bezierrt.h, BRT_RANGE_LIST). */
 static void test_deep_tree_within_stack(void **state)
 {
     enum { LEVELS = 26, N = 7 * LEVELS + 1 };
     brt_curve c[N];
     brt_ray rays[N];
-    double half = 1;
+    double half = 0x1p32;
     int n = 0;
     for (int level = 0; level <= LEVELS; ++level, half /= 4) {
         for (int o = 0; o < 8; ++o) {

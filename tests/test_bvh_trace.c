@@ -396,7 +396,7 @@ static void test_scene_argument_errors(void **state)
     c[1].cp[2][1] = 0;
     c[1].cp[3][3] = -1;
     assert_int_equal(brt_scene_create(ctx, c, NULL, 2, &sc), BRT_ERR_INVALID_ARG);
-    assert_non_null(strstr(brt_last_error(ctx), "segment 1, control point 3: negative radius"));
+    assert_non_null(strstr(brt_last_error(ctx), "segment 1, control point 3: radius is negative"));
     c[1].cp[3][3] = 0.1f;
     const uint8_t bad_ends[2] = {1, 7};
     assert_int_equal(brt_scene_create(ctx, c, bad_ends, 2, &sc), BRT_ERR_INVALID_ARG);
@@ -417,12 +417,13 @@ static void test_scene_argument_errors(void **state)
 }
 
 /* Rays that cannot hit miss, through the whole traversal and under every method, query and
- * semantics: [tmin, tmax] reversed, too short or beyond the scene, NaN in the origin, tmin or
- * tmax, a zero direction, tmin = tmax = infinity. Each bad ray is a variant of one aimed at a
- * segment's centreline point C(1/2), which every method hits. */
+ * semantics: [tmin, tmax] too short or beyond the scene, a single point before it, wholly behind
+ * the origin. Each is a variant of a ray aimed at a segment's centreline point C(1/2), which every
+ * method hits. (Rays outside the input range, a reversed interval, NaN, a zero direction, are
+ * refused rather than missed: tests/test_validate.c.) */
 static void test_rays_that_cannot_hit(void **state)
 {
-    enum { NSEG = 200, AIM = 8, VARIANTS = 9 };
+    enum { NSEG = 200, AIM = 8, VARIANTS = 5 };
     brt_context *ctx = *state;
     /* Not seeded here: the soup is drawn from bvh_rng as the tests before this one leave it. */
     brt_curve *c = bvh_random_soup(NSEG, 1.0f, 0.2f, 0.01f);
@@ -437,15 +438,12 @@ static void test_rays_that_cannot_hit(void **state)
         const brt_ray aimed = {m[0], m[1], 3, 0, 0, 0, -1, INFINITY};
         for (int v = 0; v < VARIANTS; ++v)
             rays[v * AIM + a] = aimed;
-        rays[1 * AIM + a].tmin = 6; /* reversed: the hits lie at s in [1.8, 4.2] */
-        rays[1 * AIM + a].tmax = 4;
-        rays[2 * AIM + a].tmax = 0.5f; /* short of the scene */
-        rays[3 * AIM + a].tmin = 10;   /* beyond it */
-        rays[4 * AIM + a].org_x = NAN;
-        rays[5 * AIM + a].dir_z = 0; /* a zero direction */
-        rays[6 * AIM + a].tmin = NAN;
-        rays[7 * AIM + a].tmax = NAN;
-        rays[8 * AIM + a].tmin = INFINITY;
+        rays[1 * AIM + a].tmax = 0.5f; /* short of the scene: the hits lie at s in [1.8, 4.2] */
+        rays[2 * AIM + a].tmin = 10;   /* beyond it */
+        rays[3 * AIM + a].tmin = 1;    /* the one point s = 1 */
+        rays[3 * AIM + a].tmax = 1;
+        rays[4 * AIM + a].tmin = -20; /* behind the origin */
+        rays[4 * AIM + a].tmax = -1;
     }
     for (int m = 0; m < BRT_METHOD_COUNT; ++m)
         for (int q = 0; q < 2; ++q) {

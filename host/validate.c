@@ -1,0 +1,260 @@
+/* validate.c - the input contract (include/bezierrt.h, "The input range"; its derivation is in
+ * docs/algorithm.md), checked the same way at every call that takes segments or rays, with one
+ * message shape:
+ *     "<call>: <item> <i>[, <part>]: <field> is <what>"
+ * with item "pair", "segment" or "ray" and part "ray", "segment" or "control point p". */
+#include <math.h>
+#include <stdio.h>
+
+#include "internal.h"
+
+/* The methods' ranges of a segment's sizes (its extent and its radii), as powers of two. */
+typedef struct size_range {
+    int min_log2, max_log2;
+} size_range;
+
+#define BRT_RANGE_ROW_(NAME, lo, hi) [BRT_METHOD_##NAME] = {lo, hi},
+static const size_range method_range[BRT_METHOD_COUNT] = {BRT_RANGE_LIST(BRT_RANGE_ROW_)};
+#undef BRT_RANGE_ROW_
+#define BRT_RANGE_ONE_(NAME, lo, hi) +1
+_Static_assert(0 BRT_RANGE_LIST(BRT_RANGE_ONE_) == BRT_METHOD_COUNT,
+               "BRT_RANGE_LIST has one row a method");
+#undef BRT_RANGE_ONE_
+
+/* Whose range: a method's, or (method < 0) the widest, which brt_scene_create checks. */
+typedef struct range {
+    size_range size;
+    char whose[32]; /* "budan's", ..., "every method's" */
+} range;
+
+static range range_of(int method)
+{
+    range r;
+    if (method < 0) {
+        r.size = (size_range){BRT_RANGE_SIZE_MIN_LOG2, BRT_RANGE_SIZE_MAX_LOG2};
+        snprintf(r.whose, sizeof r.whose, "every method's");
+    } else {
+        r.size = method_range[method];
+        snprintf(r.whose, sizeof r.whose, "%s's", brt_method_name((brt_method)method));
+    }
+    return r;
+}
+
+/* Where a message points. */
+typedef struct where {
+    const char *fn;
+    const char *item; /* "pair", "segment" or "ray" */
+    uint32_t index;
+    const char *part; /* NULL, "ray" or "segment" */
+    int point;        /* >= 0: the part is this control point */
+} where;
+
+static brt_status refuse(brt_context *ctx, const where *w, const char *field, const char *what)
+{
+    char part[32] = "";
+    if (w->point >= 0)
+        snprintf(part, sizeof part, ", control point %d", w->point);
+    else if (w->part)
+        snprintf(part, sizeof part, ", %s", w->part);
+    return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s %u%s: %s is %s", w->fn, w->item, w->index,
+                     part, field, what);
+}
+
+/* NaN and infinities. */
+static brt_status check_finite(brt_context *ctx, const where *w, const char *field, float v)
+{
+    if (isnan(v))
+        return refuse(ctx, w, field, "NaN");
+    if (isinf(v))
+        return refuse(ctx, w, field, "infinite");
+    return BRT_OK;
+}
+
+/* A coordinate: finite and |v| <= 2^BRT_RANGE_COORD_LOG2. */
+static brt_status check_coord(brt_context *ctx, const where *w, const char *field, float v)
+{
+    brt_status st = check_finite(ctx, w, field, v);
+    if (st == BRT_OK && fabs((double)v) > ldexp(1, BRT_RANGE_COORD_LOG2)) {
+        char what[128];
+        snprintf(what, sizeof what, "%g, outside the range: |%s| <= 2^%d (%.3g)", (double)v, field,
+                 BRT_RANGE_COORD_LOG2, ldexp(1, BRT_RANGE_COORD_LOG2));
+        st = refuse(ctx, w, field, what);
+    }
+    return st;
+}
+
+/* A size (a radius, or the extent): 0, or within [2^lo, 2^hi]. */
+static brt_status check_size(brt_context *ctx, const where *w, const char *field, double v, int lo,
+                             int hi, const char *whose)
+{
+    if (v == 0 || (v >= ldexp(1, lo) && v <= ldexp(1, hi)))
+        return BRT_OK;
+    char what[192];
+    snprintf(what, sizeof what, "%g, outside %s range: 0, or 2^%d to 2^%d (%.3g to %.3g)", v, whose,
+             lo, hi, ldexp(1, lo), ldexp(1, hi));
+    return refuse(ctx, w, field, what);
+}
+
+/* The largest side of the box of the control points (in double, so that it cannot overflow). */
+double brt__extent(const brt_curve *c)
+{
+    double e = 0;
+    for (int k = 0; k < 3; ++k) {
+        double lo = c->cp[0][k], hi = lo;
+        for (int p = 1; p < 4; ++p) {
+            lo = fmin(lo, c->cp[p][k]);
+            hi = fmax(hi, c->cp[p][k]);
+        }
+        e = fmax(e, hi - lo);
+    }
+    return e;
+}
+
+/* One segment: its control points' coordinates and radii, then its extent. `seg` is the part
+ * the extent is reported on ("segment" for a pair's, NULL for a scene's, the item itself). */
+static brt_status check_curve(brt_context *ctx, where w, const char *seg, const brt_curve *c,
+                              const range *r)
+{
+    static const char *const names[4] = {"x", "y", "z", "radius"};
+    for (int p = 0; p < 4; ++p) {
+        w.point = p;
+        for (int k = 0; k < 3; ++k) {
+            const brt_status st = check_coord(ctx, &w, names[k], c->cp[p][k]);
+            if (st != BRT_OK)
+                return st;
+        }
+        const float rad = c->cp[p][3];
+        brt_status st = check_finite(ctx, &w, "radius", rad);
+        if (st != BRT_OK)
+            return st;
+        if (rad < 0) {
+            char what[64];
+            snprintf(what, sizeof what, "negative (%g)", (double)rad);
+            return refuse(ctx, &w, "radius", what);
+        }
+        st = check_size(ctx, &w, "radius", rad, BRT_RANGE_RADIUS_MIN_LOG2, r->size.max_log2,
+                        r->whose);
+        if (st != BRT_OK)
+            return st;
+    }
+    w.point = -1;
+    w.part = seg;
+    return check_size(ctx, &w, "extent", brt__extent(c), r->size.min_log2, r->size.max_log2,
+                      r->whose);
+}
+
+/* One ray: its origin, direction (each component, then the length), tmin and tmax. */
+static brt_status check_ray(brt_context *ctx, const where *w, const brt_ray *ray)
+{
+    static const char *const org[3] = {"org_x", "org_y", "org_z"};
+    static const char *const dir[3] = {"dir_x", "dir_y", "dir_z"};
+    const float o[3] = {ray->org_x, ray->org_y, ray->org_z};
+    const float d[3] = {ray->dir_x, ray->dir_y, ray->dir_z};
+    for (int k = 0; k < 3; ++k) {
+        const brt_status st = check_coord(ctx, w, org[k], o[k]);
+        if (st != BRT_OK)
+            return st;
+    }
+    for (int k = 0; k < 3; ++k) {
+        const brt_status st = check_finite(ctx, w, dir[k], d[k]);
+        if (st != BRT_OK)
+            return st;
+    }
+    const double len = sqrt((double)d[0] * d[0] + (double)d[1] * d[1] + (double)d[2] * d[2]);
+    if (len == 0)
+        return refuse(ctx, w, "direction", "zero");
+    if (len < ldexp(1, -BRT_RANGE_DIR_LOG2) || len > ldexp(1, BRT_RANGE_DIR_LOG2)) {
+        char what[128];
+        snprintf(what, sizeof what, "%g long, outside the range: 2^%d to 2^%d (%.3g to %.3g)", len,
+                 -BRT_RANGE_DIR_LOG2, BRT_RANGE_DIR_LOG2, ldexp(1, -BRT_RANGE_DIR_LOG2),
+                 ldexp(1, BRT_RANGE_DIR_LOG2));
+        return refuse(ctx, w, "direction", what);
+    }
+    brt_status st = check_finite(ctx, w, "tmin", ray->tmin);
+    if (st != BRT_OK)
+        return st;
+    if (isnan(ray->tmax))
+        return refuse(ctx, w, "tmax", "NaN");
+    if (ray->tmax < ray->tmin) {
+        char what[96];
+        snprintf(what, sizeof what, "%g, below tmin (%g)", (double)ray->tmax, (double)ray->tmin);
+        return refuse(ctx, w, "tmax", what);
+    }
+    return BRT_OK;
+}
+
+brt_status brt__validate_pairs(brt_context *ctx, const char *fn, brt_method method,
+                               const brt_ray *rays, const brt_curve *curves, uint32_t count)
+{
+    const range r = range_of((int)method);
+    for (uint32_t i = 0; i < count; ++i) {
+        where w = {fn, "pair", i, "ray", -1};
+        brt_status st = check_ray(ctx, &w, &rays[i]);
+        if (st == BRT_OK)
+            st = check_curve(ctx, w, "segment", &curves[i], &r);
+        if (st != BRT_OK)
+            return st;
+    }
+    return BRT_OK;
+}
+
+brt_status brt__validate_rays(brt_context *ctx, const char *fn, const brt_ray *rays, uint32_t count)
+{
+    for (uint32_t i = 0; i < count; ++i) {
+        const where w = {fn, "ray", i, NULL, -1};
+        const brt_status st = check_ray(ctx, &w, &rays[i]);
+        if (st != BRT_OK)
+            return st;
+    }
+    return BRT_OK;
+}
+
+brt_status brt__validate_segments(brt_context *ctx, const char *fn, const brt_curve *curves,
+                                  uint32_t count, brt__sizes *sizes)
+{
+    const range r = range_of(-1);
+    brt__sizes z = {.min_extent = INFINITY};
+    for (uint32_t i = 0; i < count; ++i) {
+        const where w = {fn, "segment", i, NULL, -1};
+        const brt_status st = check_curve(ctx, w, NULL, &curves[i], &r);
+        if (st != BRT_OK)
+            return st;
+        const double e = brt__extent(&curves[i]);
+        if (e > z.max_extent) {
+            z.max_extent = e;
+            z.max_extent_segment = i;
+        }
+        if (e > 0 && e < z.min_extent) {
+            z.min_extent = e;
+            z.min_extent_segment = i;
+        }
+        for (int p = 0; p < 4; ++p)
+            if (curves[i].cp[p][3] > z.max_radius) {
+                z.max_radius = curves[i].cp[p][3];
+                z.max_radius_segment = i;
+                z.max_radius_point = p;
+            }
+    }
+    if (sizes)
+        *sizes = z;
+    return BRT_OK;
+}
+
+brt_status brt__check_sizes(brt_context *ctx, const char *fn, brt_method method,
+                            const brt__sizes *z)
+{
+    const range r = range_of((int)method);
+    const int lo = r.size.min_log2, hi = r.size.max_log2;
+    where w = {fn, "segment", z->max_extent_segment, NULL, -1};
+    brt_status st = check_size(ctx, &w, "extent", z->max_extent, lo, hi, r.whose);
+    if (st == BRT_OK && z->min_extent < INFINITY) {
+        w.index = z->min_extent_segment;
+        st = check_size(ctx, &w, "extent", z->min_extent, lo, hi, r.whose);
+    }
+    if (st == BRT_OK) {
+        w.index = z->max_radius_segment;
+        w.point = z->max_radius_point;
+        st = check_size(ctx, &w, "radius", z->max_radius, BRT_RANGE_RADIUS_MIN_LOG2, hi, r.whose);
+    }
+    return st;
+}
