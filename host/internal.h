@@ -79,28 +79,17 @@ brt_status brt__check_caps(brt_context *ctx, const char *fn, unsigned caps);
 /* The input contract (host/validate.c; include/bezierrt.h, "The input range"). Each refuses the
  * first item outside it with BRT_ERR_INVALID_ARG and a message naming the call `fn`, the item,
  * the field, its value and the bound. */
-/* What a scene's segments reach: the largest extent and radius, the smallest extent that is not
- * 0 (INFINITY: none), each with its segment (and control point), for the methods' ranges. */
-typedef struct brt__sizes {
-    double max_extent, max_radius, min_extent;
-    uint32_t max_extent_segment, max_radius_segment, min_extent_segment;
-    int max_radius_point;
-} brt__sizes;
 /* The largest side of the box of a segment's control points. */
 double brt__extent(const brt_curve *c);
-/* Pairs: ray i and segment i, in order, the segment against `method`'s range. */
-brt_status brt__validate_pairs(brt_context *ctx, const char *fn, brt_method method,
-                               const brt_ray *rays, const brt_curve *curves, uint32_t count);
+/* Pairs: ray i and segment i, in order. */
+brt_status brt__validate_pairs(brt_context *ctx, const char *fn, const brt_ray *rays,
+                               const brt_curve *curves, uint32_t count);
 /* The rays of a scene query. */
 brt_status brt__validate_rays(brt_context *ctx, const char *fn, const brt_ray *rays,
                               uint32_t count);
-/* A scene's segments against the widest range (every method's), and what they reach (`sizes`,
- * may be NULL). */
+/* A scene's segments. */
 brt_status brt__validate_segments(brt_context *ctx, const char *fn, const brt_curve *curves,
-                                  uint32_t count, brt__sizes *sizes);
-/* A scene's segments (what they reach) against `method`'s range. */
-brt_status brt__check_sizes(brt_context *ctx, const char *fn, brt_method method,
-                            const brt__sizes *sizes);
+                                  uint32_t count);
 
 /* Frees the context's pair buffers (brt_intersect_pairs), leaving it with none. */
 void brt__release_pair_buffers(brt_context *ctx);
@@ -127,7 +116,6 @@ struct brt_scene {
     brt_context *ctx;
     brt__bvh bvh;
     uint32_t count;
-    brt__sizes sizes;                /* what its segments reach, for the methods' ranges */
     cl_mem curves, ends, ids, nodes; /* BVH order */
     cl_mem rays, hits;               /* per-query buffers, grown on demand */
     size_t ray_capacity, hit_capacity;

@@ -54,7 +54,7 @@ static brt_status check_pairs(brt_context *ctx, const char *fn, brt_method metho
     if (st == BRT_OK && want == BRT_SEMANTICS_SURFACE)
         st = brt__check_caps(ctx, fn, caps);
     if (st == BRT_OK)
-        st = brt__validate_pairs(ctx, fn, method, rays, curves, count);
+        st = brt__validate_pairs(ctx, fn, rays, curves, count);
     return st;
 }
 

@@ -5,12 +5,11 @@
 
 #include "internal.h"
 
-/* The segments against the input contract (every method's range; host/validate.c), what they
- * reach kept for the methods' own ranges at query time, then the ends bits. */
+/* The segments against the input contract (host/validate.c), then the ends bits. */
 static brt_status validate(brt_context *ctx, const brt_curve *curves, const uint8_t *ends,
-                           uint32_t count, brt__sizes *sizes)
+                           uint32_t count)
 {
-    brt_status st = brt__validate_segments(ctx, "brt_scene_create", curves, count, sizes);
+    brt_status st = brt__validate_segments(ctx, "brt_scene_create", curves, count);
     if (st != BRT_OK)
         return st;
     for (uint32_t i = 0; ends && i < count; ++i)
@@ -95,8 +94,7 @@ brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uin
     if (!curves || count == 0)
         return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_create: %s",
                          !curves ? "curves is NULL" : "count is 0 (a scene needs a segment)");
-    brt__sizes sizes;
-    brt_status st = validate(ctx, curves, ends, count, &sizes);
+    brt_status st = validate(ctx, curves, ends, count);
     if (st != BRT_OK)
         return st;
     brt_scene *sc = calloc(1, sizeof *sc);
@@ -104,7 +102,6 @@ brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uin
         return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: out of host memory");
     sc->ctx = ctx;
     sc->count = count;
-    sc->sizes = sizes;
     st = brt__bvh_build(curves, count, &sc->bvh);
     if (st == BRT_OK)
         st = brt__bvh_widen(&sc->bvh, curves);
@@ -165,8 +162,7 @@ static brt_status set_scene_args(brt_scene *sc, cl_kernel k)
     return BRT_OK;
 }
 
-/* Checks what every scene query shares, the scene's segments against the method's range (the
- * input contract) among it. */
+/* Checks what every scene query shares: the scene, the method and the caps. */
 static brt_status check_query(brt_scene *scene, const char *fn, brt_method method, int want,
                               unsigned caps)
 {
@@ -176,8 +172,6 @@ static brt_status check_query(brt_scene *scene, const char *fn, brt_method metho
     brt_status st = brt__check_method(scene->ctx, fn, method, want);
     if (st == BRT_OK && want == BRT_SEMANTICS_SURFACE)
         st = brt__check_caps(scene->ctx, fn, caps);
-    if (st == BRT_OK)
-        st = brt__check_sizes(scene->ctx, fn, method, &scene->sizes);
     return st;
 }
 

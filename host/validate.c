@@ -8,38 +8,6 @@
 
 #include "internal.h"
 
-/* The methods' ranges of a segment's sizes (its extent and its radii), as powers of two. */
-typedef struct size_range {
-    int min_log2, max_log2;
-} size_range;
-
-#define BRT_RANGE_ROW_(NAME, lo, hi) [BRT_METHOD_##NAME] = {lo, hi},
-static const size_range method_range[BRT_METHOD_COUNT] = {BRT_RANGE_LIST(BRT_RANGE_ROW_)};
-#undef BRT_RANGE_ROW_
-#define BRT_RANGE_ONE_(NAME, lo, hi) +1
-_Static_assert(0 BRT_RANGE_LIST(BRT_RANGE_ONE_) == BRT_METHOD_COUNT,
-               "BRT_RANGE_LIST has one row a method");
-#undef BRT_RANGE_ONE_
-
-/* Whose range: a method's, or (method < 0) the widest, which brt_scene_create checks. */
-typedef struct range {
-    size_range size;
-    char whose[32]; /* "budan's", ..., "every method's" */
-} range;
-
-static range range_of(int method)
-{
-    range r;
-    if (method < 0) {
-        r.size = (size_range){BRT_RANGE_SIZE_MIN_LOG2, BRT_RANGE_SIZE_MAX_LOG2};
-        snprintf(r.whose, sizeof r.whose, "every method's");
-    } else {
-        r.size = method_range[method];
-        snprintf(r.whose, sizeof r.whose, "%s's", brt_method_name((brt_method)method));
-    }
-    return r;
-}
-
 /* Where a message points. */
 typedef struct where {
     const char *fn;
@@ -83,15 +51,15 @@ static brt_status check_coord(brt_context *ctx, const where *w, const char *fiel
     return st;
 }
 
-/* A size (a radius, or the extent): 0, or within [2^lo, 2^hi]. */
-static brt_status check_size(brt_context *ctx, const where *w, const char *field, double v, int lo,
-                             int hi, const char *whose)
+/* A size (a radius, or the extent): 0, or within [2^lo, 2^BRT_RANGE_SIZE_MAX_LOG2]. */
+static brt_status check_size(brt_context *ctx, const where *w, const char *field, double v, int lo)
 {
+    const int hi = BRT_RANGE_SIZE_MAX_LOG2;
     if (v == 0 || (v >= ldexp(1, lo) && v <= ldexp(1, hi)))
         return BRT_OK;
     char what[192];
-    snprintf(what, sizeof what, "%g, outside %s range: 0, or 2^%d to 2^%d (%.3g to %.3g)", v, whose,
-             lo, hi, ldexp(1, lo), ldexp(1, hi));
+    snprintf(what, sizeof what, "%g, outside the range: 0, or 2^%d to 2^%d (%.3g to %.3g)", v, lo,
+             hi, ldexp(1, lo), ldexp(1, hi));
     return refuse(ctx, w, field, what);
 }
 
@@ -112,8 +80,7 @@ double brt__extent(const brt_curve *c)
 
 /* One segment: its control points' coordinates and radii, then its extent. `seg` is the part
  * the extent is reported on ("segment" for a pair's, NULL for a scene's, the item itself). */
-static brt_status check_curve(brt_context *ctx, where w, const char *seg, const brt_curve *c,
-                              const range *r)
+static brt_status check_curve(brt_context *ctx, where w, const char *seg, const brt_curve *c)
 {
     static const char *const names[4] = {"x", "y", "z", "radius"};
     for (int p = 0; p < 4; ++p) {
@@ -132,15 +99,13 @@ static brt_status check_curve(brt_context *ctx, where w, const char *seg, const 
             snprintf(what, sizeof what, "negative (%g)", (double)rad);
             return refuse(ctx, &w, "radius", what);
         }
-        st = check_size(ctx, &w, "radius", rad, BRT_RANGE_RADIUS_MIN_LOG2, r->size.max_log2,
-                        r->whose);
+        st = check_size(ctx, &w, "radius", rad, BRT_RANGE_RADIUS_MIN_LOG2);
         if (st != BRT_OK)
             return st;
     }
     w.point = -1;
     w.part = seg;
-    return check_size(ctx, &w, "extent", brt__extent(c), r->size.min_log2, r->size.max_log2,
-                      r->whose);
+    return check_size(ctx, &w, "extent", brt__extent(c), BRT_RANGE_SIZE_MIN_LOG2);
 }
 
 /* One ray: its origin, direction (each component, then the length), tmin and tmax. */
@@ -183,15 +148,14 @@ static brt_status check_ray(brt_context *ctx, const where *w, const brt_ray *ray
     return BRT_OK;
 }
 
-brt_status brt__validate_pairs(brt_context *ctx, const char *fn, brt_method method,
-                               const brt_ray *rays, const brt_curve *curves, uint32_t count)
+brt_status brt__validate_pairs(brt_context *ctx, const char *fn, const brt_ray *rays,
+                               const brt_curve *curves, uint32_t count)
 {
-    const range r = range_of((int)method);
     for (uint32_t i = 0; i < count; ++i) {
         where w = {fn, "pair", i, "ray", -1};
         brt_status st = check_ray(ctx, &w, &rays[i]);
         if (st == BRT_OK)
-            st = check_curve(ctx, w, "segment", &curves[i], &r);
+            st = check_curve(ctx, w, "segment", &curves[i]);
         if (st != BRT_OK)
             return st;
     }
@@ -210,51 +174,13 @@ brt_status brt__validate_rays(brt_context *ctx, const char *fn, const brt_ray *r
 }
 
 brt_status brt__validate_segments(brt_context *ctx, const char *fn, const brt_curve *curves,
-                                  uint32_t count, brt__sizes *sizes)
+                                  uint32_t count)
 {
-    const range r = range_of(-1);
-    brt__sizes z = {.min_extent = INFINITY};
     for (uint32_t i = 0; i < count; ++i) {
         const where w = {fn, "segment", i, NULL, -1};
-        const brt_status st = check_curve(ctx, w, NULL, &curves[i], &r);
+        const brt_status st = check_curve(ctx, w, NULL, &curves[i]);
         if (st != BRT_OK)
             return st;
-        const double e = brt__extent(&curves[i]);
-        if (e > z.max_extent) {
-            z.max_extent = e;
-            z.max_extent_segment = i;
-        }
-        if (e > 0 && e < z.min_extent) {
-            z.min_extent = e;
-            z.min_extent_segment = i;
-        }
-        for (int p = 0; p < 4; ++p)
-            if (curves[i].cp[p][3] > z.max_radius) {
-                z.max_radius = curves[i].cp[p][3];
-                z.max_radius_segment = i;
-                z.max_radius_point = p;
-            }
     }
-    if (sizes)
-        *sizes = z;
     return BRT_OK;
-}
-
-brt_status brt__check_sizes(brt_context *ctx, const char *fn, brt_method method,
-                            const brt__sizes *z)
-{
-    const range r = range_of((int)method);
-    const int lo = r.size.min_log2, hi = r.size.max_log2;
-    where w = {fn, "segment", z->max_extent_segment, NULL, -1};
-    brt_status st = check_size(ctx, &w, "extent", z->max_extent, lo, hi, r.whose);
-    if (st == BRT_OK && z->min_extent < INFINITY) {
-        w.index = z->min_extent_segment;
-        st = check_size(ctx, &w, "extent", z->min_extent, lo, hi, r.whose);
-    }
-    if (st == BRT_OK) {
-        w.index = z->max_radius_segment;
-        w.point = z->max_radius_point;
-        st = check_size(ctx, &w, "radius", z->max_radius, BRT_RANGE_RADIUS_MIN_LOG2, hi, r.whose);
-    }
-    return st;
 }

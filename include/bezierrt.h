@@ -130,49 +130,38 @@ BRT_API brt_status brt_context_get_info(const brt_context *ctx, brt_context_info
 
 /* The input range: what every call that takes segments or rays accepts (brt_intersect_pairs,
  * brt_intersect_pairs_surface, brt_scene_create, brt_scene_intersect,
- * brt_scene_intersect_surface, and the scene's segments again at each query and render). Input
- * outside it is refused, never clamped: BRT_ERR_INVALID_ARG before any work, and brt_last_error()
- * names the call, the item (pair i, segment i or ray i), its part (ray, segment or control point
- * p), the field, its value and the bound, in one shape everywhere:
+ * brt_scene_intersect_surface, and the renders' scene). Input outside it is refused, never
+ * clamped: BRT_ERR_INVALID_ARG before any work, and brt_last_error() names the call, the item
+ * (pair i, segment i or ray i), its part (ray, segment or control point p), the field, its value
+ * and the bound, in one shape everywhere:
  *     "brt_intersect_pairs: pair 12, ray: tmin is NaN"
  *     "brt_scene_create: segment 3, control point 2: radius is negative (-0.1)"
- *     "brt_intersect_pairs: pair 7, segment: extent is 1e+10, outside budan's range: 0, or
- *      2^-24 to 2^32 (5.96e-08 to 4.29e+09)"
+ *     "brt_intersect_pairs: pair 7, segment: extent is 3e+18, outside the range: 0, or
+ *      2^-56 to 2^60 (1.39e-17 to 1.15e+18)"
  * A ray: org_* and dir_* finite, |org_*| <= 2^BRT_RANGE_COORD_LOG2; the direction's length |d|
  *   within 2^-BRT_RANGE_DIR_LOG2 .. 2^BRT_RANGE_DIR_LOG2 (a zero direction is refused: s would
  *   have no unit); tmin finite (it may be negative); tmax not NaN and >= tmin (+INFINITY: no
  *   limit; tmin == tmax is the one point).
  * A segment: every coordinate finite with |x|, |y|, |z| <= 2^BRT_RANGE_COORD_LOG2; every radius
- *   finite, 0 or within 2^BRT_RANGE_RADIUS_MIN_LOG2 .. 2^max; its extent, the largest side of the
- *   box of its four control points, 0 (a point) or within 2^min .. 2^max, with min and max the
- *   method's row of BRT_RANGE_LIST (the pair calls). brt_scene_create, which does not know the
- *   method, checks every method's (the widest, BRT_RANGE_SIZE_*_LOG2); each scene query then
- *   refuses a method whose range the scene's segments leave, naming the segment.
+ *   finite, 0 or within 2^BRT_RANGE_RADIUS_MIN_LOG2 .. 2^BRT_RANGE_SIZE_MAX_LOG2; its extent, the
+ *   largest side of the box of its four control points, 0 (a point) or within
+ *   2^BRT_RANGE_SIZE_MIN_LOG2 .. 2^BRT_RANGE_SIZE_MAX_LOG2. The range is the same for every
+ *   method (budan scales F before its Ridders step squares it, phantom its ray space before the
+ *   cone's discriminant, of degree 6; linear's and uniform's squared chords set the bounds).
  * Inside it every method meets its stated accuracy, at any scale (docs/algorithm.md, "The
  * metrics"; the bounds of tests/test_budan.c and tests/test_stability.c, which
  * tests/test_range.c checks on both sides of the range). Coordinates count relative to the ray
- * origin, so far from
- * the world origin costs nothing. Float32's resolution still applies inside the range: a radius
- * below about 2^-22 of its distance from the ray origin is decided within the float32 band, and
- * one below about 2^-20 of its segment's extent has the floor of a float32 t (the `thin` stress
- * category); neither ratio is refused. docs/algorithm.md, "The input range", derives the bounds
- * from the kernels' arithmetic. The kernels called from another OpenCL program get no such
- * checks: there a zero or non-finite direction never hits. */
+ * origin, so far from the world origin costs nothing. Float32's resolution still applies inside
+ * the range: a radius below about 2^-22 of its distance from the ray origin is decided within
+ * the float32 band, and one below about 2^-20 of its segment's extent has the floor of a float32
+ * t (the `thin` stress category); neither ratio is refused. docs/algorithm.md, "The input
+ * range", derives the bounds from the kernels' arithmetic. The kernels called from another
+ * OpenCL program get no such checks: there a zero or non-finite direction never hits. */
 #define BRT_RANGE_COORD_LOG2 64         /* |coordinate| <= 2^64, ray origins included */
 #define BRT_RANGE_DIR_LOG2 32           /* 2^-32 <= |d| <= 2^32 */
 #define BRT_RANGE_RADIUS_MIN_LOG2 (-60) /* a radius is 0 or >= 2^-60 */
-/* X(NAME, min, max) once a method (BRT_METHOD_<NAME>): a segment's extent 0 or within 2^min ..
- * 2^max, its radii at most 2^max. budan's F = q q' + c c' squared in its Ridders step (about
- * extent^4) and phantom's cone discriminant (about radius^2 extent^4) set theirs; linear's and
- * uniform's are the squares of their chords. */
-#define BRT_RANGE_LIST(X)                                                                          \
-    X(BUDAN, -24, 32)                                                                              \
-    X(LINEAR, -56, 60)                                                                             \
-    X(UNIFORM, -56, 60)                                                                            \
-    X(PHANTOM, -14, 18)
-/* The widest of them: what brt_scene_create checks. */
-#define BRT_RANGE_SIZE_MIN_LOG2 (-56)
-#define BRT_RANGE_SIZE_MAX_LOG2 60
+#define BRT_RANGE_SIZE_MIN_LOG2 (-56)   /* a segment's extent is 0 or >= 2^-56 */
+#define BRT_RANGE_SIZE_MAX_LOG2 60      /* extents and radii <= 2^60 */
 
 /* brt_intersect_pairs() :
  * Intersects `count` independent pairs: ray rays[i] against segment curves[i], with `method`

@@ -292,10 +292,20 @@ BRT_INLINE float brt_budan_flocal(const brt_budan_local *l, float u, float *q, f
 }
 
 /* One Ridders step on a bracket [lo, hi] with f(lo) < 0 < f(hi) and fm = f((lo + hi)/2):
- * x = m - (m - lo) fm / sqrt(fm^2 - f(lo) f(hi)), clamped into the bracket. */
+ * x = m - (m - lo) fm / sqrt(fm^2 - f(lo) f(hi)), clamped into the bracket. The step does not
+ * depend on the scale of f, so the three values are first scaled by a power of two to the
+ * order of 1: their squares can then neither overflow nor underflow at any segment size (and
+ * where they did neither, the bits are the same). */
 BRT_INLINE float brt_ridders_step(float lo, float hi, float flo, float fhi, float fm)
 {
     const float m = 0.5f * (lo + hi);
+    const float big = fmax(fmax(fabs(flo), fabs(fhi)), fabs(fm));
+    if (big > 0.0f && isfinite(big)) {
+        const int k = -ilogb(big);
+        flo = ldexp(flo, k);
+        fhi = ldexp(fhi, k);
+        fm = ldexp(fm, k);
+    }
     const float s = sqrt(fma(fm, fm, -flo * fhi));
     const float x = (s > 0.0f) ? m - (m - lo) * (fm / s) : m;
     return clamp(x, lo, hi);

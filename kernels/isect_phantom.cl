@@ -354,11 +354,24 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     const float s0 = dot(mid - org, dh) * f->inv_dlen;
     float3 e;
     const float3 o2 = brt_anchor(org, dir, s0, &e);
-    const float4 c0 = brt_to_ray_space((float4)((p0.xyz - o2) - e, p0.w), 0.0f, ex, ey, dh);
-    const float4 c1 = brt_to_ray_space((float4)((p1.xyz - o2) - e, p1.w), 0.0f, ex, ey, dh);
-    const float4 c2 = brt_to_ray_space((float4)((p2.xyz - o2) - e, p2.w), 0.0f, ex, ey, dh);
-    const float4 c3 = brt_to_ray_space((float4)((p3.xyz - o2) - e, p3.w), 0.0f, ex, ey, dh);
-    const float zmin = (tmin - s0) * dlen, zmax = (tmax - s0) * dlen;
+    float4 c0 = brt_to_ray_space((float4)((p0.xyz - o2) - e, p0.w), 0.0f, ex, ey, dh);
+    float4 c1 = brt_to_ray_space((float4)((p1.xyz - o2) - e, p1.w), 0.0f, ex, ey, dh);
+    float4 c2 = brt_to_ray_space((float4)((p2.xyz - o2) - e, p2.w), 0.0f, ex, ey, dh);
+    float4 c3 = brt_to_ray_space((float4)((p3.xyz - o2) - e, p3.w), 0.0f, ex, ey, dh);
+    float zmin = (tmin - s0) * dlen, zmax = (tmax - s0) * dlen;
+    /* Everything below is homogeneous in the lengths (the cone's discriminant is of degree 6 in
+     * them), so the ray space is scaled by a power of two to the order of 1 first, and the depth
+     * found is scaled back: no size of segment can then overflow or underflow it, and where
+     * nothing did, the bits are the same. */
+    const float4 m4 = brt_max4(brt_max4(fabs(c0), fabs(c1)), brt_max4(fabs(c2), fabs(c3)));
+    const float mag = fmax(fmax(m4.x, m4.y), fmax(m4.z, m4.w));
+    const int ks = (mag > 0.0f && isfinite(mag)) ? -ilogb(mag) : 0;
+    c0 = ldexp(c0, ks);
+    c1 = ldexp(c1, ks);
+    c2 = ldexp(c2, ks);
+    c3 = ldexp(c3, ks);
+    zmin = ldexp(zmin, ks);
+    zmax = ldexp(zmax, ks);
     /* The surface lies within the largest radius of the control points' hull: of their box,
      * and of the band across their chord (for a segment that crosses the view diagonally the
      * box holds a square of rays that the band does not). */
@@ -466,7 +479,7 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
         return out;
     const float3 n = best.n.x * ex + best.n.y * ey + best.n.z * dh;
     /* Back from the anchor; the rounding of that step must not take s out of [tmin, tmax]. */
-    const float s_hit = clamp(s0 + best.z / dlen, tmin, tmax);
+    const float s_hit = clamp(s0 + ldexp(best.z, -ks) / dlen, tmin, tmax);
     /* The joint rule on the surface: a strand's wall is cut at each joint by the joint's plane
      * (through J, normal to the tangent there), a crossing on the plane itself going to the
      * later segment. So a crossing in the piece at a joint that lies on the other segment's

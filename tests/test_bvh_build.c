@@ -161,7 +161,7 @@ static void test_bvh_invariants(void **state)
  * scene is refused). Its device tree stays within the stack (the lower nodes get fewer
  * children), is still wider than binary, and a ray aimed at each segment gets the pair
  * kernel's hit on it. The outer cube's half-side is 2^32, so that the innermost segments, 4^-26
- * of it, still lie inside budan's input range (include/bezierrt.h, BRT_RANGE_LIST). */
+ * of it, lie well inside the input range (include/bezierrt.h, "The input range"). */
 static void test_deep_tree_within_stack(void **state)
 {
     enum { LEVELS = 26, N = 7 * LEVELS + 1 };

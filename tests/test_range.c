@@ -1,7 +1,7 @@
 /* test_range.c - the stated input range (include/bezierrt.h, "The input range") holds on both of
  * its sides for every method: the stress pairs (tests/data/pairs.txt, all 17 categories), their
  * geometry and ray origin (and tmin, tmax) scaled by 10^k for k = -30 .. 30, the direction kept.
- * Inside a method's range, its stated accuracy; outside, a refusal (BRT_ERR_INVALID_ARG, the
+ * Inside the range, each method's stated accuracy; outside, a refusal (BRT_ERR_INVALID_ARG, the
  * pair named), never a hit with an infinite or NaN field.
  *
  * Two sweeps:
@@ -33,18 +33,13 @@
 #define BOTH (BRT_END_T0 | BRT_END_T1)
 #define CAPS BRT_CAPS_OPEN
 
-/* The methods' rows of BRT_RANGE_LIST. */
-#define RANGE_ROW(NAME, lo, hi) [BRT_METHOD_##NAME] = {lo, hi},
-static const int method_range[BRT_METHOD_COUNT][2] = {BRT_RANGE_LIST(RANGE_ROW)};
-#undef RANGE_ROW
-
-/* The pair against method m's range, read from the header's constants (the library's own check
+/* The pair against the range, read from the header's constants (the library's own check
  * is what is under test). */
 static int size_ok(double v, int lo, int hi)
 {
     return v == 0 || (v >= ldexp(1, lo) && v <= ldexp(1, hi));
 }
-static int in_range(int m, const brt_ray *r, const brt_curve *c)
+static int in_range(const brt_ray *r, const brt_curve *c)
 {
     const double cmax = ldexp(1, BRT_RANGE_COORD_LOG2);
     const float o[3] = {r->org_x, r->org_y, r->org_z};
@@ -63,10 +58,10 @@ static int in_range(int m, const brt_ray *r, const brt_curve *c)
         ext = fmax(ext, hi - lo);
     }
     for (int p = 0; p < 4; ++p)
-        if (!size_ok(c->cp[p][3], BRT_RANGE_RADIUS_MIN_LOG2, method_range[m][1]))
+        if (!size_ok(c->cp[p][3], BRT_RANGE_RADIUS_MIN_LOG2, BRT_RANGE_SIZE_MAX_LOG2))
             return 0;
     /* The direction and the interval are the scale-1 pair's, inside the range. */
-    return size_ok(ext, method_range[m][0], method_range[m][1]);
+    return size_ok(ext, BRT_RANGE_SIZE_MIN_LOG2, BRT_RANGE_SIZE_MAX_LOG2);
 }
 
 static void scale_pair(const brt_ray *r0, const brt_curve *c0, double lam, brt_ray *r, brt_curve *c)
@@ -230,7 +225,7 @@ static void test_scales_by_powers_of_two(void **state)
         for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
             size_t nin = 0;
             for (size_t i = 0; i < n; ++i) {
-                in[i] = in_range(m, &r[i], &c[i]);
+                in[i] = in_range(&r[i], &c[i]);
                 if (in[i]) {
                     rin[nin] = r[i];
                     cin[nin] = c[i];
@@ -241,7 +236,7 @@ static void test_scales_by_powers_of_two(void **state)
             sd[m].scales_out += nin < n;
             sd[m].pairs_in += nin;
             sd[m].pairs_out += n - nin;
-            if (k == 0) /* every stress pair is inside every method's range */
+            if (k == 0) /* every stress pair is inside the range */
                 assert_int_equal(nin, n);
             assert_refused(ctx, m, r, c, in, n);
             if (nin == 0)
@@ -364,7 +359,7 @@ static void test_scales_by_powers_of_ten(void **state)
             int in[BRT_PAIRS_MAX_CATEGORIES * PER_CATEGORY];
             size_t nin = 0;
             for (size_t i = 0; i < n; ++i)
-                nin += in[i] = in_range(m, &r[i], &c[i]);
+                nin += in[i] = in_range(&r[i], &c[i]);
             sd[m].scales_in += nin > 0;
             sd[m].scales_out += nin < n;
             sd[m].pairs_in += nin;

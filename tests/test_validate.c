@@ -28,7 +28,7 @@ enum problem {
     DIR_LEN,  /* "direction is <v> long, outside the range: 2^-32 to 2^32 (...)" */
     NEGATIVE, /* "radius is negative (<v>)" */
     BELOW,    /* "tmax is <v2>, below tmin (<v>)" */
-    SIZE      /* a radius or the extent against the method's range: refused outside it */
+    SIZE      /* a radius or the extent against the range: refused outside it */
 };
 
 typedef struct row {
@@ -87,20 +87,6 @@ static const row rows[] = {
 };
 #define NROWS (sizeof rows / sizeof rows[0])
 
-/* The methods' rows of BRT_RANGE_LIST, and the widest (method -1). */
-#define RANGE_ROW(NAME, lo, hi) [BRT_METHOD_##NAME] = {lo, hi},
-static const int method_range[BRT_METHOD_COUNT][2] = {BRT_RANGE_LIST(RANGE_ROW)};
-#undef RANGE_ROW
-static void range_of(int m, int *lo, int *hi, char *whose, size_t cap)
-{
-    *lo = m < 0 ? BRT_RANGE_SIZE_MIN_LOG2 : method_range[m][0];
-    *hi = m < 0 ? BRT_RANGE_SIZE_MAX_LOG2 : method_range[m][1];
-    if (m < 0)
-        snprintf(whose, cap, "every method's");
-    else
-        snprintf(whose, cap, "%s's", brt_method_name((brt_method)m));
-}
-
 /* The pair every method hits (the README's), and the row's change to it. */
 static void good_pair(brt_ray *r, brt_curve *c)
 {
@@ -139,7 +125,7 @@ static void apply(const row *w, brt_ray *r, brt_curve *c)
 /* The row's "<part>: <field> is <what>" for method m (-1: brt_scene_create's widest range), or
  * "" when m accepts it. `pair`: the part as a pair call names it ("ray", "control point 2",
  * "segment"), else as a scene call does (none for the ray and the segment themselves). */
-static void expected_tail(const row *w, int m, int pair, char *out, size_t cap)
+static void expected_tail(const row *w, int pair, char *out, size_t cap)
 {
     out[0] = '\0';
     const char *field = w->target == RAY       ? ray_fields[w->field]
@@ -179,16 +165,13 @@ static void expected_tail(const row *w, int m, int pair, char *out, size_t cap)
         break;
     }
     case SIZE: {
-        int lo, hi;
-        char whose[32];
-        range_of(m, &lo, &hi, whose, sizeof whose);
-        if (w->target == POINT)
-            lo = BRT_RANGE_RADIUS_MIN_LOG2;
+        const int lo = w->target == POINT ? BRT_RANGE_RADIUS_MIN_LOG2 : BRT_RANGE_SIZE_MIN_LOG2;
+        const int hi = BRT_RANGE_SIZE_MAX_LOG2;
         const double v = w->value; /* the radius, or the extent (0 to value along x) */
         if (v == 0 || (v >= ldexp(1, lo) && v <= ldexp(1, hi)))
             return;
-        snprintf(what, sizeof what, "%g, outside %s range: 0, or 2^%d to 2^%d (%.3g to %.3g)", v,
-                 whose, lo, hi, ldexp(1, lo), ldexp(1, hi));
+        snprintf(what, sizeof what, "%g, outside the range: 0, or 2^%d to 2^%d (%.3g to %.3g)", v,
+                 lo, hi, ldexp(1, lo), ldexp(1, hi));
         break;
     }
     }
@@ -267,11 +250,11 @@ static void test_every_class_every_method_every_call(void **state)
         }
         apply(w, &r[BAD], &c[BAD]);
         const int ray_row = w->target <= RAY_TWO;
-        /* brt_scene_create, which checks every method's range. */
+        /* brt_scene_create. */
         brt_scene *sc = NULL;
         char tail[384], prefix[96];
         if (!ray_row) {
-            expected_tail(w, -1, 0, tail, sizeof tail);
+            expected_tail(w, 0, tail, sizeof tail);
             snprintf(prefix, sizeof prefix, "brt_scene_create: segment %d", BAD);
             brt_scene *out = (brt_scene *)&out;
             const brt_status st = brt_scene_create(ctx, c, NULL, N, &out);
@@ -290,7 +273,7 @@ static void test_every_class_every_method_every_call(void **state)
                 brt_surface_hit s[N];
             } hits, before;
             /* The pairs call. */
-            expected_tail(w, m, 1, tail, sizeof tail);
+            expected_tail(w, 1, tail, sizeof tail);
             snprintf(prefix, sizeof prefix, "%s: pair %d", pfn, BAD);
             memset(&hits, 0x5a, sizeof hits);
             before = hits;
@@ -311,7 +294,7 @@ static void test_every_class_every_method_every_call(void **state)
             brt_scene *q = ray_row ? good_scene : sc;
             if (!q)
                 continue;
-            expected_tail(w, m, 0, tail, sizeof tail);
+            expected_tail(w, 0, tail, sizeof tail);
             snprintf(prefix, sizeof prefix, "%s: %s %d", qfn, ray_row ? "ray" : "segment", BAD);
             const brt_ray good_rays[N] = {good_r, good_r, good_r};
             const brt_ray *qr = ray_row ? r : good_rays;
@@ -376,59 +359,11 @@ static void test_first_bad_pair_named(void **state)
     free(h);
 }
 
-/* The widest range (what brt_scene_create checks) is the union of the methods' rows, each a
- * proper range. */
-static void test_range_table(void **state)
-{
-    (void)state;
-    int lo = 1000, hi = -1000;
-    for (int m = 0; m < BRT_METHOD_COUNT; ++m) {
-        assert_true(method_range[m][0] < method_range[m][1]);
-        assert_true(method_range[m][0] >= BRT_RANGE_RADIUS_MIN_LOG2);
-        lo = method_range[m][0] < lo ? method_range[m][0] : lo;
-        hi = method_range[m][1] > hi ? method_range[m][1] : hi;
-    }
-    assert_int_equal(lo, BRT_RANGE_SIZE_MIN_LOG2);
-    assert_int_equal(hi, BRT_RANGE_SIZE_MAX_LOG2);
-    assert_true(BRT_RANGE_SIZE_MAX_LOG2 <= BRT_RANGE_COORD_LOG2);
-}
-
-/* A frame of a scene outside a method's range is refused like its queries, naming the segment;
- * the methods whose range holds it render it. */
-static void test_render_refuses_scene_outside_range(void **state)
-{
-    brt_context *ctx = *state;
-    brt_ray gr;
-    brt_curve c[2];
-    good_pair(&gr, &c[0]);
-    c[1] = c[0];
-    for (int p = 0; p < 4; ++p)
-        c[1].cp[p][1] = p == 3 ? 1e6f + 2 : 2; /* extent 1e6, above the first */
-    brt_scene *sc = NULL;
-    assert_int_equal(brt_scene_create(ctx, c, NULL, 2, &sc), BRT_OK);
-    brt_camera cam;
-    const float eye[3] = {0, 0, -5}, look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
-    assert_int_equal(brt_camera_look_at(&cam, eye, look, up, 30, 8, 8), BRT_OK);
-    brt_surface_hit sh[64];
-    brt_hit h[64];
-    assert_int_equal(
-        brt_scene_render_surface(sc, BRT_METHOD_PHANTOM, BRT_CAPS_SPHERE, &cam, 8, 8, sh, NULL),
-        BRT_ERR_INVALID_ARG);
-    assert_string_equal(brt_last_error(ctx),
-                        "brt_scene_render_surface: segment 1: extent is 1e+06, outside phantom's "
-                        "range: 0, or 2^-14 to 2^18 (6.1e-05 to 2.62e+05)");
-    assert_int_equal(brt_scene_render(sc, BRT_METHOD_BUDAN, &cam, 8, 8, h, NULL), BRT_OK);
-    assert_int_equal(brt_scene_render(sc, BRT_METHOD_LINEAR, &cam, 8, 8, h, NULL), BRT_OK);
-    brt_scene_release(sc);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_class_every_method_every_call),
         cmocka_unit_test(test_first_bad_pair_named),
-        cmocka_unit_test(test_range_table),
-        cmocka_unit_test(test_render_refuses_scene_outside_range),
     };
     return cmocka_run_group_tests_name("validate", tests, test_context_setup,
                                        test_context_teardown);
