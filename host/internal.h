@@ -87,6 +87,10 @@ brt_status brt__validate_pairs(brt_context *ctx, const char *fn, const brt_ray *
 /* The rays of a scene query. */
 brt_status brt__validate_rays(brt_context *ctx, const char *fn, const brt_ray *rays,
                               uint32_t count);
+/* A camera (brt_camera_look_at's or filled by hand) for a width x height image: its origin, vectors
+ * and tmax, and the rays of its corner pixels, as rays are checked. */
+brt_status brt__validate_camera(brt_context *ctx, const char *fn, const brt_camera *cam,
+                                uint32_t width, uint32_t height);
 /* A scene's segments. */
 brt_status brt__validate_segments(brt_context *ctx, const char *fn, const brt_curve *curves,
                                   uint32_t count);

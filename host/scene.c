@@ -313,9 +313,12 @@ brt_status brt_camera_rays(brt_context *ctx, const brt_camera *cam, uint32_t wid
         return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_camera_rays: image size %ux%u: %s", width,
                          height,
                          width == 0 || height == 0 ? "a side is 0" : "more than 2^32 - 1 pixels");
+    brt_status st = brt__validate_camera(ctx, "brt_camera_rays", cam, width, height);
+    if (st != BRT_OK)
+        return st;
     const size_t n = (size_t)width * height;
-    brt_status st = brt__check_alloc(ctx, "brt_camera_rays: the rays", n * sizeof(brt_ray),
-                                     n * sizeof(brt_ray));
+    st = brt__check_alloc(ctx, "brt_camera_rays: the rays", n * sizeof(brt_ray),
+                          n * sizeof(brt_ray));
     if (st != BRT_OK)
         return st;
     cl_int err = CL_SUCCESS;
@@ -365,9 +368,11 @@ static brt_status render(brt_scene *scene, const char *fn, cl_kernel k, unsigned
                          "%s: image size %ux%u: too large, (width + %d) * (height + %d) must be "
                          "below 2^32 (the pixels of whole tiles)",
                          fn, width, height, BRT_RENDER_TILE, BRT_RENDER_TILE);
+    brt_status st = brt__validate_camera(ctx, fn, cam, width, height);
+    if (st != BRT_OK)
+        return st;
     const size_t n = (size_t)width * height;
-    brt_status st = ensure(ctx, &scene->hits, &scene->hit_capacity, n * hit_bytes,
-                           CL_MEM_WRITE_ONLY);
+    st = ensure(ctx, &scene->hits, &scene->hit_capacity, n * hit_bytes, CL_MEM_WRITE_ONLY);
     if (st == BRT_OK)
         st = set_scene_args(scene, k);
     if (st != BRT_OK)

@@ -19,11 +19,14 @@ typedef struct where {
 
 static brt_status refuse(brt_context *ctx, const where *w, const char *field, const char *what)
 {
-    char part[32] = "";
+    char part[64] = "";
     if (w->point >= 0)
         snprintf(part, sizeof part, ", control point %d", w->point);
     else if (w->part)
         snprintf(part, sizeof part, ", %s", w->part);
+    if (w->index == UINT32_MAX) /* an item of its own: the camera */
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s%s: %s is %s", w->fn, w->item, part,
+                         field, what);
     return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s %u%s: %s is %s", w->fn, w->item, w->index,
                      part, field, what);
 }
@@ -179,6 +182,54 @@ brt_status brt__validate_segments(brt_context *ctx, const char *fn, const brt_cu
     for (uint32_t i = 0; i < count; ++i) {
         const where w = {fn, "segment", i, NULL, -1};
         const brt_status st = check_curve(ctx, w, NULL, &curves[i]);
+        if (st != BRT_OK)
+            return st;
+    }
+    return BRT_OK;
+}
+
+brt_status brt__validate_camera(brt_context *ctx, const char *fn, const brt_camera *cam,
+                                uint32_t width, uint32_t height)
+{
+    where w = {fn, "camera", UINT32_MAX, NULL, -1};
+    const float o[3] = {cam->org_x, cam->org_y, cam->org_z};
+    const float *const vec[3] = {&cam->dir00_x, &cam->du_x, &cam->dv_x};
+    static const char *const org[3] = {"org_x", "org_y", "org_z"};
+    static const char *const names[3][3] = {{"dir00_x", "dir00_y", "dir00_z"},
+                                            {"du_x", "du_y", "du_z"},
+                                            {"dv_x", "dv_y", "dv_z"}};
+    for (int k = 0; k < 3; ++k) {
+        const brt_status st = check_coord(ctx, &w, org[k], o[k]);
+        if (st != BRT_OK)
+            return st;
+    }
+    for (int v = 0; v < 3; ++v)
+        for (int k = 0; k < 3; ++k) {
+            const brt_status st = check_finite(ctx, &w, names[v][k], vec[v][k]);
+            if (st != BRT_OK)
+                return st;
+        }
+    if (isnan(cam->tmax))
+        return refuse(ctx, &w, "tmax", "NaN");
+    if (cam->tmax < 0) {
+        char what[64];
+        snprintf(what, sizeof what, "%g, below tmin (0)", (double)cam->tmax);
+        return refuse(ctx, &w, "tmax", what);
+    }
+    /* The rays of the four corner pixels, as the kernel makes them (their directions are the
+     * extremes of the image's: the rest lie between them); each checked as a ray is. */
+    const float fx[2] = {0.5f, (float)width - 0.5f}, fy[2] = {0.5f, (float)height - 0.5f};
+    for (int c = 0; c < 4; ++c) {
+        const float x = fx[c & 1], y = fy[c >> 1];
+        const brt_ray r = {cam->org_x, cam->org_y, cam->org_z, 0.0f,
+                           fmaf(y, cam->dv_x, fmaf(x, cam->du_x, cam->dir00_x)),
+                           fmaf(y, cam->dv_y, fmaf(x, cam->du_y, cam->dir00_y)),
+                           fmaf(y, cam->dv_z, fmaf(x, cam->du_z, cam->dir00_z)), cam->tmax};
+        char part[48];
+        snprintf(part, sizeof part, "the ray of pixel (%u, %u)", (c & 1) ? width - 1 : 0u,
+                 (c >> 1) ? height - 1 : 0u);
+        where wr = {fn, "camera", UINT32_MAX, part, -1};
+        const brt_status st = check_ray(ctx, &wr, &r);
         if (st != BRT_OK)
             return st;
     }

@@ -239,9 +239,8 @@ BRT_API brt_status brt_scene_get_bvh(const brt_scene *scene,
 /* brt_scene_intersect() :
  * Traces `count` rays through the scene with `method` and writes one brt_hit each. Blocks.
  * kernel_ns as for brt_intersect_pairs (traversal and intersection together).
- * @return BRT_OK; BRT_ERR_INVALID_ARG for NULL, count == 0, an unknown method or query, a ray
- *         outside the input range (above; the first is named), or a scene whose segments leave
- *         the method's range (the segment is named; so do the render calls). */
+ * @return BRT_OK; BRT_ERR_INVALID_ARG for NULL, count == 0, an unknown method or query, or a ray
+ *         outside the input range (above; the first is named). */
 BRT_API brt_status brt_scene_intersect(brt_scene *scene,
                                        brt_method method,
                                        brt_query query,
@@ -280,7 +279,9 @@ BRT_API brt_status brt_camera_look_at(brt_camera *cam,
 
 /* brt_camera_rays() : the rays the render kernels trace, made on the device (row-major, y down),
  * written to rays[width * height].
- * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size or more than 2^32 - 1 pixels;
+ * @return BRT_ERR_INVALID_ARG for a NULL pointer, a zero size, more than 2^32 - 1 pixels, or a
+ *         camera outside the input range (its origin, vectors and tmax, and the rays of its
+ *         corner pixels, checked as rays are: "brt_camera_rays: camera: du_x is NaN");
  *         BRT_ERR_OUT_OF_MEMORY, before OpenCL is asked, for rays the device cannot hold. */
 BRT_API brt_status brt_camera_rays(brt_context *ctx,
                                    const brt_camera *cam,
@@ -291,9 +292,10 @@ BRT_API brt_status brt_camera_rays(brt_context *ctx,
 /* brt_scene_render() : closest hits of the camera's width x height primary rays, made on the
  * device, written row-major to hits[width * height]. Blocks. kernel_ns: the whole frame's
  * kernel time (ray generation, traversal and intersection).
- * @return BRT_OK; BRT_ERR_INVALID_ARG for NULL, an unknown method, a zero size, or a size whose
+ * @return BRT_OK; BRT_ERR_INVALID_ARG for NULL, an unknown method, a zero size, a size whose
  *         (width + BRT_RENDER_TILE) * (height + BRT_RENDER_TILE) exceeds 2^32 - 1 (the message
- *         names it); BRT_ERR_OUT_OF_MEMORY for hits the device cannot hold. */
+ *         names it), or a camera outside the input range (as for brt_camera_rays);
+ *         BRT_ERR_OUT_OF_MEMORY for hits the device cannot hold. */
 BRT_API brt_status brt_scene_render(brt_scene *scene,
                                     brt_method method,
                                     const brt_camera *cam,

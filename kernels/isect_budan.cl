@@ -295,7 +295,7 @@ BRT_INLINE float brt_budan_flocal(const brt_budan_local *l, float u, float *q, f
  * x = m - (m - lo) fm / sqrt(fm^2 - f(lo) f(hi)), clamped into the bracket. The step does not
  * depend on the scale of f, so the three values are first scaled by a power of two to the
  * order of 1: their squares can then neither overflow nor underflow at any segment size (and
- * where they did neither, the bits are the same). */
+ * where neither version under- or overflows, the bits are the same). */
 BRT_INLINE float brt_ridders_step(float lo, float hi, float flo, float fhi, float fm)
 {
     const float m = 0.5f * (lo + hi);
@@ -683,9 +683,15 @@ BRT_INLINE brt_pair_hit brt_budan_solve(const brt_ray_frame *f, float tmin, floa
          * the distance is constant (a zero-length segment, all control points equal). Its
          * minimum is taken at t = 0, the reference's convention. */
         const int flat = sa == 0 && sb == 0 && nv == 0;
+        /* F, F' and F'' all zero at t = 0 (a zero tangent, the ray through P0): the sign just
+         * inside is F''' = 3 q''^2 + 3 c''^2 + 4 c' c''' there. */
+        const int sa3 = sa != 0 || a != 0.0f
+                            ? sa
+                            : brt_sign(fma(12.0f, fma(g.q[2], g.q[2], g.c[2] * g.c[2]),
+                                           24.0f * g.c[1] * g.c[3]));
         /* A joint where F is zero (the joint rule) is the later segment's: its t = 0 counts as
          * an end point then, and the earlier segment's t = 1 never does. */
-        if (a == 0.0f && ((ends & BRT_END_T0) || ea.x == 0.0f) && (sa > 0 || flat))
+        if (a == 0.0f && ((ends & BRT_END_T0) || ea.x == 0.0f) && (sa3 > 0 || flat))
             brt_budan_accept(&g, 0.0f, g.q[0], g.c[0], g.z[0], tmin, tmax, &best);
         if (b == 1.0f && (ends & BRT_END_T1) && sb < 0)
             brt_budan_accept(&g, 1.0f, g.q1[0], g.c1[0], g.z1[0], tmin, tmax, &best);

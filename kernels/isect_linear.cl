@@ -47,7 +47,9 @@ BRT_INLINE int brt_linear_depth(float4 c0, float4 c1, float4 c2, float4 c3, floa
 BRT_INLINE int brt_chord_joint(const brt_ray_frame *f, const float4 c[4], float4 p_end,
                                float4 p_next, int end, uint ends)
 {
-    if (ends & (end ? BRT_END_T1 : BRT_END_T0))
+    /* A zero tangent there (P3 == P2, P1 == P0) has no plane: pbrt's own test, which may take
+     * the joint on both sides but never on neither. */
+    if ((ends & (end ? BRT_END_T1 : BRT_END_T0)) || all(p_end.xyz == p_next.xyz))
         return -1;
     const float4 cj = end ? c[3] : c[0], cn = end ? c[2] : c[1];
     const float3 tc = end ? cj.xyz - cn.xyz : cn.xyz - cj.xyz; /* the way t grows */

@@ -360,9 +360,10 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
     float4 c3 = brt_to_ray_space((float4)((p3.xyz - o2) - e, p3.w), 0.0f, ex, ey, dh);
     float zmin = (tmin - s0) * dlen, zmax = (tmax - s0) * dlen;
     /* Everything below is homogeneous in the lengths (the cone's discriminant is of degree 6 in
-     * them), so the ray space is scaled by a power of two to the order of 1 first, and the depth
-     * found is scaled back: no size of segment can then overflow or underflow it, and where
-     * nothing did, the bits are the same. */
+     * them), so the ray space is scaled by a power of two to the order of 1 first (the largest of
+     * the coordinates and radii), and the depth found is scaled back: the segment's own size can
+     * then neither overflow nor underflow it (a radius over 2^31 times the extent still can),
+     * and where neither version under- or overflows, the bits are the same. */
     const float4 m4 = brt_max4(brt_max4(fabs(c0), fabs(c1)), brt_max4(fabs(c2), fabs(c3)));
     const float mag = fmax(fmax(m4.x, m4.y), fmax(m4.z, m4.w));
     const int ks = (mag > 0.0f && isfinite(mag)) ? -ilogb(mag) : 0;
@@ -484,11 +485,12 @@ BRT_INLINE brt_surface_hit brt_phantom_intersect_frame(const brt_ray_frame *f, f
      * (through J, normal to the tangent there), a crossing on the plane itself going to the
      * later segment. So a crossing in the piece at a joint that lies on the other segment's
      * side is not this segment's (and it reports none: its next crossing is not looked for).
-     * Both sides measure the side from the same J, T and ray. */
-    if (!(ends & BRT_END_T1) && best.t >= 1.0f - h &&
+     * Both sides measure the side from the same J, T and ray. A zero tangent there has no
+     * plane: no cut. */
+    if (!(ends & BRT_END_T1) && best.t >= 1.0f - h && any(p3.xyz != p2.xyz) &&
         brt_phantom_joint_side(org, dir, s_hit, p3, p2) >= 0.0f)
         return out;
-    if (!(ends & BRT_END_T0) && best.t <= h &&
+    if (!(ends & BRT_END_T0) && best.t <= h && any(p0.xyz != p1.xyz) &&
         brt_phantom_joint_side(org, dir, s_hit, p0, p1) > 0.0f)
         return out;
     out.s = s_hit;

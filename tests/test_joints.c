@@ -42,6 +42,11 @@ static const float joints_bent[SEGS + 1][3] = {
 static const float tangents_bent[SEGS + 1][3] = {
     {1, 0, 0}, {1, 0.5f, 0}, {1, -0.5f, 0}, {1, -0.25f, 0}, {1, 0, 0}};
 
+/* The bent strand's joints with zero tangents inside (P2 == P3 and P0 == P1 there): a kink,
+ * not C1. The rays are the bent strand's. */
+static const float tangents_kinked[SEGS + 1][3] = {
+    {1, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {1, 0, 0}};
+
 static const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
 
 static void put(float out[3], const float v[3], const int p[3])
@@ -50,11 +55,12 @@ static void put(float out[3], const float v[3], const int p[3])
         out[p[k]] = v[k];
 }
 
-/* The strand of shape `bent` in axis order p, and its rays. */
-static void make_strand(int bent, const int p[3], strand *s)
+/* The strand of shape `shape` (0 straight, 1 bent, 2 kinked) in axis order p, and its rays. */
+static void make_strand(int shape, const int p[3], strand *s)
 {
-    const float(*J)[3] = bent ? joints_bent : joints_straight;
-    const float(*H)[3] = bent ? tangents_bent : tangents_straight;
+    const float(*J)[3] = shape ? joints_bent : joints_straight;
+    const float(*H)[3] = shape == 2 ? tangents_kinked : shape ? tangents_bent : tangents_straight;
+    const float(*HR)[3] = shape ? tangents_bent : tangents_straight; /* the rays' */
     for (int k = 0; k < SEGS; ++k) {
         float cp[4][3];
         for (int a = 0; a < 3; ++a) {
@@ -76,7 +82,7 @@ static void make_strand(int bent, const int p[3], strand *s)
      * radius). The origin is o = J + k e - 4 d: exact. */
     int r = 0;
     for (int j = 1; j <= JOINTS; ++j) {
-        const float *h = H[j];
+        const float *h = HR[j];
         const float n[3] = {-h[1], h[0], 0}, z[3] = {0, 0, 1}, b[3] = {h[1], -h[0], 0};
         float d[DIRS][3], e[DIRS][3];
         for (int a = 0; a < 3; ++a) {
@@ -135,17 +141,21 @@ static void report(const char *name, const counts *c)
                   name, c->rays, c->lost, c->twice, c->strand_lost);
 }
 
-static void test_joint_counts(void **state)
+/* The counts of every method over the strands of the shapes [shape0, shape1) in every axis
+ * order: c[0] the reference, c[1..3] budan, linear, uniform, c[4] phantom. */
+enum { N_COUNTS = 5 };
+static const char *const count_names[N_COUNTS] = {"reference", "budan", "linear", "uniform",
+                                                  "phantom"};
+
+static void count_shapes(brt_context *ctx, int shape0, int shape1, counts c[N_COUNTS])
 {
-    brt_context *ctx = *state;
     static const brt_method dist_methods[] = {BRT_METHOD_BUDAN, BRT_METHOD_LINEAR,
                                               BRT_METHOD_UNIFORM};
-    static const char *dist_names[] = {"budan", "linear", "uniform"};
-    counts ref = {0}, dist[3] = {{0}}, phantom = {0};
-    for (int bent = 0; bent < 2; ++bent)
+    memset(c, 0, N_COUNTS * sizeof *c);
+    for (int shape = shape0; shape < shape1; ++shape)
         for (int pi = 0; pi < 6; ++pi) {
             strand s;
-            make_strand(bent, perms[pi], &s);
+            make_strand(shape, perms[pi], &s);
             /* The exact reference, pair by pair. */
             for (int r = 0; r < RAYS; ++r) {
                 const int l = left_of(r);
@@ -153,13 +163,13 @@ static void test_joint_counts(void **state)
                 assert_int_equal(brt_ref_intersect(&s.rays[r], &s.seg[l], s.ends[l], &a), 0);
                 assert_int_equal(brt_ref_intersect(&s.rays[r], &s.seg[l + 1], s.ends[l + 1], &b),
                                  0);
-                count_pair(&ref, a.hit, b.hit);
+                count_pair(&c[0], a.hit, b.hit);
                 int any = 0;
                 for (int k = 0; k < SEGS; ++k) {
                     assert_int_equal(brt_ref_intersect(&s.rays[r], &s.seg[k], s.ends[k], &a), 0);
                     any |= a.hit;
                 }
-                ref.strand_lost += !any;
+                c[0].strand_lost += !any;
             }
             /* Each segment alone, with its ends bits; then the whole strand. */
             brt_hit hit[SEGS][RAYS], whole[RAYS];
@@ -192,40 +202,62 @@ static void test_joint_counts(void **state)
                 brt_scene_release(sc);
                 for (int r = 0; r < RAYS; ++r) {
                     const int l = left_of(r);
-                    count_pair(&dist[m], hit[l][r].segment != BRT_NO_HIT,
+                    count_pair(&c[1 + m], hit[l][r].segment != BRT_NO_HIT,
                                hit[l + 1][r].segment != BRT_NO_HIT);
-                    dist[m].strand_lost += whole[r].segment == BRT_NO_HIT;
+                    c[1 + m].strand_lost += whole[r].segment == BRT_NO_HIT;
                     if (m == 0) {
                         const int hl = sh[l][r].segment != BRT_NO_HIT,
                                   hr = sh[l + 1][r].segment != BRT_NO_HIT;
-                        /* The same crossing from both sides: s within 1e-5 of the ray's
-                         * length to the joint. */
+                        /* The same crossing from both sides: s within 4e-5 (the ray's length
+                         * to the joint is about 4). */
                         const int same = hl && hr && fabsf(sh[l][r].s - sh[l + 1][r].s) <= 4e-5f;
-                        phantom.rays++;
-                        phantom.lost += !hl && !hr;
-                        phantom.twice += same;
-                        phantom.strand_lost += swhole[r].segment == BRT_NO_HIT;
+                        c[4].rays++;
+                        c[4].lost += !hl && !hr;
+                        c[4].twice += same;
+                        c[4].strand_lost += swhole[r].segment == BRT_NO_HIT;
                     }
                 }
             }
         }
-    report("reference", &ref);
-    for (int m = 0; m < 3; ++m)
-        report(dist_names[m], &dist[m]);
-    report("phantom", &phantom);
-    assert_int_equal(ref.lost + ref.twice, 0);
-    for (int m = 0; m < 3; ++m) {
-        assert_int_equal(dist[m].lost, 0);
-        assert_int_equal(dist[m].twice, 0);
-        assert_int_equal(dist[m].strand_lost, 0);
+    for (int k = 0; k < N_COUNTS; ++k)
+        report(count_names[k], &c[k]);
+}
+
+/* C1 strands, straight and bent: every method counts each joint's minimum exactly once. */
+static void test_joint_counts(void **state)
+{
+    counts c[N_COUNTS];
+    count_shapes(*state, 0, 2, c);
+    for (int k = 0; k < N_COUNTS; ++k) {
+        assert_int_equal(c[k].lost, 0);
+        assert_int_equal(c[k].twice, 0);
+        assert_int_equal(c[k].strand_lost, 0);
     }
-    assert_int_equal(phantom.lost + phantom.twice + phantom.strand_lost, 0);
+}
+
+/* Joints with zero tangents (P2 == P3, P0 == P1: a kink, not C1), the bent strand's rays: the
+ * joint rule has no plane there, and each arm of the kink can hold a minimum of its own within
+ * the radius (the reference finds both on many of these rays), so two hits are no double count
+ * here. What must hold: no distance method loses the strand's hit. budan takes a minimum on the
+ * joint itself by the first non-zero derivative of F, the third where the ray passes through
+ * the joint; linear and uniform fall back to pbrt's own end test, which takes the joint on both
+ * sides. Phantom is only reported: at a zero tangent the surface has no normal plane, and the
+ * wall of a kinked strand has a crack on its outer side (joints are never capped). */
+static void test_kinked_joints(void **state)
+{
+    counts c[N_COUNTS];
+    count_shapes(*state, 2, 3, c);
+    for (int k = 0; k < N_COUNTS - 1; ++k) {
+        assert_int_equal(c[k].lost, 0);
+        assert_int_equal(c[k].strand_lost, 0);
+    }
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_joint_counts),
+        cmocka_unit_test(test_kinked_joints),
     };
     return cmocka_run_group_tests(tests, test_context_setup, test_context_teardown);
 }

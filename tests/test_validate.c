@@ -359,11 +359,61 @@ static void test_first_bad_pair_named(void **state)
     free(h);
 }
 
+/* A camera filled by hand is checked as rays are, by brt_camera_rays and by the renders: its
+ * origin, its vectors, tmax, and the rays of its corner pixels. */
+static void test_camera_refused(void **state)
+{
+    brt_context *ctx = *state;
+    brt_camera good;
+    const float eye[3] = {0, 0, -5}, look[3] = {0, 0, 0}, up[3] = {0, 1, 0};
+    assert_int_equal(brt_camera_look_at(&good, eye, look, up, 30, 8, 8), BRT_OK);
+    brt_ray rays[64];
+    assert_int_equal(brt_camera_rays(ctx, &good, 8, 8, rays), BRT_OK);
+    struct {
+        float *field;
+        float value;
+        const char *message;
+    } cases[] = {
+        {&good.org_x, NAN, "camera: org_x is NaN"},
+        {&good.org_z, -1e20f,
+         "camera: org_z is -1e+20, outside the range: |org_z| <= 2^64 (1.84e+19)"},
+        {&good.du_y, INFINITY, "camera: du_y is infinite"},
+        {&good.dv_z, NAN, "camera: dv_z is NaN"},
+        {&good.tmax, NAN, "camera: tmax is NaN"},
+        {&good.tmax, -1.0f, "camera: tmax is -1, below tmin (0)"},
+        {&good.dir00_z, 1e30f,
+         "camera, the ray of pixel (0, 0): direction is 1e+30 long, outside the range: 2^-32 to "
+         "2^32 (2.33e-10 to 4.29e+09)"},
+    };
+    brt_curve c;
+    brt_ray gr;
+    good_pair(&gr, &c);
+    brt_scene *sc = NULL;
+    assert_int_equal(brt_scene_create(ctx, &c, NULL, 1, &sc), BRT_OK);
+    brt_hit h[64];
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; ++k) {
+        const float keep = *cases[k].field;
+        *cases[k].field = cases[k].value;
+        char want[256];
+        assert_int_equal(brt_camera_rays(ctx, &good, 8, 8, rays), BRT_ERR_INVALID_ARG);
+        snprintf(want, sizeof want, "brt_camera_rays: %s", cases[k].message);
+        assert_string_equal(brt_last_error(ctx), want);
+        assert_int_equal(brt_scene_render(sc, BRT_METHOD_BUDAN, &good, 8, 8, h, NULL),
+                         BRT_ERR_INVALID_ARG);
+        snprintf(want, sizeof want, "brt_scene_render: %s", cases[k].message);
+        assert_string_equal(brt_last_error(ctx), want);
+        *cases[k].field = keep;
+    }
+    assert_int_equal(brt_scene_render(sc, BRT_METHOD_BUDAN, &good, 8, 8, h, NULL), BRT_OK);
+    brt_scene_release(sc);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_class_every_method_every_call),
         cmocka_unit_test(test_first_bad_pair_named),
+        cmocka_unit_test(test_camera_refused),
     };
     return cmocka_run_group_tests_name("validate", tests, test_context_setup,
                                        test_context_teardown);
