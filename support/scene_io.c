@@ -119,13 +119,14 @@ int brt_scene_add_strand(brt_scene_data *s, const float (*p)[4], size_t n)
         }
         brt_curve *c = &s->curves[s->nseg + i];
         for (int k = 0; k < 3; ++k) {
+            const float h = (p[i + 1][k] - prev[k]) / 6.0f; /* the tangent vector at p[i] */
             c->cp[0][k] = p[i][k];
-            c->cp[1][k] = p[i][k] + (p[i + 1][k] - prev[k]) / 6.0f;
+            if (i > 0) /* the joint at p[i], shared with the segment before */
+                joint_points(p[i][k], h, &c->cp[1][k], &s->curves[s->nseg + i - 1].cp[2][k]);
+            else
+                c->cp[1][k] = p[i][k] + h;
             c->cp[2][k] = p[i + 1][k] - (next[k] - p[i][k]) / 6.0f;
             c->cp[3][k] = p[i + 1][k];
-            if (i > 0) /* the joint at p[i], shared with the segment before */
-                joint_points(p[i][k], (p[i + 1][k] - prev[k]) / 6.0f, &c->cp[1][k],
-                             &s->curves[s->nseg + i - 1].cp[2][k]);
         }
         c->cp[0][3] = p[i][3];
         c->cp[1][3] = (2 * p[i][3] + p[i + 1][3]) / 3;

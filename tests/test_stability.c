@@ -45,12 +45,7 @@ static double urange(double lo, double hi)
 }
 static vec3 rnd_unit(void)
 {
-    for (;;) {
-        vec3 v = v3(2 * rnd() - 1, 2 * rnd() - 1, 2 * rnd() - 1);
-        double n = dot(v, v);
-        if (n > 1e-4 && n <= 1)
-            return mul(v, 1 / sqrt(n));
-    }
+    return test_rnd_unit(rnd);
 }
 static vec3 rnd_box(double h)
 {

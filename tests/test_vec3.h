@@ -92,4 +92,16 @@ static inline int test_linear_depth(const brt_ray *ray, const brt_curve *c)
     return depth > LINEAR_CAP ? LINEAR_CAP : depth;
 }
 
+/* A uniformly random unit vector, by rejection from the cube, drawing from the test's own
+ * generator `rnd` (uniform in [0, 1)). */
+static inline vec3 test_rnd_unit(double (*rnd)(void))
+{
+    for (;;) {
+        vec3 v = v3(2 * rnd() - 1, 2 * rnd() - 1, 2 * rnd() - 1);
+        double n = dot(v, v);
+        if (n > 1e-4 && n <= 1)
+            return mul(v, 1 / sqrt(n));
+    }
+}
+
 #endif
