@@ -382,9 +382,10 @@ static void build_assemble(const build_part *p1, const build_jobs *J, const int3
     }
 }
 
-brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out)
+brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt__bvh *out)
 {
     memset(out, 0, sizeof *out);
+    out->info.quality = quality;
     const double t0 = brt__now_ms();
     const int threads = build_threads();
     if (threads <= 0)

@@ -26,7 +26,8 @@ typedef struct brt__bvh {
     int threads; /* that build and widen it ($BRT_BUILD_THREADS or the processors online) */
 } brt__bvh;
 
-brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, brt__bvh *out);
+/* The binary tree at quality `quality` (BRT_BUILD_QUALITY_LOW..HIGH). */
+brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt__bvh *out);
 /* The device's 8-wide tree from b->nodes (b->wide, b->wide_nodes, b->stack_need), its boxes
  * in each node's frame (the curves are the ones b was built from). */
 brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves);

@@ -6,18 +6,18 @@
 #include "internal.h"
 
 /* The segments against the input contract (host/validate.c), then the ends bits. */
-static brt_status validate(brt_context *ctx, const brt_curve *curves, const uint8_t *ends,
-                           uint32_t count)
+static brt_status validate(brt_context *ctx, const char *call, const brt_curve *curves,
+                           const uint8_t *ends, uint32_t count)
 {
-    brt_status st = brt__validate_segments(ctx, "brt_scene_create", curves, count);
+    brt_status st = brt__validate_segments(ctx, call, curves, count);
     if (st != BRT_OK)
         return st;
     for (uint32_t i = 0; ends && i < count; ++i)
         if (ends[i] & ~(BRT_END_T0 | BRT_END_T1))
             return brt__fail(ctx, BRT_ERR_INVALID_ARG,
-                             "brt_scene_create: segment %u: ends %u has bits other than "
+                             "%s: segment %u: ends %u has bits other than "
                              "BRT_END_T0 | BRT_END_T1",
-                             i, (unsigned)ends[i]);
+                             call, i, (unsigned)ends[i]);
     return BRT_OK;
 }
 
@@ -82,6 +82,67 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
     return BRT_OK;
 }
 
+/* The quality a descriptor's level means: DEFAULT is $BRT_BUILD_QUALITY (low, medium or high)
+ * when set, else medium. 0 and a message on an unknown level or a bad variable. */
+static int build_quality(brt_context *ctx, const char *call, brt_build_quality q)
+{
+    if (q == BRT_BUILD_QUALITY_LOW || q == BRT_BUILD_QUALITY_MEDIUM || q == BRT_BUILD_QUALITY_HIGH)
+        return (int)q;
+    if (q != BRT_BUILD_QUALITY_DEFAULT) {
+        brt__fail(ctx, BRT_ERR_INVALID_ARG,
+                  "%s: quality %d is not a brt_build_quality (0 default, 1 low, 2 medium, 3 high)",
+                  call, (int)q);
+        return 0;
+    }
+    const char *e = getenv("BRT_BUILD_QUALITY");
+    if (!e || !*e)
+        return BRT_BUILD_QUALITY_MEDIUM;
+    static const char *const names[] = {"low", "medium", "high"};
+    for (int k = 0; k < 3; ++k)
+        if (!strcmp(e, names[k]))
+            return BRT_BUILD_QUALITY_LOW + k;
+    brt__fail(ctx, BRT_ERR_INVALID_ARG,
+              "%s: BRT_BUILD_QUALITY '%s': expected low, medium or high", call, e);
+    return 0;
+}
+
+static brt_status scene_create(brt_context *ctx, const char *call, const brt_curve *curves,
+                               const uint8_t *ends, uint32_t count, brt_build_quality quality,
+                               brt_scene **out)
+{
+    const int q = build_quality(ctx, call, quality);
+    if (!q)
+        return BRT_ERR_INVALID_ARG;
+    if (!curves || count == 0)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "%s: %s", call,
+                         !curves ? "curves is NULL" : "count is 0 (a scene needs a segment)");
+    brt_status st = validate(ctx, call, curves, ends, count);
+    if (st != BRT_OK)
+        return st;
+    brt_scene *sc = calloc(1, sizeof *sc);
+    if (!sc)
+        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "%s: out of host memory", call);
+    sc->ctx = ctx;
+    sc->count = count;
+    st = brt__bvh_build(curves, count, q, &sc->bvh);
+    if (st == BRT_OK)
+        st = brt__bvh_widen(&sc->bvh, curves);
+    if (st != BRT_OK) {
+        brt__fail(ctx, st, "%s", brt_last_error(NULL));
+        brt_scene_release(sc);
+        return st;
+    }
+    const double t0 = brt__now_ms();
+    st = scene_upload(sc, curves, ends);
+    if (st != BRT_OK) {
+        brt_scene_release(sc);
+        return st;
+    }
+    sc->bvh.info.upload_ms = brt__now_ms() - t0;
+    *out = sc;
+    return BRT_OK;
+}
+
 brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uint8_t *ends,
                             uint32_t count, brt_scene **out)
 {
@@ -91,32 +152,21 @@ brt_status brt_scene_create(brt_context *ctx, const brt_curve *curves, const uin
     if (!out)
         return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_create: out is NULL");
     *out = NULL;
-    if (!curves || count == 0)
-        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_create: %s",
-                         !curves ? "curves is NULL" : "count is 0 (a scene needs a segment)");
-    brt_status st = validate(ctx, curves, ends, count);
-    if (st != BRT_OK)
-        return st;
-    brt_scene *sc = calloc(1, sizeof *sc);
-    if (!sc)
-        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: out of host memory");
-    sc->ctx = ctx;
-    sc->count = count;
-    st = brt__bvh_build(curves, count, &sc->bvh);
-    if (st == BRT_OK)
-        st = brt__bvh_widen(&sc->bvh, curves);
-    if (st != BRT_OK) {
-        brt__fail(ctx, st, "%s", brt_last_error(NULL));
-        brt_scene_release(sc);
-        return st;
-    }
-    st = scene_upload(sc, curves, ends);
-    if (st != BRT_OK) {
-        brt_scene_release(sc);
-        return st;
-    }
-    *out = sc;
-    return BRT_OK;
+    return scene_create(ctx, "brt_scene_create", curves, ends, count, BRT_BUILD_QUALITY_DEFAULT,
+                        out);
+}
+
+brt_status brt_scene_create_desc(brt_context *ctx, const brt_scene_desc *desc, brt_scene **out)
+{
+    if (!ctx)
+        return brt__fail(NULL, BRT_ERR_INVALID_ARG, "brt_scene_create_desc: ctx is NULL");
+    brt__clear_error(ctx);
+    if (!out || !desc)
+        return brt__fail(ctx, BRT_ERR_INVALID_ARG, "brt_scene_create_desc: %s is NULL",
+                         !out ? "out" : "desc");
+    *out = NULL;
+    return scene_create(ctx, "brt_scene_create_desc", desc->curves, desc->ends, desc->count,
+                        desc->quality, out);
 }
 
 brt_status brt_scene_get_bvh(const brt_scene *scene, const brt_bvh_node **nodes,

@@ -21,7 +21,7 @@ extern "C" {
 #endif
 
 #define BRT_VERSION_MAJOR 0
-#define BRT_VERSION_MINOR 4
+#define BRT_VERSION_MINOR 5
 #define BRT_VERSION_PATCH 0
 #define BRT_STR_(x) #x
 #define BRT_STR(x) BRT_STR_(x)
@@ -73,7 +73,28 @@ typedef struct brt_bvh_info {
     uint32_t oriented_nodes;
     uint64_t bytes;  /* nodes + references (segment, ends and id each) on the device */
     double build_ms; /* host build and flattening */
+    double upload_ms; /* the device buffers: the references' copies in BVH order and their writes */
+    int quality;      /* the brt_build_quality the tree was built at (never DEFAULT) */
 } brt_bvh_info;
+
+/* How hard brt_scene_create_desc works on the tree: each level trades build time for frame
+ * time (docs/bvh.md, "Build qualities", says what each does and docs/performance.md what each
+ * costs). A level's tree is the same, bit for bit, on any number of threads. */
+typedef enum brt_build_quality {
+    BRT_BUILD_QUALITY_DEFAULT = 0, /* $BRT_BUILD_QUALITY (low, medium or high) if set, else MEDIUM */
+    BRT_BUILD_QUALITY_LOW = 1,     /* the fastest build, for scenes traced briefly */
+    BRT_BUILD_QUALITY_MEDIUM = 2,  /* the default */
+    BRT_BUILD_QUALITY_HIGH = 3     /* the slowest build, for the least frame time */
+} brt_build_quality;
+
+/* What brt_scene_create_desc builds. A zero-initialised descriptor with curves and count set
+ * is brt_scene_create's scene. */
+typedef struct brt_scene_desc {
+    const brt_curve *curves;   /* count segments */
+    const uint8_t *ends;       /* as brt_scene_create's; NULL: every segment a lone one */
+    uint32_t count;
+    brt_build_quality quality; /* BRT_BUILD_QUALITY_*; 0 is DEFAULT */
+} brt_scene_desc;
 
 /* How to create a context. A NULL descriptor, or a zero-initialised one, means the defaults. */
 typedef struct brt_context_desc {
@@ -222,6 +243,15 @@ BRT_API brt_status brt_scene_create(brt_context *ctx,
                                     const uint8_t *ends,
                                     uint32_t count,
                                     brt_scene **out);
+
+/* brt_scene_create_desc() :
+ * As brt_scene_create(desc->curves, desc->ends, desc->count), the tree built at desc->quality
+ * (BRT_BUILD_QUALITY_DEFAULT: $BRT_BUILD_QUALITY, low, medium or high, if set; else medium).
+ * @return as brt_scene_create(); BRT_ERR_INVALID_ARG also for a NULL desc, an unknown quality or
+ *         a bad $BRT_BUILD_QUALITY (the message names it). */
+BRT_API brt_status brt_scene_create_desc(brt_context *ctx,
+                                         const brt_scene_desc *desc,
+                                         brt_scene **out);
 
 /* brt_scene_release() : frees the scene's device buffers; before its context. NULL is a no-op. */
 BRT_API void brt_scene_release(brt_scene *scene);
