@@ -57,42 +57,88 @@ static int split_bin(float c, const box *cb, int axis)
     return b < 0 ? 0 : b >= BINS ? BINS - 1 : b;
 }
 
-/* The best split of `count` references, the i-th with box bx[ix[i]] and centroid ce[ix[i]]
- * (ix NULL: bx[i], ce[i]), whose centroids span cb. */
-split brt__sah_split(const box *bx, float (*ce)[3], const uint32_t *ix, uint32_t count,
-                     const box *cb)
+/* The bins of a binned SAH split: per axis, each bin's box and count, and the bin arithmetic
+ * of the centroid bounds cb (live: the axis has extent). */
+typedef struct sah_bins {
+    box bb[3][BINS];
+    uint32_t bc[3][BINS];
+    float lo[3], scale[3];
+    int live[3];
+} sah_bins;
+
+static void bins_init(sah_bins *s, const box *cb)
+{
+    for (int axis = 0; axis < 3; ++axis) {
+        s->live[axis] = cb->hi[axis] - cb->lo[axis] > 0;
+        s->lo[axis] = cb->lo[axis];
+        s->scale[axis] = s->live[axis] ? (float)BINS / (cb->hi[axis] - cb->lo[axis]) : 0.0f;
+        for (int b = 0; b < BINS; ++b) {
+            box_empty(&s->bb[axis][b]);
+            s->bc[axis][b] = 0;
+        }
+    }
+}
+
+/* Bins references ix[begin..end) (ix NULL: begin..end) into s, every axis in one pass. */
+static void bins_add(sah_bins *s, const box *bx, float (*ce)[3], const uint32_t *ix,
+                     uint32_t begin, uint32_t end)
+{
+    for (uint32_t i = begin; i < end; ++i) {
+        const uint32_t r = ix ? ix[i] : i;
+        for (int axis = 0; axis < 3; ++axis) {
+            /* split_bin's arithmetic, its scale hoisted (the same bins). */
+            const int b0 = (int)((ce[r][axis] - s->lo[axis]) * s->scale[axis]);
+            const int b = b0 < 0 ? 0 : b0 >= BINS ? BINS - 1 : b0;
+            ++s->bc[axis][b];
+            box_grow(&s->bb[axis][b], &bx[r]);
+        }
+    }
+}
+
+/* s's bins merged into d's (the same bins whatever the order: unions and sums). */
+static void bins_merge(sah_bins *d, const sah_bins *s)
+{
+    for (int axis = 0; axis < 3; ++axis)
+        for (int b = 0; b < BINS; ++b) {
+            box_grow(&d->bb[axis][b], &s->bb[axis][b]);
+            d->bc[axis][b] += s->bc[axis][b];
+        }
+}
+
+/* The least-cost split of the binned references. */
+static split bins_best(const sah_bins *s)
 {
     split best = {-1, 0, INFINITY};
     for (int axis = 0; axis < 3; ++axis) {
-        if (!(cb->hi[axis] - cb->lo[axis] > 0))
+        if (!s->live[axis])
             continue;
-        box bb[BINS];
-        uint32_t bc[BINS] = {0};
-        for (int b = 0; b < BINS; ++b)
-            box_empty(&bb[b]);
-        for (uint32_t i = 0; i < count; ++i) {
-            const uint32_t r = ix ? ix[i] : i;
-            const int b = split_bin(ce[r][axis], cb, axis);
-            ++bc[b];
-            box_grow(&bb[b], &bx[r]);
-        }
+        const box *bb = s->bb[axis];
+        const uint32_t *bc = s->bc[axis];
         double right_area[BINS];
         uint32_t right_count[BINS];
         box acc;
         box_empty(&acc);
         uint32_t nacc = 0;
+        double area = 0.0;
         for (int b = BINS - 1; b > 0; --b) {
-            box_grow(&acc, &bb[b]);
-            nacc += bc[b];
-            right_area[b] = box_area(&acc);
+            if (bc[b]) { /* an empty bin leaves the box as it was */
+                box_grow(&acc, &bb[b]);
+                nacc += bc[b];
+                area = box_area(&acc);
+            }
+            right_area[b] = area;
             right_count[b] = nacc;
         }
         box_empty(&acc);
         nacc = 0;
         for (int b = 0; b < BINS - 1; ++b) {
+            /* After an empty bin the split is the one before it, at the same cost, never
+             * taken (the least cost is kept by a strict compare). */
+            if (!bc[b])
+                continue;
             box_grow(&acc, &bb[b]);
             nacc += bc[b];
-            if (nacc == 0 || right_count[b + 1] == 0)
+            if (right_count[b + 1] == 0)
                 continue;
             const double cost = box_area(&acc) * nacc + right_area[b + 1] * right_count[b + 1];
             if (cost < best.cost)
@@ -100,6 +146,17 @@ split brt__sah_split(const box *bx, float (*ce)[3], const uint32_t *ix, uint32_t
         }
     }
     return best;
+}
+
+/* The best split of `count` references, the i-th with box bx[ix[i]] and centroid ce[ix[i]]
+ * (ix NULL: bx[i], ce[i]), whose centroids span cb. */
+split brt__sah_split(const box *bx, float (*ce)[3], const uint32_t *ix, uint32_t count,
+                     const box *cb)
+{
+    sah_bins s;
+    bins_init(&s, cb);
+    bins_add(&s, bx, ce, ix, 0, count);
+    return bins_best(&s);
 }
 
 typedef struct task {
@@ -124,6 +181,7 @@ typedef struct build_in {
     float (*cent)[3];
     const uint32_t *ref_seg;
     const uint8_t *ref_piece;
+    const ref_pts *pts; /* NULL: the frame split in double (high quality) */
     uint32_t *order, *tmp;
 } build_in;
 
@@ -136,11 +194,87 @@ typedef struct build_part {
     uint32_t *range;
     uint32_t nnodes, leaves, depth_max;
     uint32_t defer, ndeferred, cap_deferred;
+    int threads; /* that bin a big node (the upper tree's part; 0 or 1: this one alone) */
     task *deferred;
     task *stack;
     box *fbox;
     float (*fcent)[3];
 } build_part;
+
+/* Nodes of more references than this bound and bin them on the threads (PAR_BIN_CHUNK
+ * references a chunk), in the upper tree, which one thread builds. */
+#define PAR_BIN_REFS 65536u
+#define PAR_BIN_CHUNK 16384u
+
+/* A big node's references chunk by chunk on the threads: their bounds and centroid bounds
+ * (pass 0), then their bins (pass 1), each chunk into its own part, merged in order after. */
+typedef struct par_node {
+    const box *boxes;
+    float (*cent)[3];
+    const uint32_t *ix; /* the node's references */
+    int pass;
+    box *bounds, *cbounds; /* a chunk each */
+    const sah_bins *init;  /* the empty bins */
+    sah_bins *bins;        /* a chunk each */
+} par_node;
+
+static void par_node_chunk(void *arg, uint32_t begin, uint32_t end)
+{
+    par_node *P = arg;
+    const uint32_t c = begin / PAR_BIN_CHUNK;
+    if (P->pass == 0) {
+        box b, cb;
+        box_empty(&b);
+        box_empty(&cb);
+        for (uint32_t i = begin; i < end; ++i) {
+            const uint32_t r = P->ix[i];
+            box_grow(&b, &P->boxes[r]);
+            const box cc = {{P->cent[r][0], P->cent[r][1], P->cent[r][2]},
+                            {P->cent[r][0], P->cent[r][1], P->cent[r][2]}};
+            box_grow(&cb, &cc);
+        }
+        P->bounds[c] = b;
+        P->cbounds[c] = cb;
+    } else {
+        P->bins[c] = *P->init;
+        bins_add(&P->bins[c], P->boxes, P->cent, P->ix, begin, end);
+    }
+}
+
+/* Node t's bounds and centroid bounds, and its best world split, on `threads` threads (t over
+ * PAR_BIN_REFS references). The same as one thread's: unions and sums merged in order. 0 when out
+ * of memory. */
+static int par_node_split(const build_in *in, int threads, task t, box *bounds, box *cb,
+                          split *best)
+{
+    const uint32_t count = t.end - t.begin, chunks = (count + PAR_BIN_CHUNK - 1) / PAR_BIN_CHUNK;
+    par_node P = {in->boxes, in->cent, in->order + t.begin, 0, NULL, NULL, NULL, NULL};
+    P.bounds = malloc((size_t)chunks * sizeof *P.bounds);
+    P.cbounds = malloc((size_t)chunks * sizeof *P.cbounds);
+    P.bins = malloc((size_t)chunks * sizeof *P.bins);
+    sah_bins init;
+    const int ok = P.bounds && P.cbounds && P.bins;
+    if (ok) {
+        brt__pool_for(threads, count, PAR_BIN_CHUNK, par_node_chunk, &P);
+        box_empty(bounds);
+        box_empty(cb);
+        for (uint32_t c = 0; c < chunks; ++c) {
+            box_grow(bounds, &P.bounds[c]);
+            box_grow(cb, &P.cbounds[c]);
+        }
+        bins_init(&init, cb);
+        P.init = &init;
+        P.pass = 1;
+        brt__pool_for(threads, count, PAR_BIN_CHUNK, par_node_chunk, &P);
+        for (uint32_t c = 1; c < chunks; ++c)
+            bins_merge(&P.bins[0], &P.bins[c]);
+        *best = bins_best(&P.bins[0]);
+    }
+    free(P.bounds);
+    free(P.cbounds);
+    free(P.bins);
+    return ok;
+}
 
 /* Appends t to p's deferred tasks; 0 when out of memory. */
 static int defer_task(build_part *p, task t)
@@ -183,13 +317,20 @@ static int build_tasks(const build_in *in, build_part *p, task root)
         range[2 * t.node] = t.begin;
         range[2 * t.node + 1] = t.end;
         box bounds, cb;
-        box_empty(&bounds);
-        box_empty(&cb);
-        for (uint32_t i = t.begin; i < t.end; ++i) {
-            box_grow(&bounds, &boxes[order[i]]);
-            box c = {{cent[order[i]][0], cent[order[i]][1], cent[order[i]][2]},
-                     {cent[order[i]][0], cent[order[i]][1], cent[order[i]][2]}};
-            box_grow(&cb, &c);
+        split par_best = {-1, 0, INFINITY};
+        const int par = p->threads > 1 && count > PAR_BIN_REFS;
+        if (par) {
+            if (!par_node_split(in, p->threads, t, &bounds, &cb, &par_best))
+                return 0;
+        } else {
+            box_empty(&bounds);
+            box_empty(&cb);
+            for (uint32_t i = t.begin; i < t.end; ++i) {
+                box_grow(&bounds, &boxes[order[i]]);
+                box c = {{cent[order[i]][0], cent[order[i]][1], cent[order[i]][2]},
+                         {cent[order[i]][0], cent[order[i]][1], cent[order[i]][2]}};
+                box_grow(&cb, &c);
+            }
         }
         brt_bvh_node *nd = &nodes[t.node];
         nd->min_x = bounds.lo[0];
@@ -209,8 +350,9 @@ static int build_tasks(const build_in *in, build_part *p, task root)
         split best = {-1, 0, INFINITY};
         const double area = box_area(&bounds);
         double split_cost = INFINITY; /* SAH_TRAVERSAL + sum of area x count / area */
-        if (count > 1 && t.depth < MAX_DEPTH) {
-            best = brt__sah_split(boxes, cent, order + t.begin, count, &cb);
+        /* At medium quality (in->pts) the lower tree bins in the frame alone. */
+        if (count > 1 && t.depth < MAX_DEPTH && !(in->pts && count <= FRAME_REFS)) {
+            best = par ? par_best : brt__sah_split(boxes, cent, order + t.begin, count, &cb);
             if (best.axis >= 0 && area > 0)
                 split_cost = SAH_TRAVERSAL + best.cost / area;
         }
@@ -218,8 +360,11 @@ static int build_tasks(const build_in *in, build_part *p, task root)
         box fcb;
         if (count > 1 && count <= FRAME_REFS && t.depth < MAX_DEPTH) {
             double farea;
-            const split fs = brt__frame_split(curves, ref_seg, ref_piece, order + t.begin, count,
-                                              &bounds, p->fbox, p->fcent, &fcb, &farea);
+            const split fs =
+                in->pts ? brt__frame_split_pts(in->pts, order + t.begin, count, &bounds, p->fbox,
+                                               p->fcent, &fcb, &farea)
+                        : brt__frame_split(curves, ref_seg, ref_piece, order + t.begin, count,
+                                           &bounds, p->fbox, p->fcent, &fcb, &farea);
             if (fs.axis >= 0 && farea > 0 && SAH_TRAVERSAL + fs.cost / farea < split_cost) {
                 best = fs;
                 split_cost = SAH_TRAVERSAL + fs.cost / farea;
@@ -283,28 +428,98 @@ typedef struct build_jobs {
     atomic_int failed;
 } build_jobs;
 
+/* A job's references gathered: their data in the job's order, so that its tasks read memory of
+ * their own (the order the upper nodes leave is scattered over all the references). */
+typedef struct job_refs {
+    box *boxes;
+    float (*cent)[3];
+    uint32_t *ref_seg, *order, *tmp, *id;
+    uint8_t *ref_piece;
+    ref_pts *pts;
+} job_refs;
+
+static void job_refs_free(job_refs *g)
+{
+    free(g->boxes);
+    free(g->cent);
+    free(g->ref_seg);
+    free(g->order);
+    free(g->tmp);
+    free(g->id);
+    free(g->ref_piece);
+    free(g->pts);
+}
+
+/* Gathers task t's references from `in` into g (in->order[t.begin + k] becomes local k); 0 when
+ * out of memory. */
+static int job_refs_gather(const build_in *in, task t, job_refs *g)
+{
+    const size_t c = t.end - t.begin;
+    memset(g, 0, sizeof *g);
+    g->boxes = malloc(c * sizeof *g->boxes);
+    g->cent = malloc(c * sizeof *g->cent);
+    g->ref_seg = malloc(c * sizeof *g->ref_seg);
+    g->order = malloc(c * sizeof *g->order);
+    g->tmp = malloc(c * sizeof *g->tmp);
+    g->id = malloc(c * sizeof *g->id);
+    g->ref_piece = malloc(c);
+    g->pts = in->pts ? malloc(c * sizeof *g->pts) : NULL;
+    if (!g->boxes || !g->cent || !g->ref_seg || !g->order || !g->tmp || !g->id || !g->ref_piece ||
+        (in->pts && !g->pts))
+        return 0;
+    for (size_t k = 0; k < c; ++k) {
+        const uint32_t r = in->order[t.begin + k];
+        g->id[k] = r;
+        g->boxes[k] = in->boxes[r];
+        memcpy(g->cent[k], in->cent[r], sizeof g->cent[k]);
+        g->ref_seg[k] = in->ref_seg[r];
+        g->ref_piece[k] = in->ref_piece[r];
+        if (g->pts)
+            g->pts[k] = in->pts[r];
+        g->order[k] = (uint32_t)k;
+    }
+    return 1;
+}
+
 /* Jobs [begin, end) (a chunk of brt__pool_for), each into arrays of its own, with scratch of its
- * own. */
+ * own, on its references gathered (job_refs): the same splits as on the scattered ones, its
+ * positions then moved back to the job's range. */
 static void build_job(void *arg, uint32_t begin, uint32_t end)
 {
     build_jobs *J = arg;
     for (uint32_t j = begin; j < end && !atomic_load(&J->failed); ++j) {
         const task t = J->task[j];
-        const size_t cap = 2 * (size_t)(t.end - t.begin) - 1; /* a binary tree's nodes */
+        const uint32_t count = t.end - t.begin;
+        const size_t cap = 2 * (size_t)count - 1; /* a binary tree's nodes */
         build_part p;
         memset(&p, 0, sizeof p);
+        job_refs g;
+        int ok = job_refs_gather(J->in, t, &g);
+        const build_in local = {J->in->curves, g.boxes, g.cent, g.ref_seg, g.ref_piece, g.pts,
+                                g.order, g.tmp};
         p.stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *p.stack);
         p.fbox = malloc(FRAME_REFS * sizeof *p.fbox);
         p.fcent = malloc(FRAME_REFS * sizeof *p.fcent);
         p.nodes = malloc(cap * sizeof *p.nodes);
         p.range = malloc(2 * cap * sizeof *p.range);
         p.nnodes = 1;
-        const int ok = p.stack && p.fbox && p.fcent && p.nodes && p.range &&
-                       build_tasks(J->in, &p, (task){0, t.begin, t.end, t.depth});
+        ok = ok && p.stack && p.fbox && p.fcent && p.nodes && p.range &&
+             build_tasks(&local, &p, (task){0, 0, count, t.depth});
         free(p.stack);
         free(p.fbox);
         free(p.fcent);
         free(p.deferred); /* none: a job's part defers no task (defer 0, and no task is empty) */
+        if (ok) {
+            for (uint32_t k = 0; k < count; ++k)
+                J->in->order[t.begin + k] = g.id[g.order[k]];
+            for (uint32_t i = 0; i < p.nnodes; ++i) {
+                p.range[2 * i] += t.begin;
+                p.range[2 * i + 1] += t.begin;
+                if (p.nodes[i].count)
+                    p.nodes[i].first += t.begin;
+            }
+        }
+        job_refs_free(&g);
         if (!ok) {
             free(p.nodes);
             free(p.range);
@@ -382,93 +597,26 @@ static void build_assemble(const build_part *p1, const build_jobs *J, const int3
     }
 }
 
-brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt__bvh *out)
+/* The SAH tree of the m references (quality medium or high) into *nodes and *range (room for
+ * 2m - 1 nodes, replaced by arrays that fit): the nodes above the jobs in the calling thread, then
+ * the jobs on the threads, then the parts as one. Returns 0 when out of memory (both freed). */
+static int sah_tree(const build_in *in, int threads, uint32_t m, brt_bvh_node **nodes_io,
+                    uint32_t **range_io, uint32_t *nnodes_out, uint32_t *leaves_out,
+                    uint32_t *depth_out, task *stack, box *fbox, float (*fcent)[3])
 {
-    memset(out, 0, sizeof *out);
-    out->info.quality = quality;
-    const double t0 = brt__now_ms();
-    const int threads = build_threads();
-    if (threads <= 0)
-        return BRT_ERR_INVALID_ARG;
-    /* The references: pieces[i] stretches of segment i, those of chunk c from first[c]. */
-    uint8_t *pieces = malloc((size_t)n);
-    const uint32_t chunks = (n + PAR_CHUNK - 1) / PAR_CHUNK;
-    uint32_t *first = malloc((size_t)chunks * sizeof *first);
-    if (!pieces || !first) {
-        free(pieces);
-        free(first);
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u segments", n);
-    }
-    refs_in ri = {curves, pieces, first, NULL, NULL, NULL, NULL, NULL};
-    brt__pool_for(threads, n, PAR_CHUNK, brt__count_pieces, &ri);
-    uint64_t m64 = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        if (i % PAR_CHUNK == 0)
-            first[i / PAR_CHUNK] = (uint32_t)(m64 < UINT32_MAX ? m64 : UINT32_MAX);
-        m64 += pieces[i];
-    }
-    if (m64 > UINT32_MAX / 2) {
-        free(first);
-        free(pieces);
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
-                         "brt_scene_create: BVH of %u segments: %llu references, more than "
-                         "32-bit node indices hold",
-                         n, (unsigned long long)m64);
-    }
-    const uint32_t m = (uint32_t)m64;
-    box *boxes = malloc((size_t)m * sizeof *boxes);
-    float(*cent)[3] = malloc((size_t)m * sizeof *cent);
-    uint32_t *order = malloc((size_t)m * sizeof *order);
-    uint32_t *tmp = malloc((size_t)m * sizeof *tmp);
-    uint32_t *ref_seg = malloc((size_t)m * sizeof *ref_seg);
-    uint8_t *ref_piece = malloc((size_t)m);
-    brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)m) * sizeof *nodes);
-    uint32_t *range = malloc((size_t)(4 * (size_t)m) * sizeof *range);
-    uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
-    uint8_t *pre_piece = malloc((size_t)m);
-    task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
-    box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
-    float(*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
-    if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
-        !pre_seg || !pre_piece || !stack || !fbox || !fcent) {
-        free(fbox);
-        free(fcent);
-        free(ref_piece);
-        free(range);
-        free(pre_seg);
-        free(pre_piece);
-        free(first);
-        free(pieces);
-        free(boxes);
-        free(cent);
-        free(order);
-        free(tmp);
-        free(ref_seg);
-        free(nodes);
-        free(stack);
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
-                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
-    }
-    ri.boxes = boxes;
-    ri.cent = cent;
-    ri.ref_seg = ref_seg;
-    ri.order = order;
-    ri.ref_piece = ref_piece;
-    brt__pool_for(threads, n, PAR_CHUNK, brt__make_refs, &ri);
-    free(first);
-    free(pieces);
-    /* The nodes above the jobs here, then the jobs on the threads, then the parts as one. */
-    const build_in in = {curves, boxes, cent, ref_seg, ref_piece, order, tmp};
+    brt_bvh_node *nodes = *nodes_io;
+    uint32_t *range = *range_io;
     build_part p1;
     memset(&p1, 0, sizeof p1);
     p1.nodes = nodes;
     p1.range = range;
     p1.nnodes = 1;
     p1.defer = m / JOB_SHARE > JOB_REFS ? m / JOB_SHARE : JOB_REFS;
+    p1.threads = threads;
     p1.stack = stack;
     p1.fbox = fbox;
     p1.fcent = fcent;
-    int ok = build_tasks(&in, &p1, (task){0, 0, m, 0});
+    int ok = build_tasks(in, &p1, (task){0, 0, m, 0});
     if (ok) { /* room was made for 2m - 1 nodes: keep the first part's */
         brt_bvh_node *fit = realloc(nodes, (size_t)p1.nnodes * sizeof *fit);
         uint32_t *rfit = realloc(range, (size_t)p1.nnodes * 2 * sizeof *rfit);
@@ -478,7 +626,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
     const uint32_t njobs = p1.ndeferred;
     build_jobs J;
     memset(&J, 0, sizeof J);
-    J.in = &in;
+    J.in = in;
     J.task = p1.deferred;
     J.out = calloc(njobs ? njobs : 1, sizeof *J.out);
     int32_t *job_of = malloc((size_t)p1.nnodes * sizeof *job_of);
@@ -488,7 +636,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
         brt__pool_for(threads, njobs, 1, build_job, &J);
         ok = !atomic_load(&J.failed);
     }
-    uint32_t nnodes = p1.nnodes, leaves = p1.leaves, depth_max = p1.depth_max, leaf_max = 0;
+    uint32_t nnodes = p1.nnodes, leaves = p1.leaves, depth_max = p1.depth_max;
     brt_bvh_node *tree = NULL;
     uint32_t *tree_range = NULL;
     if (ok) {
@@ -518,9 +666,145 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
     free(p1.deferred);
     free(nodes);
     free(range);
-    nodes = tree;
-    range = tree_range;
+    *nodes_io = tree;
+    *range_io = tree_range;
+    *nnodes_out = nnodes;
+    *leaves_out = leaves;
+    *depth_out = depth_max;
+    return ok;
+}
+
+brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt__bvh *out)
+{
+    memset(out, 0, sizeof *out);
+    out->info.quality = quality;
+    const double t0 = brt__now_ms();
+    const int threads = build_threads();
+    if (threads <= 0)
+        return BRT_ERR_INVALID_ARG;
+    /* The references: pieces[i] stretches of segment i, those of chunk c from first[c]. */
+    uint8_t *pieces = malloc((size_t)n);
+    const uint32_t chunks = (n + PAR_CHUNK - 1) / PAR_CHUNK;
+    uint32_t *first = malloc((size_t)chunks * sizeof *first);
+    if (!pieces || !first) {
+        free(pieces);
+        free(first);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: BVH of %u segments", n);
+    }
+    refs_in ri = {curves, pieces, first, NULL, NULL, NULL, NULL, NULL, NULL,
+                  quality == BRT_BUILD_QUALITY_MEDIUM};
+    if (quality == BRT_BUILD_QUALITY_LOW)
+        memset(pieces, 1, n); /* a reference a segment */
+    else
+        brt__pool_for(threads, n, PAR_CHUNK, brt__count_pieces, &ri);
+    uint64_t m64 = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (i % PAR_CHUNK == 0)
+            first[i / PAR_CHUNK] = (uint32_t)(m64 < UINT32_MAX ? m64 : UINT32_MAX);
+        m64 += pieces[i];
+    }
+    if (m64 > UINT32_MAX / 2) {
+        free(first);
+        free(pieces);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments: %llu references, more than "
+                         "32-bit node indices hold",
+                         n, (unsigned long long)m64);
+    }
+    const uint32_t m = (uint32_t)m64;
+    box *boxes = malloc((size_t)m * sizeof *boxes);
+    float(*cent)[3] = malloc((size_t)m * sizeof *cent);
+    uint32_t *order = malloc((size_t)m * sizeof *order);
+    uint32_t *tmp = malloc((size_t)m * sizeof *tmp);
+    uint32_t *ref_seg = malloc((size_t)m * sizeof *ref_seg);
+    uint8_t *ref_piece = malloc((size_t)m);
+    brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)m) * sizeof *nodes);
+    uint32_t *range = malloc((size_t)(4 * (size_t)m) * sizeof *range);
+    uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
+    uint8_t *pre_piece = malloc((size_t)m);
+    task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
+    box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
+    float(*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
+    /* The references' float points, for the faster levels' heuristics. */
+    ref_pts *pts = quality < BRT_BUILD_QUALITY_HIGH ? malloc((size_t)m * sizeof *pts) : NULL;
+    if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
+        !pre_seg || !pre_piece || !stack || !fbox || !fcent ||
+        (quality < BRT_BUILD_QUALITY_HIGH && !pts)) {
+        free(pts);
+        free(fbox);
+        free(fcent);
+        free(ref_piece);
+        free(range);
+        free(pre_seg);
+        free(pre_piece);
+        free(first);
+        free(pieces);
+        free(boxes);
+        free(cent);
+        free(order);
+        free(tmp);
+        free(ref_seg);
+        free(nodes);
+        free(stack);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
+    }
+    ri.boxes = boxes;
+    ri.cent = cent;
+    ri.ref_seg = ref_seg;
+    ri.order = order;
+    ri.ref_piece = ref_piece;
+    ri.pts = pts;
+    brt__pool_for(threads, n, PAR_CHUNK, brt__make_refs, &ri);
+    const double t_refs = brt__now_ms();
+    free(first);
+    free(pieces);
+    const build_in in = {curves, boxes, cent, ref_seg, ref_piece, pts, order, tmp};
+    uint32_t nnodes = 0, leaves = 0, depth_max = 0, leaf_max = 0;
+    int ok;
+    if (quality == BRT_BUILD_QUALITY_LOW) {
+        ok = brt__morton_tree(boxes, cent, m, order, nodes, range, &nnodes, &leaves, &depth_max);
+        if (ok) { /* room was made for 2m - 1 nodes */
+            brt_bvh_node *fit = realloc(nodes, (size_t)nnodes * sizeof *fit);
+            uint32_t *rfit = realloc(range, (size_t)nnodes * 2 * sizeof *rfit);
+            nodes = fit ? fit : nodes;
+            range = rfit ? rfit : range;
+        } else {
+            free(nodes);
+            free(range);
+            nodes = NULL;
+            range = NULL;
+        }
+    } else {
+        ok = sah_tree(&in, threads, m, &nodes, &range, &nnodes, &leaves, &depth_max, stack, fbox,
+                      fcent);
+    }
+    const double t_tree = brt__now_ms();
     if (!ok) {
+        free(boxes);
+        free(cent);
+        free(order);
+        free(tmp);
+        free(ref_seg);
+        free(ref_piece);
+        free(pre_seg);
+        free(pre_piece);
+        free(stack);
+        free(fbox);
+        free(fcent);
+        free(nodes);
+        free(range);
+        free(pts);
+        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
+                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
+    }
+    /* The float points in BVH order, for the wide tree's frames (tmp is free until the leaves
+     * are merged). */
+    ref_pts *pre_pts = pts ? malloc((size_t)m * sizeof *pre_pts) : NULL;
+    for (uint32_t k = 0; pre_pts && k < m; ++k)
+        pre_pts[k] = pts[order[k]];
+    free(pts);
+    if (quality < BRT_BUILD_QUALITY_HIGH && !pre_pts) {
         free(boxes);
         free(cent);
         free(order);
@@ -554,11 +838,14 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
     free(stack);
     free(fbox);
     free(fcent);
+    out->info.refs_ms = t_refs - t0;
+    out->info.tree_ms = t_tree - t_refs;
     out->nodes = nodes;
     out->range = range;
     out->threads = threads;
     out->pre_seg = pre_seg;
     out->pre_piece = pre_piece;
+    out->pre_pts = pre_pts;
     out->order = order;
     out->info.references = refs;
     out->info.nodes = nnodes;

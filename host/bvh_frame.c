@@ -51,15 +51,15 @@ double brt__own_frame_area(const brt_curve *c)
     for (int k = 0; k < 3; ++k)
         ax[2][k] /= len;
     frame_axes(ax[2], ax[0], ax[1]);
-    const double r = fmax(fmax(c->cp[0][3], c->cp[1][3]), fmax(c->cp[2][3], c->cp[3][3]));
+    const double r = dmax(dmax(c->cp[0][3], c->cp[1][3]), dmax(c->cp[2][3], c->cp[3][3]));
     double e[3];
     for (int k = 0; k < 3; ++k) {
         double lo = INFINITY, hi = -INFINITY;
         for (int j = 0; j < 4; ++j) {
             const double v =
                 ax[k][0] * c->cp[j][0] + ax[k][1] * c->cp[j][1] + ax[k][2] * c->cp[j][2];
-            lo = fmin(lo, v);
-            hi = fmax(hi, v);
+            lo = dmin(lo, v);
+            hi = dmax(hi, v);
         }
         e[k] = hi - lo + 2 * r;
     }
@@ -82,7 +82,7 @@ static void ref_frame_grow(const brt_curve *c, uint32_t code, const frame *f, do
     } else {
         brt__piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
     }
-    const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3])) * (1.0 + 1e-6);
+    const double r = dmax(dmax(q[0][3], q[1][3]), dmax(q[2][3], q[3][3])) * (1.0 + 1e-6);
     for (int a = 0; a < 3; ++a) {
         for (int j = 0; j < 4; ++j) {
             const double v = (double)f->m[a][0] * q[j][0] + (double)f->m[a][1] * q[j][1] +
@@ -183,4 +183,88 @@ split brt__frame_split(const brt_curve *curves, const uint32_t *ref_seg, const u
     }
     *farea = box_area(&fbounds);
     return brt__sah_split(fbox, fcent, NULL, count, fcb);
+}
+
+/* Adds chord d to z, turned to agree with the sum so far (chord_add's rule, from floats). */
+static void pts_chord_add(const float d[3], double z[3])
+{
+    const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
+    for (int a = 0; a < 3; ++a)
+        z[a] += sgn * d[a];
+}
+
+int brt__pts_chords_dir(const ref_pts *pts, uint32_t k0, uint32_t k1, uint32_t step, double z[3])
+{
+    z[0] = z[1] = z[2] = 0.0;
+    for (uint32_t k = k0; k < k1; k += step)
+        pts_chord_add(pts[k].chord, z);
+    const double len = sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+    if (!(len > 0) || !isfinite(len))
+        return 0;
+    for (int a = 0; a < 3; ++a)
+        z[a] /= len;
+    return 1;
+}
+
+int brt__frame_from_dir(const double z[3], const box *bb, frame *f)
+{
+    return frame_make(z, bb, f);
+}
+
+split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t count,
+                           const box *bounds, box *fbox, float (*fcent)[3], box *fcb,
+                           double *farea)
+{
+    const split none = {-1, 0, INFINITY};
+    *farea = 0.0;
+    double z[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < count; ++i)
+        pts_chord_add(pts[ix[i]].chord, z);
+    frame f;
+    if (!frame_make(z, bounds, &f))
+        return none;
+    box fbounds;
+    box_empty(&fbounds);
+    box_empty(fcb);
+    for (uint32_t i = 0; i < count; ++i) {
+        box_empty(&fbox[i]);
+        ref_pts_grow(&pts[ix[i]], &f, fbox[i].lo, fbox[i].hi);
+        for (int k = 0; k < 3; ++k)
+            fcent[i][k] = 0.5f * (fbox[i].lo[k] + fbox[i].hi[k]);
+        box_grow(&fbounds, &fbox[i]);
+        const box c = {{fcent[i][0], fcent[i][1], fcent[i][2]},
+                       {fcent[i][0], fcent[i][1], fcent[i][2]}};
+        box_grow(fcb, &c);
+    }
+    *farea = box_area(&fbounds);
+    return brt__sah_split(fbox, fcent, NULL, count, fcb);
+}
+
+/* The float box of binary node i's references in frame f, from their float points, grown by a
+ * bound on every rounding between it and the exact box of the exact stretches: the points'
+ * rounding to float (u |p| each), the float dot products and sums (3 u of the terms' magnitudes),
+ * the radius's and the bounds' own rounding (u each), u = 2^-24. With |x|, |y|, |z| at most the
+ * node's world box's magnitudes and r at most its largest radius, 8 u (sum |M_ak| |c_k| + |m_a| +
+ * r) covers them all with room; the radius is also grown by 1e-6 of itself as ref_frame_grow's. */
+void brt__frame_box_pts(const brt__bvh *b, uint32_t i, const frame *f, box *out)
+{
+    const brt_bvh_node *nd = &b->nodes[i];
+    const double mag[3] = {dmax(fabs(nd->min_x), fabs(nd->max_x)),
+                           dmax(fabs(nd->min_y), fabs(nd->max_y)),
+                           dmax(fabs(nd->min_z), fabs(nd->max_z))};
+    float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
+    float rmax = 0.0f;
+    const ref_pts *pts = b->pre_pts;
+    for (uint32_t k = b->range[2 * i]; k < b->range[2 * i + 1]; ++k) {
+        ref_pts_grow(&pts[k], f, lo, hi);
+        rmax = fmaxf_(rmax, pts[k].r);
+    }
+    const double r = (double)rmax * (1.0 + 1e-6), u = 0x1p-24;
+    for (int a = 0; a < 3; ++a) {
+        const double s = fabs((double)f->m[a][0]) * mag[0] + fabs((double)f->m[a][1]) * mag[1] +
+                         fabs((double)f->m[a][2]) * mag[2] + fabs((double)f->m[a][3]) + r;
+        const double pad = 8 * u * s + r * 1e-6;
+        out->lo[a] = widen(nextafterf((float)(lo[a] - pad), -INFINITY), 0);
+        out->hi[a] = widen(nextafterf((float)(hi[a] + pad), INFINITY), 1);
+    }
 }

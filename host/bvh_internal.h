@@ -27,13 +27,15 @@
 /* The chunk of the loops over segments (brt__count_pieces, brt__make_refs) and over wide nodes. */
 #define PAR_CHUNK 4096u
 
+/* A box; the fourth lane is padding (0 or the empty box's bounds, never read), so that a compiler
+ * makes box_grow two vector instructions. */
 typedef struct box {
-    float lo[3], hi[3];
+    float lo[4], hi[4];
 } box;
 
 static inline void box_empty(box *b)
 {
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 4; ++k) {
         b->lo[k] = FLT_MAX;
         b->hi[k] = -FLT_MAX;
     }
@@ -43,10 +45,28 @@ static inline void box_empty(box *b)
  * would be calls here, in the build's innermost loops. */
 static inline void box_grow(box *b, const box *c)
 {
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 4; ++k) {
         b->lo[k] = c->lo[k] < b->lo[k] ? c->lo[k] : b->lo[k];
         b->hi[k] = c->hi[k] > b->hi[k] ? c->hi[k] : b->hi[k];
     }
+}
+
+/* max and min of finite values as plain compares, for the same reason (fmax is a call). */
+static inline double dmax(double a, double b)
+{
+    return a > b ? a : b;
+}
+static inline double dmin(double a, double b)
+{
+    return a < b ? a : b;
+}
+static inline float fmaxf_(float a, float b)
+{
+    return a > b ? a : b;
+}
+static inline float fminf_(float a, float b)
+{
+    return a < b ? a : b;
 }
 
 static inline double box_area(const box *b)
@@ -78,6 +98,32 @@ typedef struct split {
     double cost;
 } split;
 
+/* A reference's stretch as the faster levels' heuristics read it (medium and low): its control
+ * points in float (rounded from the exact ones), their largest radius, and its segment's chord.
+ * 64 bytes, one cache line. */
+struct ref_pts {
+    float x[4], y[4], z[4];
+    float r;
+    float chord[3];
+};
+typedef struct ref_pts ref_pts;
+
+/* Grows [lo, hi] by the box of reference q in frame f, in float: for choosing splits and frames
+ * only (the boxes the device tests are made exactly, in bvh_frame.c). */
+static inline void ref_pts_grow(const ref_pts *q, const frame *f, float lo[3], float hi[3])
+{
+    for (int a = 0; a < 3; ++a) {
+        const float m0 = f->m[a][0], m1 = f->m[a][1], m2 = f->m[a][2], m3 = f->m[a][3];
+        float v[4];
+        for (int j = 0; j < 4; ++j)
+            v[j] = m0 * q->x[j] + m1 * q->y[j] + m2 * q->z[j] + m3;
+        const float l = fminf_(fminf_(v[0], v[1]), fminf_(v[2], v[3])) - q->r;
+        const float h = fmaxf_(fmaxf_(v[0], v[1]), fmaxf_(v[2], v[3])) + q->r;
+        lo[a] = fminf_(lo[a], l);
+        hi[a] = fmaxf_(hi[a], h);
+    }
+}
+
 /* brt__count_pieces' and brt__make_refs' arguments: the segments, pieces[i] stretches of segment i,
  * the first reference of chunk c (segments c PAR_CHUNK onwards) first[c], and the references'
  * arrays to fill. */
@@ -89,6 +135,8 @@ typedef struct refs_in {
     float (*cent)[3];
     uint32_t *ref_seg, *order;
     uint8_t *ref_piece;
+    ref_pts *pts; /* NULL at high quality */
+    int halving;  /* medium: the stretches' cut from halvings (bvh_refs.c) */
 } refs_in;
 
 /* bvh_refs.c: the control points of the stretch [a, b] of segment c; the stretches of segments
@@ -108,6 +156,25 @@ int brt__chords_frame(const brt__bvh *b, const brt_curve *curves, uint32_t j, co
 split brt__frame_split(const brt_curve *curves, const uint32_t *ref_seg, const uint8_t *ref_piece,
                        const uint32_t *ix, uint32_t count, const box *bounds, box *fbox,
                        float (*fcent)[3], box *fcb, double *farea);
+/* The same from the references' float points (medium and low quality). */
+split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t count,
+                           const box *bounds, box *fbox, float (*fcent)[3], box *fcb,
+                           double *farea);
+/* brt__frame_box from the references' float points b->pre_pts (medium and low): their float
+ * box padded by a bound on its rounding, so that it too contains the exact one. */
+void brt__frame_box_pts(const brt__bvh *b, uint32_t i, const frame *f, box *out);
+/* The unit mean direction of the float chords of every step-th reference of pts[k0..k1) (0
+ * where they have none), and the frame with that third axis about the centre of box bb (orient's
+ * candidates at medium and low). */
+int brt__pts_chords_dir(const ref_pts *pts, uint32_t k0, uint32_t k1, uint32_t step, double z[3]);
+int brt__frame_from_dir(const double z[3], const box *bb, frame *f);
+
+/* bvh_morton.c: the low quality's tree of the m references with boxes `boxes` and centroids
+ * `cent`: order (room for m) set to their BVH order, nodes and range (room for 2m - 1) filled,
+ * their count, the leaves and the depth in *nnodes, *leaves and *depth. 0 when out of memory. */
+int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *order,
+                     brt_bvh_node *nodes, uint32_t *range, uint32_t *nnodes, uint32_t *leaves,
+                     uint32_t *depth);
 
 /* bvh_build.c: the best binned SAH split of `count` references. */
 split brt__sah_split(const box *bx, float (*ce)[3], const uint32_t *ix, uint32_t count,

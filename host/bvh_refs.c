@@ -17,12 +17,12 @@
 /* The segment's box: the control points' hull grown by its largest radius. */
 static void segment_box(const brt_curve *c, box *b)
 {
-    float r = fmaxf(fmaxf(c->cp[0][3], c->cp[1][3]), fmaxf(c->cp[2][3], c->cp[3][3]));
+    float r = fmaxf_(fmaxf_(c->cp[0][3], c->cp[1][3]), fmaxf_(c->cp[2][3], c->cp[3][3]));
     for (int k = 0; k < 3; ++k) {
         float lo = c->cp[0][k], hi = c->cp[0][k];
         for (int i = 1; i < 4; ++i) {
-            lo = fminf(lo, c->cp[i][k]);
-            hi = fmaxf(hi, c->cp[i][k]);
+            lo = fminf_(lo, c->cp[i][k]);
+            hi = fmaxf_(hi, c->cp[i][k]);
         }
         b->lo[k] = widen(lo - r, 0);
         b->hi[k] = widen(hi + r, 1);
@@ -53,10 +53,10 @@ static void piece_box(const brt_curve *c, double a, double b, box *out)
 {
     double q[4][4];
     brt__piece_points(c, a, b, q);
-    const double r = fmax(fmax(q[0][3], q[1][3]), fmax(q[2][3], q[3][3]));
+    const double r = dmax(dmax(q[0][3], q[1][3]), dmax(q[2][3], q[3][3]));
     for (int k = 0; k < 3; ++k) {
-        const double lo = fmin(fmin(q[0][k], q[1][k]), fmin(q[2][k], q[3][k]));
-        const double hi = fmax(fmax(q[0][k], q[1][k]), fmax(q[2][k], q[3][k]));
+        const double lo = dmin(dmin(q[0][k], q[1][k]), dmin(q[2][k], q[3][k]));
+        const double hi = dmax(dmax(q[0][k], q[1][k]), dmax(q[2][k], q[3][k]));
         out->lo[k] = widen((float)(lo - r), 0);
         out->hi[k] = widen((float)(hi + r), 1);
     }
@@ -85,12 +85,95 @@ static uint32_t segment_pieces(const brt_curve *c)
     return pieces > 1 && brt__own_frame_area(c) <= OWN_FRAME_GAIN * kept ? 1 : pieces;
 }
 
-/* How many stretches segments [begin, end) get (segment_pieces). */
+/* The float points of stretch p of `pieces` of segment c, for the faster levels' heuristics. */
+static void ref_points(const brt_curve *c, uint32_t p, uint32_t pieces, ref_pts *out)
+{
+    double q[4][4];
+    if (pieces == 1) {
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k)
+                q[j][k] = c->cp[j][k];
+    } else {
+        brt__piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
+    }
+    for (int j = 0; j < 4; ++j) {
+        out->x[j] = (float)q[j][0];
+        out->y[j] = (float)q[j][1];
+        out->z[j] = (float)q[j][2];
+    }
+    out->r = (float)dmax(dmax(q[0][3], q[1][3]), dmax(q[2][3], q[3][3]));
+    for (int k = 0; k < 3; ++k)
+        out->chord[k] = c->cp[3][k] - c->cp[0][k];
+}
+
+/* The halves of cubic Bezier control points p (x, y, z, r), by de Casteljau's construction. */
+static void bezier_halves(double p[4][4], double l[4][4], double h[4][4])
+{
+    for (int k = 0; k < 4; ++k) {
+        const double a = 0.5 * (p[0][k] + p[1][k]), b = 0.5 * (p[1][k] + p[2][k]);
+        const double c = 0.5 * (p[2][k] + p[3][k]);
+        const double d = 0.5 * (a + b), e = 0.5 * (b + c), m = 0.5 * (d + e);
+        l[0][k] = p[0][k];
+        l[1][k] = a;
+        l[2][k] = d;
+        l[3][k] = m;
+        h[0][k] = m;
+        h[1][k] = e;
+        h[2][k] = c;
+        h[3][k] = p[3][k];
+    }
+}
+
+/* The area of the box of control points q grown by their largest radius (piece_box's box, in
+ * double). */
+static double points_area(double q[4][4])
+{
+    const double r = dmax(dmax(q[0][3], q[1][3]), dmax(q[2][3], q[3][3]));
+    box b;
+    for (int k = 0; k < 3; ++k) {
+        b.lo[k] = (float)(dmin(dmin(q[0][k], q[1][k]), dmin(q[2][k], q[3][k])) - r);
+        b.hi[k] = (float)(dmax(dmax(q[0][k], q[1][k]), dmax(q[2][k], q[3][k])) + r);
+    }
+    return box_area(&b);
+}
+
+/* segment_pieces' rule with the stretches made by halving (medium quality): the same cut but
+ * where an area lies within rounding of a threshold. */
+static uint32_t segment_pieces_halving(const brt_curve *c)
+{
+    box b;
+    segment_box(c, &b);
+    double kept = box_area(&b);
+    uint32_t pieces = 1;
+    double p[4][4], h[2][4][4], q[4][4][4];
+    for (int j = 0; j < 4; ++j)
+        for (int k = 0; k < 4; ++k)
+            p[j][k] = c->cp[j][k];
+    bezier_halves(p, h[0], h[1]);
+    const double two = points_area(h[0]) + points_area(h[1]);
+    if (two < SPLIT_GAIN * kept) {
+        kept = two;
+        pieces = 2;
+    }
+    bezier_halves(h[0], q[0], q[1]);
+    bezier_halves(h[1], q[2], q[3]);
+    const double four = points_area(q[0]) + points_area(q[1]) + points_area(q[2]) +
+                        points_area(q[3]);
+    if (four < SPLIT_GAIN * kept) {
+        kept = four;
+        pieces = 4;
+    }
+    return pieces > 1 && brt__own_frame_area(c) <= OWN_FRAME_GAIN * kept ? 1 : pieces;
+}
+
+/* How many stretches segments [begin, end) get (segment_pieces; by halving at medium quality,
+ * r->halving). */
 void brt__count_pieces(void *arg, uint32_t begin, uint32_t end)
 {
     refs_in *r = arg;
     for (uint32_t i = begin; i < end; ++i)
-        r->pieces[i] = (uint8_t)segment_pieces(&r->curves[i]);
+        r->pieces[i] = (uint8_t)(r->halving ? segment_pieces_halving(&r->curves[i])
+                                        : segment_pieces(&r->curves[i]));
 }
 
 /* The references of segments [begin, end), a chunk: their boxes, centroids, segments and
@@ -108,6 +191,8 @@ void brt__make_refs(void *arg, uint32_t begin, uint32_t end)
                           &r->boxes[j]);
             for (int k = 0; k < 3; ++k)
                 r->cent[j][k] = 0.5f * (r->boxes[j].lo[k] + r->boxes[j].hi[k]);
+            if (r->pts)
+                ref_points(&r->curves[i], p, pieces[i], &r->pts[j]);
             r->ref_seg[j] = i;
             r->ref_piece[j] = (uint8_t)(p | (uint32_t)pieces[i] << 4);
             r->order[j] = j;

@@ -8,6 +8,11 @@
 #include "bvh_internal.h"
 #include "pool.h"
 
+/* The most references of a child the medium and low levels' choice of frame looks at, and the
+ * cosine above which two candidate directions count as one (about 2.6 degrees). */
+#define ORIENT_SAMPLE 64
+#define ORIENT_SAME_DIR 0.999
+
 static double node_area(const brt_bvh_node *n)
 {
     const box b = {{n->min_x, n->min_y, n->min_z}, {n->max_x, n->max_y, n->max_z}};
@@ -115,7 +120,63 @@ static int orient_node(const brt__bvh *b, const brt_curve *curves, uint32_t i, c
         world += box_area(&kb[j]);
     frame f;
     box fb[BRT_BVH_WIDTH];
-    for (int c = -1; c < k; ++c) {
+    if (b->pre_pts) {
+        /* Medium and low: the candidates' areas from the float points, then the chosen frame's
+         * boxes exactly. */
+        const ref_pts *pts = b->pre_pts;
+        const int cands = b->info.quality == BRT_BUILD_QUALITY_LOW ? 0 : k;
+        int found = 0, ndirs = 0;
+        double dirs[BRT_BVH_WIDTH + 1][3];
+        for (int c = -1; c < cands; ++c) {
+            /* The candidate's direction from at most ORIENT_SAMPLE chords a child; one within
+             * ORIENT_SAME_DIR of a direction already tried is not tried again. */
+            const uint32_t cj = c < 0 ? i : kids[c];
+            const uint32_t k0 = b->range[2 * cj], k1 = b->range[2 * cj + 1];
+            const uint32_t per = c < 0 ? ORIENT_SAMPLE * (uint32_t)k : ORIENT_SAMPLE;
+            double *z = dirs[ndirs];
+            if (!brt__pts_chords_dir(pts, k0, k1, (k1 - k0 + per - 1) / per, z))
+                continue;
+            int seen = 0;
+            for (int d = 0; d < ndirs && !seen; ++d)
+                seen = fabs(z[0] * dirs[d][0] + z[1] * dirs[d][1] + z[2] * dirs[d][2]) >
+                       ORIENT_SAME_DIR;
+            if (seen)
+                continue;
+            ++ndirs;
+            frame g;
+            if (!brt__frame_from_dir(z, &bi, &g))
+                continue;
+            double area = 0.0;
+            for (int j = 0; j < k && area < oriented; ++j) {
+                float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
+                /* At most ORIENT_SAMPLE of a child's references, evenly strided: the choice
+                 * needs the boxes' sizes, not their exact bounds. */
+                const uint32_t q0 = b->range[2 * kids[j]], q1 = b->range[2 * kids[j] + 1];
+                const uint32_t step = (q1 - q0 + ORIENT_SAMPLE - 1) / ORIENT_SAMPLE;
+                for (uint32_t q = q0; q < q1; q += step)
+                    ref_pts_grow(&pts[q], &g, lo, hi);
+                if (step > 1)
+                    ref_pts_grow(&pts[q1 - 1], &g, lo, hi);
+                const box gb = {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
+                area += box_area(&gb);
+            }
+            if (area < oriented) {
+                oriented = area;
+                f = g;
+                found = 1;
+            }
+        }
+        if (!found || !(oriented < FRAME_GAIN * world))
+            return 0;
+        oriented = 0.0;
+        for (int j = 0; j < k; ++j) {
+            brt__frame_box_pts(b, kids[j], &f, &fb[j]);
+            oriented += box_area(&fb[j]);
+        }
+        if (!(oriented < FRAME_GAIN * world)) /* the samples may have promised too much */
+            return 0;
+    }
+    for (int c = -1; !b->pre_pts && c < k; ++c) {
         frame g;
         if (!brt__chords_frame(b, curves, c < 0 ? i : kids[c], &bi, &g))
             continue;
@@ -265,6 +326,23 @@ static void orient_nodes(void *arg, uint32_t begin, uint32_t end)
     }
 }
 
+/* brt_bvh_info.sah_cost of the device tree (its plan: each node's children). */
+static double sah_cost(const brt__bvh *b, const wide_plan *plan, uint32_t n4)
+{
+    double sah = 0.0;
+    for (uint32_t i = 0; i < n4; ++i) {
+        const brt_bvh8_node *w = &b->wide[i];
+        for (uint32_t j = 0; j < plan[i].k; ++j) {
+            const box cb = {{w->lo_x[j], w->lo_y[j], w->lo_z[j]},
+                            {w->hi_x[j], w->hi_y[j], w->hi_z[j]}};
+            const uint32_t c = w->count[j];
+            sah += box_area(&cb) * (c == 0 || c == BRT_BVH_FRAMED ? 1.0 : (double)c);
+        }
+    }
+    const double root = node_area(&b->nodes[0]);
+    return root > 0 ? sah / root : 0.0;
+}
+
 brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
 {
     const double t0 = brt__now_ms();
@@ -288,6 +366,7 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
     uint32_t n4 = 0, need = 0, frames = 0;
     collapse_costs(b->nodes, nn2, cost);
     int rc = make_wide(b, cap, b->wide, plan, &n4, &need, stack, height, cost);
+    const double t_collapse = brt__now_ms();
     free(cost);
     free(height);
     free(stack);
@@ -305,10 +384,16 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
                 b->wide[plan[i].parent].count[plan[i].slot] = BRT_BVH_FRAMED;
         }
     }
+    if (rc == 0)
+        b->info.sah_cost = sah_cost(b, plan, n4);
+    b->info.collapse_ms = t_collapse - t0;
+    b->info.frames_ms = brt__now_ms() - t_collapse;
     free(framed);
     free(plan);
     free(b->pre_seg);
     free(b->pre_piece);
+    free(b->pre_pts);
+    b->pre_pts = NULL;
     free(b->range);
     b->pre_seg = b->range = NULL;
     b->pre_piece = NULL;
@@ -342,6 +427,8 @@ void brt__bvh_free(brt__bvh *b)
     free(b->order);
     free(b->pre_seg);
     free(b->pre_piece);
+    free(b->pre_pts);
+    b->pre_pts = NULL;
     free(b->range);
     memset(b, 0, sizeof *b);
 }

@@ -23,6 +23,7 @@ typedef struct brt__bvh {
      * 4) and each binary node's range of them, [range[2 i], range[2 i + 1]). */
     uint32_t *pre_seg, *range;
     uint8_t *pre_piece;
+    struct ref_pts *pre_pts; /* the references' float points in that order (medium and low) */
     int threads; /* that build and widen it ($BRT_BUILD_THREADS or the processors online) */
 } brt__bvh;
 

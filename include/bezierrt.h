@@ -73,8 +73,16 @@ typedef struct brt_bvh_info {
     uint32_t oriented_nodes;
     uint64_t bytes;  /* nodes + references (segment, ends and id each) on the device */
     double build_ms; /* host build and flattening */
+    /* Where build_ms went (wall time): the references and their boxes; the binary tree; its
+     * collapse into the device tree; the device nodes' frames and boxes. The rest is the leaves'
+     * merge and the copies between. */
+    double refs_ms, tree_ms, collapse_ms, frames_ms;
     double upload_ms; /* the device buffers: the references' copies in BVH order and their writes */
-    int quality;      /* the brt_build_quality the tree was built at (never DEFAULT) */
+    /* The device tree's surface-area cost, a measure of its quality that needs no rays: the sum
+     * over every node's children of their box's area (in the node's frame) times 1 for an inner
+     * child or its count for a leaf, over the root's box's area. Lower is better. */
+    double sah_cost;
+    int quality; /* the brt_build_quality the tree was built at (never DEFAULT) */
 } brt_bvh_info;
 
 /* How hard brt_scene_create_desc works on the tree: each level trades build time for frame
