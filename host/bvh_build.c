@@ -350,7 +350,7 @@ static int build_tasks(const build_in *in, build_part *p, task root)
         split best = {-1, 0, INFINITY};
         const double area = box_area(&bounds);
         double split_cost = INFINITY; /* SAH_TRAVERSAL + sum of area x count / area */
-        /* At medium quality (in->pts) the lower tree bins in the frame alone. */
+        /* At medium quality (in->pts) the lower tree bins in the frame first (below). */
         if (count > 1 && t.depth < MAX_DEPTH && !(in->pts && count <= FRAME_REFS)) {
             best = par ? par_best : brt__sah_split(boxes, cent, order + t.begin, count, &cb);
             if (best.axis >= 0 && area > 0)
@@ -369,6 +369,17 @@ static int build_tasks(const build_in *in, build_part *p, task root)
                 best = fs;
                 split_cost = SAH_TRAVERSAL + fs.cost / farea;
                 in_frame = 1;
+            }
+            /* Medium: the world's axes too where the frame's split finds none or would make a
+             * leaf (hairs crossing, whose mean direction suits neither). */
+            if (in->pts && t.depth < MAX_DEPTH &&
+                (best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count))) {
+                const split ws = brt__sah_split(boxes, cent, order + t.begin, count, &cb);
+                if (ws.axis >= 0 && area > 0 && SAH_TRAVERSAL + ws.cost / area < split_cost) {
+                    best = ws;
+                    split_cost = SAH_TRAVERSAL + ws.cost / area;
+                    in_frame = 0;
+                }
             }
         }
         /* SAH with traversal cost SAH_TRAVERSAL and intersection cost 1 against a leaf of

@@ -22,19 +22,25 @@ static int point_inside(const brt_bvh_node *nd, double x, double y, double z)
 /* Most leaves a segment may be referenced from (MAX_PIECES in host/bvh_build.c). */
 #define MAX_REFS 4
 
-/* Checks the builder's invariants on the n segments c and returns the number of references. */
-static uint32_t check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
+static const char *const quality_names[] = {"default", "low", "medium", "high"};
+
+/* Checks the builder's invariants on the n segments c, the tree built at `quality`, and returns
+ * the number of references. */
+static uint32_t check_bvh_q(brt_context *ctx, const brt_curve *c, uint32_t n,
+                            brt_build_quality quality)
 {
     brt_scene *sc = NULL;
-    assert_int_equal(brt_scene_create(ctx, c, NULL, n, &sc), BRT_OK);
+    const brt_scene_desc desc = {c, NULL, n, quality};
+    assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc), BRT_OK);
     const brt_bvh_node *nodes;
     const uint32_t *order;
     brt_bvh_info info;
     assert_int_equal(brt_scene_get_bvh(sc, &nodes, &order, &info), BRT_OK);
-    print_message("bvh: %u segments, %u references, %u nodes, %u leaves, depth %u, largest "
+    print_message("bvh (%s): %u segments, %u references, %u nodes, %u leaves, depth %u, largest "
                   "leaf %u, %.1f ms, %.1f bytes per segment on the device\n",
-                  n, info.references, info.nodes, info.leaves, info.depth, info.max_leaf_size,
-                  info.build_ms, (double)info.bytes / n);
+                  quality_names[info.quality], n, info.references, info.nodes, info.leaves,
+                  info.depth, info.max_leaf_size, info.build_ms, (double)info.bytes / n);
+    assert_int_equal(info.quality, quality ? (int)quality : BRT_BUILD_QUALITY_MEDIUM);
     assert_int_equal(info.nodes, 2 * info.leaves - 1);
     assert_true(info.depth < BRT_BVH_STACK);
     /* The collapse into wide nodes keeps them full: children a device node (every device node
@@ -110,16 +116,25 @@ static uint32_t check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
     return m;
 }
 
+static uint32_t check_bvh(brt_context *ctx, const brt_curve *c, uint32_t n)
+{
+    return check_bvh_q(ctx, c, n, BRT_BUILD_QUALITY_DEFAULT);
+}
+
 static void test_bvh_invariants(void **state)
 {
     bvh_rng = test_seed(31337) | 1;
     brt_curve *c = bvh_random_soup(5000, 2, 0.1f, 0.01f);
-    check_bvh(*state, c, 5000);
-    /* Identical segments: every centroid equal; split by index, still a valid tree. */
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q)
+        check_bvh_q(*state, c, 5000, (brt_build_quality)q);
+    /* Identical segments: every centroid equal (and every Morton code); split by index, still
+     * a valid tree. */
     for (int i = 1; i < 300; ++i)
         c[i] = c[0];
-    check_bvh(*state, c, 300);
-    check_bvh(*state, c, 1);
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q) {
+        check_bvh_q(*state, c, 300, (brt_build_quality)q);
+        check_bvh_q(*state, c, 1, (brt_build_quality)q);
+    }
     /* A long bent diagonal segment gets four boxes, one per quarter of its parameter range
      * (its whole box has 4 times their total area, its box in its own frame more than half
      * of it); a straight one stays whole (its box in its own frame, about its chord, is far
@@ -132,6 +147,9 @@ static void test_bvh_invariants(void **state)
     d.cp[1][0] = 1.0f;
     d.cp[2][1] = 0.0f;
     assert_int_equal(check_bvh(*state, &d, 1), 4);
+    assert_int_equal(check_bvh_q(*state, &d, 1, BRT_BUILD_QUALITY_HIGH), 4);
+    /* The low quality keeps every segment whole. */
+    assert_int_equal(check_bvh_q(*state, &d, 1, BRT_BUILD_QUALITY_LOW), 1);
     for (int p = 0; p < 4; ++p)
         for (int k = 0; k < 3; ++k)
             d.cp[p][k] = (p == 1 || p == 2) && k == p - 1 ? 0.001f : 0.0f;
@@ -371,11 +389,10 @@ static void test_crossed_bundles_get_frames(void **state)
 
 /* The tree is the same however many threads build it ($BRT_BUILD_THREADS): the binary nodes,
  * the reference order and the counts, and so the hits; a bad value is refused, naming it. */
-static void test_build_threads_same_tree(void **state)
+static void build_threads_same_tree(brt_context *ctx, brt_build_quality quality)
 {
-    brt_context *ctx = *state;
     bvh_rng = 77;
-    enum { N = 12000, NRAY = 4096 };
+    enum { N = 20000, NRAY = 4096 };
     brt_curve *c = bvh_random_soup(N, 4.0f, 0.3f, 0.01f);
     brt_ray *rays = calloc(NRAY, sizeof *rays);
     for (int i = 0; i < NRAY; ++i) {
@@ -391,20 +408,26 @@ static void test_build_threads_same_tree(void **state)
     brt_surface_hit *hits[3];
     for (int k = 0; k < 3; ++k) {
         setenv("BRT_BUILD_THREADS", threads[k], 1);
-        assert_int_equal(brt_scene_create(ctx, c, NULL, N, &sc[k]), BRT_OK);
+        const brt_scene_desc desc = {c, NULL, N, quality};
+        assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc[k]), BRT_OK);
         assert_int_equal(brt_scene_get_bvh(sc[k], &nodes[k], &order[k], &info[k]), BRT_OK);
         hits[k] = calloc(NRAY, sizeof *hits[k]);
         assert_int_equal(brt_scene_intersect_surface(sc[k], BRT_METHOD_PHANTOM, BRT_CAPS_OPEN,
                                                      BRT_QUERY_CLOSEST, rays, hits[k], NRAY, NULL),
                          BRT_OK);
-        print_message("build threads %s: %u references, %u nodes, %u device nodes, %.1f ms\n",
-                      threads[k], info[k].references, info[k].nodes, info[k].device_nodes,
-                      info[k].build_ms);
+        print_message("build (%s) threads %s: %u references, %u nodes, %u device nodes, SAH "
+                      "cost %.3f, %.1f ms\n",
+                      quality_names[quality], threads[k], info[k].references, info[k].nodes,
+                      info[k].device_nodes, info[k].sah_cost, info[k].build_ms);
     }
     unsetenv("BRT_BUILD_THREADS");
     /* Enough references for several jobs (a job here holds at most JOB_REFS of them, 4096:
-     * host/bvh_build.c). */
-    assert_true(info[0].references > 4 * 4096);
+     * host/bvh_build.c), and for the root to be binned on the threads (PAR_BIN_REFS, 65536);
+     * the low level's Morton tree has a reference a segment. */
+    if (quality == BRT_BUILD_QUALITY_LOW)
+        assert_int_equal(info[0].references, N);
+    else
+        assert_true(info[0].references > 65536);
     size_t nhit = 0;
     for (int i = 0; i < NRAY; ++i)
         nhit += hits[0][i].segment != BRT_NO_HIT;
@@ -417,6 +440,7 @@ static void test_build_threads_same_tree(void **state)
         assert_int_equal(info[k].device_nodes, info[0].device_nodes);
         assert_int_equal(info[k].oriented_nodes, info[0].oriented_nodes);
         assert_int_equal(info[k].stack_need, info[0].stack_need);
+        assert_true(info[k].sah_cost == info[0].sah_cost);
         assert_memory_equal(nodes[k], nodes[0], info[0].nodes * sizeof *nodes[0]);
         assert_memory_equal(order[k], order[0], info[0].references * sizeof *order[0]);
         assert_memory_equal(hits[k], hits[0], NRAY * sizeof *hits[0]);
@@ -440,6 +464,136 @@ static void test_build_threads_same_tree(void **state)
     free(c);
 }
 
+static void test_build_threads_same_tree(void **state)
+{
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q)
+        build_threads_same_tree(*state, (brt_build_quality)q);
+}
+
+/* The build qualities: chosen by the descriptor, else by $BRT_BUILD_QUALITY, else medium; a bad
+ * value of either is refused, naming it. On a patch of parallel hairs and on a soup, every
+ * level's tree traces as brute force, and medium's costs at most 5% more than high's by the
+ * surface-area measure (brt_bvh_info.sah_cost) while low's costs more than either. */
+static void test_build_qualities(void **state)
+{
+    brt_context *ctx = *state;
+    bvh_rng = test_seed(4242) | 1;
+    enum { NSEG = 3000, NRAY = 600 };
+    brt_curve *c = calloc(NSEG, sizeof *c);
+    for (int i = 0; i < NSEG; ++i) {
+        /* Hairs along (0.6, 0.8, 0) bent a little, rooted in the unit square of z = 0 ... 0.2. */
+        const float x = bvh_frand(-1, 1), y = bvh_frand(-1, 1), z = bvh_frand(0, 0.2f);
+        const float bend = bvh_frand(-0.02f, 0.02f), r = bvh_frand(0.002f, 0.004f);
+        for (int p = 0; p < 4; ++p) {
+            const float t = (float)p / 3.0f;
+            c[i].cp[p][0] = x + 0.6f * 0.15f * t;
+            c[i].cp[p][1] = y + 0.8f * 0.15f * t;
+            c[i].cp[p][2] = z + bend * t * (1 - t) * 4;
+            c[i].cp[p][3] = r;
+        }
+    }
+    brt_ray *rays = calloc(NRAY, sizeof *rays);
+    int *cls = calloc(NRAY, sizeof *cls);
+    for (int i = 0; i < NRAY; ++i) {
+        /* From above, at a random hair's middle, or a random point of the square. */
+        const brt_curve *h = &c[(int)bvh_frand(0, NSEG - 0.01f)];
+        cls[i] = i % 2;
+        const float tx = cls[i] ? bvh_frand(-1, 1) : 0.5f * (h->cp[1][0] + h->cp[2][0]);
+        const float ty = cls[i] ? bvh_frand(-1, 1) : 0.5f * (h->cp[1][1] + h->cp[2][1]);
+        const float o[3] = {bvh_frand(-2, 2), bvh_frand(-2, 2), 3};
+        rays[i] = (brt_ray){o[0], o[1], o[2], 0, tx - o[0], ty - o[1], 0.1f - o[2], INFINITY};
+    }
+    double sah[4] = {0, 0, 0, 0};
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q) {
+        brt_scene *sc = NULL;
+        const brt_scene_desc desc = {c, NULL, NSEG, (brt_build_quality)q};
+        assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc), BRT_OK);
+        brt_bvh_info info;
+        assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
+        assert_int_equal(info.quality, q);
+        sah[q] = info.sah_cost;
+        int hits[BRT_METHOD_COUNT][BVH_MAX_CLASSES];
+        bvh_match_brute_force(ctx, sc, c, NSEG, rays, NRAY, cls, hits);
+        print_message("quality %s: %u references, %u device nodes (%u oriented), SAH cost "
+                      "%.3f; budan hits %d of %d aimed, %d of %d at random, as brute force\n",
+                      quality_names[q], info.references, info.device_nodes, info.oriented_nodes,
+                      info.sah_cost, hits[BRT_METHOD_BUDAN][0], NRAY / 2,
+                      hits[BRT_METHOD_BUDAN][1], NRAY / 2);
+        assert_true(hits[BRT_METHOD_BUDAN][0] > NRAY / 4);
+        brt_scene_release(sc);
+    }
+    assert_true(sah[BRT_BUILD_QUALITY_MEDIUM] <= 1.05 * sah[BRT_BUILD_QUALITY_HIGH]);
+    assert_true(sah[BRT_BUILD_QUALITY_LOW] > sah[BRT_BUILD_QUALITY_MEDIUM]);
+    assert_true(sah[BRT_BUILD_QUALITY_LOW] > sah[BRT_BUILD_QUALITY_HIGH]);
+
+    /* Which level a scene gets. */
+    static const struct {
+        const char *env;
+        brt_build_quality desc;
+        int want;
+    } pick[] = {
+        {NULL, BRT_BUILD_QUALITY_DEFAULT, BRT_BUILD_QUALITY_MEDIUM},
+        {"low", BRT_BUILD_QUALITY_DEFAULT, BRT_BUILD_QUALITY_LOW},
+        {"medium", BRT_BUILD_QUALITY_DEFAULT, BRT_BUILD_QUALITY_MEDIUM},
+        {"high", BRT_BUILD_QUALITY_DEFAULT, BRT_BUILD_QUALITY_HIGH},
+        {"low", BRT_BUILD_QUALITY_HIGH, BRT_BUILD_QUALITY_HIGH},
+        {"high", BRT_BUILD_QUALITY_LOW, BRT_BUILD_QUALITY_LOW},
+    };
+    for (size_t k = 0; k < sizeof pick / sizeof pick[0]; ++k) {
+        if (pick[k].env)
+            setenv("BRT_BUILD_QUALITY", pick[k].env, 1);
+        else
+            unsetenv("BRT_BUILD_QUALITY");
+        brt_scene *sc = NULL;
+        const brt_scene_desc desc = {c, NULL, 64, pick[k].desc};
+        assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc), BRT_OK);
+        brt_bvh_info info;
+        assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
+        assert_int_equal(info.quality, pick[k].want);
+        brt_scene_release(sc);
+        if (pick[k].desc == BRT_BUILD_QUALITY_DEFAULT) { /* brt_scene_create reads it too */
+            assert_int_equal(brt_scene_create(ctx, c, NULL, 64, &sc), BRT_OK);
+            assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
+            assert_int_equal(info.quality, pick[k].want);
+            brt_scene_release(sc);
+        }
+    }
+    /* Refused: a bad variable (for a descriptor that defers to it), a level that is none, no
+     * descriptor. */
+    static const char *const bad[] = {"fast", "LOW", "2", " low"};
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
+        setenv("BRT_BUILD_QUALITY", bad[k], 1);
+        brt_scene *sc = (brt_scene *)&sc;
+        assert_int_equal(brt_scene_create(ctx, c, NULL, 64, &sc), BRT_ERR_INVALID_ARG);
+        assert_null(sc);
+        char want[96];
+        snprintf(want, sizeof want,
+                 "brt_scene_create: BRT_BUILD_QUALITY '%s': expected low, medium or high",
+                 bad[k]);
+        assert_string_equal(brt_last_error(ctx), want);
+        const brt_scene_desc desc = {c, NULL, 64, BRT_BUILD_QUALITY_HIGH};
+        assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc), BRT_OK); /* not read */
+        brt_scene_release(sc);
+    }
+    unsetenv("BRT_BUILD_QUALITY");
+    brt_scene *sc = (brt_scene *)&sc;
+    const brt_scene_desc none = {c, NULL, 64, (brt_build_quality)7};
+    assert_int_equal(brt_scene_create_desc(ctx, &none, &sc), BRT_ERR_INVALID_ARG);
+    assert_null(sc);
+    assert_string_equal(brt_last_error(ctx), "brt_scene_create_desc: quality 7 is not a "
+                                             "brt_build_quality (0 default, 1 low, 2 medium, 3 "
+                                             "high)");
+    assert_int_equal(brt_scene_create_desc(ctx, NULL, &sc), BRT_ERR_INVALID_ARG);
+    assert_string_equal(brt_last_error(ctx), "brt_scene_create_desc: desc is NULL");
+    const brt_scene_desc empty = {c, NULL, 0, BRT_BUILD_QUALITY_LOW};
+    assert_int_equal(brt_scene_create_desc(ctx, &empty, &sc), BRT_ERR_INVALID_ARG);
+    assert_string_equal(brt_last_error(ctx),
+                        "brt_scene_create_desc: count is 0 (a scene needs a segment)");
+    free(rays);
+    free(cls);
+    free(c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -448,6 +602,7 @@ int main(void)
         cmocka_unit_test(test_oriented_nodes_match_brute_force),
         cmocka_unit_test(test_crossed_bundles_get_frames),
         cmocka_unit_test(test_build_threads_same_tree),
+        cmocka_unit_test(test_build_qualities),
     };
     return cmocka_run_group_tests_name("bvh_build", tests, test_context_setup,
                                        test_context_teardown);
