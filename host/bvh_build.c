@@ -347,8 +347,33 @@ static int build_tasks(const build_in *in, build_part *p, task root)
          * about them), where the boxes of parallel hairs side by side do not overlap: the split
          * whose children's boxes have the smaller area for the node's box in the same frame
          * wins. */
-        split best = {-1, 0, INFINITY};
         const double area = box_area(&bounds);
+        if (in->pts && count == 2 && t.depth < MAX_DEPTH) {
+            /* Medium, two references: the one split there is, priced in their frame, then in
+             * the world's axes, as the bins would price it (without filling them). */
+            double c2 = SAH_TRAVERSAL + brt__pair_frame_cost(&in->pts[order[t.begin]],
+                                                             &in->pts[order[t.begin + 1]],
+                                                             &bounds);
+            if (c2 >= 2.0 && area > 0) {
+                const double w = SAH_TRAVERSAL + (box_area(&boxes[order[t.begin]]) +
+                                                  box_area(&boxes[order[t.begin + 1]])) /
+                                                     area;
+                c2 = w < c2 ? w : c2;
+            }
+            if (!(c2 < 2.0)) {
+                nd->first = t.begin;
+                nd->count = count;
+                ++p->leaves;
+                continue;
+            }
+            nd->first = p->nnodes;
+            nd->count = 0;
+            stack[sp++] = (task){p->nnodes + 1, t.begin + 1, t.end, t.depth + 1};
+            stack[sp++] = (task){p->nnodes, t.begin, t.begin + 1, t.depth + 1};
+            p->nnodes += 2;
+            continue;
+        }
+        split best = {-1, 0, INFINITY};
         double split_cost = INFINITY; /* SAH_TRAVERSAL + sum of area x count / area */
         /* At medium quality (in->pts) the lower tree bins in the frame first (below). */
         if (count > 1 && t.depth < MAX_DEPTH && !(in->pts && count <= FRAME_REFS)) {

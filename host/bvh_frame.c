@@ -268,3 +268,22 @@ void brt__frame_box_pts(const brt__bvh *b, uint32_t i, const frame *f, box *out)
         out->hi[a] = widen(nextafterf((float)(hi[a] + pad), INFINITY), 1);
     }
 }
+
+double brt__pair_frame_cost(const ref_pts *a, const ref_pts *b, const box *bounds)
+{
+    double z[3] = {0, 0, 0};
+    pts_chord_add(a->chord, z);
+    pts_chord_add(b->chord, z);
+    frame f;
+    if (!frame_make(z, bounds, &f))
+        return INFINITY;
+    box fa, fb, fu;
+    box_empty(&fa);
+    box_empty(&fb);
+    ref_pts_grow(a, &f, fa.lo, fa.hi);
+    ref_pts_grow(b, &f, fb.lo, fb.hi);
+    fu = fa;
+    box_grow(&fu, &fb);
+    const double au = box_area(&fu);
+    return au > 0 ? (box_area(&fa) + box_area(&fb)) / au : INFINITY;
+}

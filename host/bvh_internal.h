@@ -69,11 +69,15 @@ static inline float fminf_(float a, float b)
     return a < b ? a : b;
 }
 
+/* Surface area; 0 for an empty or flat box. The difference of two floats in double is positive
+ * exactly when hi > lo, so the compare comes after the subtraction (no branch). */
 static inline double box_area(const box *b)
 {
     double d[3];
-    for (int k = 0; k < 3; ++k)
-        d[k] = b->hi[k] > b->lo[k] ? (double)b->hi[k] - b->lo[k] : 0.0;
+    for (int k = 0; k < 3; ++k) {
+        const double e = (double)b->hi[k] - b->lo[k];
+        d[k] = e > 0.0 ? e : 0.0;
+    }
     return 2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0]);
 }
 
@@ -163,6 +167,9 @@ split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t coun
 /* brt__frame_box from the references' float points b->pre_pts (medium and low): their float
  * box padded by a bound on its rounding, so that it too contains the exact one. */
 void brt__frame_box_pts(const brt__bvh *b, uint32_t i, const frame *f, box *out);
+/* Two references' split priced in the frame of their chords about box bounds: their boxes'
+ * areas there over their union's (INFINITY without a frame). */
+double brt__pair_frame_cost(const ref_pts *a, const ref_pts *b, const box *bounds);
 /* The unit mean direction of the float chords of every step-th reference of pts[k0..k1) (0
  * where they have none), and the frame with that third axis about the centre of box bb (orient's
  * candidates at medium and low). */

@@ -27,6 +27,23 @@ static cl_mem upload(brt_context *ctx, const void *data, size_t bytes, cl_int *e
                           err);
 }
 
+/* A device buffer of `bytes` mapped for writing (its old contents not kept), for the caller to
+ * fill in place and unmap: no copy of it on the host (PoCL's CPU devices map the buffer itself;
+ * others give a staging area that the unmap writes). NULL and *err on failure. */
+static cl_mem create_mapped(brt_context *ctx, size_t bytes, void **ptr, cl_int *err)
+{
+    cl_mem m = clCreateBuffer(ctx->cl, CL_MEM_READ_ONLY, bytes, NULL, err);
+    if (*err != CL_SUCCESS)
+        return NULL;
+    *ptr = clEnqueueMapBuffer(ctx->queue, m, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, bytes, 0,
+                              NULL, NULL, err);
+    if (*err != CL_SUCCESS) {
+        clReleaseMemObject(m);
+        return NULL;
+    }
+    return m;
+}
+
 void brt_scene_release(brt_scene *scene)
 {
     if (!scene)
@@ -52,28 +69,33 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
         st = brt__check_alloc(ctx, "brt_scene_create: the BVH nodes", nbytes, total);
     if (st != BRT_OK)
         return st;
-    brt_curve *oc = malloc((size_t)n * sizeof *oc);
-    cl_uint *oe = malloc((size_t)n * sizeof *oe);
-    if (!oc || !oe) {
-        free(oc);
-        free(oe);
-        return brt__fail(ctx, BRT_ERR_OUT_OF_MEMORY, "brt_scene_create: %u segment references",
-                         n);
-    }
-    for (uint32_t k = 0; k < n; ++k) {
-        const uint32_t i = sc->bvh.order[k];
-        oc[k] = curves[i];
-        oe[k] = ends ? ends[i] : (BRT_END_T0 | BRT_END_T1);
-    }
+    /* The references' segments and ends bits in BVH order, written straight into their
+     * mapped buffers; the ids and nodes copied from the host's arrays. */
+    void *pc = NULL, *pe = NULL;
     cl_int err = CL_SUCCESS, e2 = CL_SUCCESS, e3 = CL_SUCCESS, e4 = CL_SUCCESS;
-    sc->curves = upload(ctx, oc, (size_t)n * sizeof *oc, &err);
-    sc->ends = upload(ctx, oe, (size_t)n * sizeof *oe, &e2);
-    sc->ids = upload(ctx, sc->bvh.order, (size_t)n * sizeof(uint32_t), &e3);
-    sc->nodes = upload(ctx, sc->bvh.wide, nbytes, &e4);
-    free(oc);
-    free(oe);
+    sc->curves = create_mapped(ctx, cbytes, &pc, &err);
     if (err == CL_SUCCESS)
-        err = e2 != CL_SUCCESS ? e2 : e3 != CL_SUCCESS ? e3 : e4;
+        sc->ends = create_mapped(ctx, (size_t)n * sizeof(cl_uint), &pe, &err);
+    if (err == CL_SUCCESS) {
+        brt_curve *oc = pc;
+        cl_uint *oe = pe;
+        for (uint32_t k = 0; k < n; ++k) {
+            const uint32_t i = sc->bvh.order[k];
+            oc[k] = curves[i];
+            oe[k] = ends ? ends[i] : (BRT_END_T0 | BRT_END_T1);
+        }
+    }
+    if (pc)
+        e2 = clEnqueueUnmapMemObject(ctx->queue, sc->curves, pc, 0, NULL, NULL);
+    if (pe)
+        e3 = clEnqueueUnmapMemObject(ctx->queue, sc->ends, pe, 0, NULL, NULL);
+    if (err == CL_SUCCESS)
+        err = e2 != CL_SUCCESS ? e2 : e3;
+    if (err == CL_SUCCESS) {
+        sc->ids = upload(ctx, sc->bvh.order, (size_t)n * sizeof(uint32_t), &e3);
+        sc->nodes = upload(ctx, sc->bvh.wide, nbytes, &e4);
+        err = e3 != CL_SUCCESS ? e3 : e4 != CL_SUCCESS ? e4 : clFinish(ctx->queue);
+    }
     BRT_TRY_CL(ctx, err);
     sc->bvh.info.bytes = (uint64_t)n * (sizeof(brt_curve) + 2 * sizeof(uint32_t)) + nbytes;
     sc->bvh.info.device_nodes = sc->bvh.wide_nodes;
