@@ -182,6 +182,7 @@ typedef struct build_in {
     const uint32_t *ref_seg;
     const uint8_t *ref_piece;
     const ref_pts *pts; /* NULL: the frame split in double (high quality) */
+    ref_pts *pre_pts;   /* pts in the final BVH order, which the jobs write (NULL: none) */
     uint32_t *order, *tmp;
 } build_in;
 
@@ -532,7 +533,7 @@ static void build_job(void *arg, uint32_t begin, uint32_t end)
         job_refs g;
         int ok = job_refs_gather(J->in, t, &g);
         const build_in local = {J->in->curves, g.boxes, g.cent, g.ref_seg, g.ref_piece, g.pts,
-                                g.order, g.tmp};
+                                NULL, g.order, g.tmp};
         p.stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *p.stack);
         p.fbox = malloc(FRAME_REFS * sizeof *p.fbox);
         p.fcent = malloc(FRAME_REFS * sizeof *p.fcent);
@@ -548,6 +549,8 @@ static void build_job(void *arg, uint32_t begin, uint32_t end)
         if (ok) {
             for (uint32_t k = 0; k < count; ++k)
                 J->in->order[t.begin + k] = g.id[g.order[k]];
+            for (uint32_t k = 0; J->in->pre_pts && k < count; ++k)
+                J->in->pre_pts[t.begin + k] = g.pts[g.order[k]];
             for (uint32_t i = 0; i < p.nnodes; ++i) {
                 p.range[2 * i] += t.begin;
                 p.range[2 * i + 1] += t.begin;
@@ -685,6 +688,12 @@ static int sah_tree(const build_in *in, int threads, uint32_t m, brt_bvh_node **
             if (J.out[j].depth_max > depth_max)
                 depth_max = J.out[j].depth_max;
         }
+        /* The first part's own leaves' points (the jobs wrote theirs). */
+        for (uint32_t i = 0; in->pre_pts && i < p1.nnodes; ++i)
+            if (job_of[i] < 0 && p1.nodes[i].count)
+                for (uint32_t k = p1.nodes[i].first; k < p1.nodes[i].first + p1.nodes[i].count;
+                     ++k)
+                    in->pre_pts[k] = in->pts[in->order[k]];
         tree = malloc((size_t)nnodes * sizeof *tree);
         tree_range = malloc((size_t)nnodes * 2 * sizeof *tree_range);
         build_ref *rs = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *rs);
@@ -795,11 +804,21 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
     const double t_refs = brt__now_ms();
     free(first);
     free(pieces);
-    const build_in in = {curves, boxes, cent, ref_seg, ref_piece, pts, order, tmp};
+    /* The float points in BVH order, for the wide tree's frames: written by the jobs of the SAH
+     * tree, gathered after the Morton one. */
+    ref_pts *pre_pts = pts ? malloc((size_t)m * sizeof *pre_pts) : NULL;
+    const build_in in = {curves, boxes, cent, ref_seg, ref_piece, pts, pre_pts, order, tmp};
     uint32_t nnodes = 0, leaves = 0, depth_max = 0, leaf_max = 0;
-    int ok;
-    if (quality == BRT_BUILD_QUALITY_LOW) {
+    int ok = !pts || pre_pts;
+    if (!ok) {
+        free(nodes);
+        free(range);
+        nodes = NULL;
+        range = NULL;
+    } else if (quality == BRT_BUILD_QUALITY_LOW) {
         ok = brt__morton_tree(boxes, cent, m, order, nodes, range, &nnodes, &leaves, &depth_max);
+        for (uint32_t k = 0; ok && k < m; ++k)
+            pre_pts[k] = pts[order[k]];
         if (ok) { /* room was made for 2m - 1 nodes */
             brt_bvh_node *fit = realloc(nodes, (size_t)nnodes * sizeof *fit);
             uint32_t *rfit = realloc(range, (size_t)nnodes * 2 * sizeof *rfit);
@@ -831,32 +850,11 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
         free(nodes);
         free(range);
         free(pts);
+        free(pre_pts);
         return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
                          "brt_scene_create: BVH of %u segments (%u references)", n, m);
     }
-    /* The float points in BVH order, for the wide tree's frames (tmp is free until the leaves
-     * are merged). */
-    ref_pts *pre_pts = pts ? malloc((size_t)m * sizeof *pre_pts) : NULL;
-    for (uint32_t k = 0; pre_pts && k < m; ++k)
-        pre_pts[k] = pts[order[k]];
     free(pts);
-    if (quality < BRT_BUILD_QUALITY_HIGH && !pre_pts) {
-        free(boxes);
-        free(cent);
-        free(order);
-        free(tmp);
-        free(ref_seg);
-        free(ref_piece);
-        free(pre_seg);
-        free(pre_piece);
-        free(stack);
-        free(fbox);
-        free(fcent);
-        free(nodes);
-        free(range);
-        return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,
-                         "brt_scene_create: BVH of %u segments (%u references)", n, m);
-    }
     for (uint32_t k = 0; k < m; ++k) {
         pre_piece[k] = ref_piece[order[k]];
         order[k] = ref_seg[order[k]];

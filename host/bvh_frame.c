@@ -263,9 +263,10 @@ void brt__frame_box_pts(const brt__bvh *b, uint32_t i, const frame *f, box *out)
     for (int a = 0; a < 3; ++a) {
         const double s = fabs((double)f->m[a][0]) * mag[0] + fabs((double)f->m[a][1]) * mag[1] +
                          fabs((double)f->m[a][2]) * mag[2] + fabs((double)f->m[a][3]) + r;
+        /* widen's 8 eps of the value also covers rounding the sum to float (half an ulp). */
         const double pad = 8 * u * s + r * 1e-6;
-        out->lo[a] = widen(nextafterf((float)(lo[a] - pad), -INFINITY), 0);
-        out->hi[a] = widen(nextafterf((float)(hi[a] + pad), INFINITY), 1);
+        out->lo[a] = widen((float)(lo[a] - pad), 0);
+        out->hi[a] = widen((float)(hi[a] + pad), 1);
     }
 }
 

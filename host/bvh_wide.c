@@ -146,6 +146,12 @@ static int orient_node(const brt__bvh *b, const brt_curve *curves, uint32_t i, c
             frame g;
             if (!brt__frame_from_dir(z, &bi, &g))
                 continue;
+            if (cands == 0) { /* low: the one candidate needs no estimate */
+                f = g;
+                found = 1;
+                oriented = 0.0;
+                break;
+            }
             double area = 0.0;
             for (int j = 0; j < k && area < oriented; ++j) {
                 float lo[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, hi[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
