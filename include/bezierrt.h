@@ -239,13 +239,15 @@ BRT_API brt_status brt_intersect_pairs_surface(brt_context *ctx,
  * later segment (its t = 0) takes it, the earlier one never does. That needs the two tangents at
  * the joint, P3 - P2 and the next segment's P1 - P0, to be the same float32 vector.
  * ends == NULL: every segment is a lone segment (both bits). Segments are reported by their
- * index in `curves`. The tree is built on $BRT_BUILD_THREADS threads (1 to 256; unset: the
- * processors online, at most 64), the calling one among them; it is the same, bit for bit, on
- * any number of threads.
+ * index in `curves`. The tree is built at the quality $BRT_BUILD_QUALITY names (low, medium or
+ * high; unset: medium; brt_scene_create_desc chooses it per scene), on $BRT_BUILD_THREADS
+ * threads (1 to 256; unset: the processors online, at most 64), the calling one among them; it
+ * is the same, bit for bit, on any number of threads.
  * @return BRT_OK and *out; BRT_ERR_INVALID_ARG for NULL, count == 0, a segment outside every
  *         method's input range (above; the message names the segment, the field and the bound),
- *         ends with other bits, a bad $BRT_BUILD_THREADS (the message names it), or a tree
- *         deeper than BRT_BVH_STACK; BRT_ERR_OUT_OF_MEMORY / BRT_ERR_OPENCL from the device. */
+ *         ends with other bits, a bad $BRT_BUILD_THREADS or $BRT_BUILD_QUALITY (the message
+ *         names it), or a tree deeper than BRT_BVH_STACK; BRT_ERR_OUT_OF_MEMORY /
+ *         BRT_ERR_OPENCL from the device. */
 BRT_API brt_status brt_scene_create(brt_context *ctx,
                                     const brt_curve *curves,
                                     const uint8_t *ends,
