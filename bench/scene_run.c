@@ -27,8 +27,7 @@ void brt_scene_run_free(brt_scene_run *r)
     memset(r, 0, sizeof *r);
 }
 
-int brt_scene_run_prepare(brt_context *ctx, const char *path, int w, int h, int want_ref,
-                          unsigned caps, brt_scene_run *r, int verbose)
+int brt_scene_run_read(const char *path, brt_scene_run *r, int verbose)
 {
     char err[512];
     memset(r, 0, sizeof *r);
@@ -45,19 +44,37 @@ int brt_scene_run_prepare(brt_context *ctx, const char *path, int w, int h, int 
         fprintf(stderr, "clbench: %s: %zu segments, at most %u\n", path, r->sd.nseg, UINT32_MAX);
         return -1;
     }
+    return 0;
+}
+
+int brt_scene_run_build(brt_context *ctx, const char *path, brt_build_quality quality,
+                        brt_scene_run *r, int verbose)
+{
+    brt_scene_release(r->scene);
+    r->scene = NULL;
+    memset(&r->bvh, 0, sizeof r->bvh);
     if (verbose)
         fprintf(stderr, "clbench: %s: %zu segments, building the BVH\n", r->sd.name, r->sd.nseg);
+    /* The default through brt_scene_create, whose messages name it. */
+    const brt_scene_desc desc = {r->sd.curves, r->sd.ends, (uint32_t)r->sd.nseg, quality};
     brt_status st =
-        brt_scene_create(ctx, r->sd.curves, r->sd.ends, (uint32_t)r->sd.nseg, &r->scene);
+        quality == BRT_BUILD_QUALITY_DEFAULT
+            ? brt_scene_create(ctx, r->sd.curves, r->sd.ends, (uint32_t)r->sd.nseg, &r->scene)
+            : brt_scene_create_desc(ctx, &desc, &r->scene);
     if (st == BRT_OK)
         st = brt_scene_get_bvh(r->scene, NULL, NULL, &r->bvh);
     if (st != BRT_OK) {
         fprintf(stderr, "clbench: %s: %s: %s\n", path, brt_status_string(st), brt_last_error(ctx));
         return -1;
     }
+    return 0;
+}
+
+int brt_scene_run_camera(brt_context *ctx, const char *path, int w, int h, brt_scene_run *r)
+{
     /* brt_camera_look_at has no context: its message is the thread's. */
-    st = brt_camera_look_at(&r->cam, r->sd.eye, r->sd.look, r->sd.up, r->sd.fov_y, (uint32_t)w,
-                            (uint32_t)h);
+    brt_status st = brt_camera_look_at(&r->cam, r->sd.eye, r->sd.look, r->sd.up, r->sd.fov_y,
+                                       (uint32_t)w, (uint32_t)h);
     if (st != BRT_OK) {
         fprintf(stderr, "clbench: %s: camera: %s: %s\n", path, brt_status_string(st),
                 brt_last_error(NULL));
@@ -67,11 +84,22 @@ int brt_scene_run_prepare(brt_context *ctx, const char *path, int w, int h, int 
     r->width = (uint32_t)w;
     r->height = (uint32_t)h;
     r->nrays = (size_t)w * h;
+    free(r->rays);
     r->rays = malloc(r->nrays * sizeof *r->rays);
     if (!r->rays || brt_camera_rays(ctx, &r->cam, (uint32_t)w, (uint32_t)h, r->rays) != BRT_OK) {
         fprintf(stderr, "clbench: %s: camera rays: %s\n", path, brt_last_error(ctx));
         return -1;
     }
+    return 0;
+}
+
+int brt_scene_run_prepare(brt_context *ctx, const char *path, int w, int h, int want_ref,
+                          unsigned caps, brt_scene_run *r, int verbose)
+{
+    if (brt_scene_run_read(path, r, verbose) ||
+        brt_scene_run_build(ctx, path, BRT_BUILD_QUALITY_DEFAULT, r, verbose) ||
+        brt_scene_run_camera(ctx, path, w, h, r))
+        return -1;
     const brt_bvh_node *nodes;
     const uint32_t *order;
     brt_scene_get_bvh(r->scene, &nodes, &order, NULL);

@@ -39,6 +39,15 @@ int brt_scene_run_prepare(brt_context *ctx, const char *path, int w, int h, int 
                           unsigned caps, brt_scene_run *r, int verbose);
 void brt_scene_run_free(brt_scene_run *r);
 
+/* brt_scene_run_prepare's steps, for a command that builds a scene more than once: the file read
+ * into a zeroed *r (its time in r->read_ms); the scene (re)built in ctx at `quality` (the one
+ * before released; BRT_BUILD_QUALITY_DEFAULT through brt_scene_create), its BVH's info in
+ * r->bvh; the w x h camera rays made on the device. Each returns 0, or -1 after a message. */
+int brt_scene_run_read(const char *path, brt_scene_run *r, int verbose);
+int brt_scene_run_build(brt_context *ctx, const char *path, brt_build_quality quality,
+                        brt_scene_run *r, int verbose);
+int brt_scene_run_camera(brt_context *ctx, const char *path, int w, int h, brt_scene_run *r);
+
 /* The candidate pairs of a strided subset of the rays, at least `want` pairs (or all there
  * are), for timing the intersection kernel on what traversal yields: their count, the pairs in
  * *prays and *pcurves (to be freed), the total candidate count of the whole frame in *tests. */
