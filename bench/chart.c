@@ -18,7 +18,9 @@
 #define LEGEND_H 36
 
 static const char *const colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
-                                      "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+                                      "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+                                      "#7f7f7f", "#bcbd22", "#000000", "#aec7e8"};
+#define NCOLOURS ((int)(sizeof colours / sizeof colours[0]))
 
 typedef struct axis {
     double lo, hi; /* decades: 10^lo .. 10^hi */
@@ -50,7 +52,7 @@ static void text_escaped(FILE *f, const char *s)
 
 static void marker(FILE *f, int series, double x, double y)
 {
-    const char *c = colours[series % 8];
+    const char *c = colours[series % NCOLOURS];
     switch (series % 4) {
     case 0:
         fprintf(f, "<circle cx='%.1f' cy='%.1f' r='5' fill='%s'/>\n", x, y, c);
@@ -75,7 +77,9 @@ static int cmp_x(const void *a, const void *b)
     return (p->x > q->x) - (p->x < q->x);
 }
 
-static void panel(FILE *f, const brt_chart_panel *p, double ox, double oy)
+/* A panel; lines: each series a polyline through its points in order of x, no Pareto front,
+ * points with y <= 0 left out. */
+static void panel(FILE *f, const brt_chart_panel *p, double ox, double oy, int lines)
 {
     double xmin = INFINITY, xmax = 0, ymin = INFINITY, ymax = 0;
     for (int i = 0; i < p->count; ++i) {
@@ -140,14 +144,40 @@ static void panel(FILE *f, const brt_chart_panel *p, double ox, double oy)
     text_escaped(f, p->ylabel);
     fputs("</text>\n", f);
 
-    /* The Pareto front: sorted by x, each point whose y is below every y before it. */
     brt_chart_point *s = malloc((size_t)(p->count ? p->count : 1) * sizeof *s);
     int n = 0;
     for (int i = 0; s && i < p->count; ++i)
-        if (p->points[i].x > 0)
+        if (p->points[i].x > 0 && (!lines || p->points[i].y > 0))
             s[n++] = p->points[i];
     if (s)
         qsort(s, (size_t)n, sizeof *s, cmp_x);
+    if (lines) {
+        /* A polyline a series, through its points in order of x (qsort keeps no order among
+         * equal x: a series has one point an x), then the markers. */
+        for (int series = 0; s; ++series) {
+            int any = 0, more = 0;
+            for (int i = 0; i < n; ++i) {
+                if (s[i].series > series)
+                    more = 1;
+                if (s[i].series != series)
+                    continue;
+                if (!any)
+                    fprintf(f, "<polyline fill='none' stroke='%s' stroke-width='1.5' points='",
+                            colours[series % NCOLOURS]);
+                fprintf(f, "%.1f,%.1f ", PX(s[i].x), PY(s[i].y));
+                any = 1;
+            }
+            if (any)
+                fputs("'/>\n", f);
+            if (!more)
+                break;
+        }
+        for (int i = 0; i < n; ++i)
+            marker(f, s[i].series, PX(s[i].x), PY(s[i].y));
+        free(s);
+        return;
+    }
+    /* The Pareto front: sorted by x, each point whose y is below every y before it. */
     double best = INFINITY;
     int first = 1;
     fputs("<polyline fill='none' stroke='#444' stroke-width='1.5' stroke-dasharray='6,4' points='",
@@ -176,7 +206,7 @@ static void panel(FILE *f, const brt_chart_panel *p, double ox, double oy)
         if (q->label) {
             /* Alternate above and below so that labels of neighbouring points do not collide. */
             fprintf(f, "<text x='%.1f' y='%.1f' font-size='10' fill='%s'>", px + 7,
-                    (i & 1) ? py + 14 : py - 5, colours[q->series % 8]);
+                    (i & 1) ? py + 14 : py - 5, colours[q->series % NCOLOURS]);
             text_escaped(f, q->label);
             fputs("</text>\n", f);
         }
@@ -190,9 +220,15 @@ static void panel(FILE *f, const brt_chart_panel *p, double ox, double oy)
 #undef PY
 }
 
-int brt_chart_write_svg(const char *path, const char *title, const char *const *series,
-                        int nseries, const brt_chart_panel *panels, int npanels, char *err,
-                        size_t errcap)
+/* The width of legend entry s (the Pareto front's after the series', s == nseries). */
+static double legend_width(const char *const *series, int nseries, int s)
+{
+    return s < nseries ? 30 + 8.0 * (double)strlen(series[s]) : 36 + 8.0 * 12;
+}
+
+static int write_svg(const char *path, const char *title, const char *const *series, int nseries,
+                     const brt_chart_panel *panels, int npanels, int lines, char *err,
+                     size_t errcap)
 {
     char tmp[4200];
     if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof tmp) {
@@ -204,7 +240,17 @@ int brt_chart_write_svg(const char *path, const char *title, const char *const *
         snprintf(err, errcap, "%s: cannot write: %s", path, strerror(errno));
         return -1;
     }
-    const int w = PANEL_W * npanels, h = TITLE_H + PANEL_H + LEGEND_H;
+    const int w = PANEL_W * npanels;
+    /* The legend's rows: entries left to right, a new row where the next would pass the edge. */
+    int rows = 1;
+    double lx = MARGIN_L;
+    for (int s = 0; s < nseries + !lines; ++s) {
+        const double ew = legend_width(series, nseries, s);
+        if (lx > MARGIN_L && lx + ew > w - MARGIN_R)
+            ++rows, lx = MARGIN_L;
+        lx += ew;
+    }
+    const int h = TITLE_H + PANEL_H + LEGEND_H * rows;
     fprintf(f,
             "<?xml version='1.0' encoding='UTF-8'?>\n"
             "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' viewBox='0 0 %d %d' "
@@ -225,17 +271,29 @@ int brt_chart_write_svg(const char *path, const char *title, const char *const *
         fputs("</text>\n", f);
     }
     for (int i = 0; i < npanels; ++i)
-        panel(f, &panels[i], (double)(PANEL_W * i), TITLE_H);
-    /* The legend, one row under the panels. */
-    double lx = MARGIN_L, ly = TITLE_H + PANEL_H + 18;
+        panel(f, &panels[i], (double)(PANEL_W * i), TITLE_H, lines);
+    /* The legend, under the panels. */
+    double ly = TITLE_H + PANEL_H + 18;
+    lx = MARGIN_L;
     for (int s = 0; s < nseries; ++s) {
+        if (lx > MARGIN_L && lx + legend_width(series, nseries, s) > w - MARGIN_R)
+            lx = MARGIN_L, ly += LEGEND_H;
+        if (lines)
+            fprintf(f,
+                    "<line x1='%.1f' y1='%.1f' x2='%.1f' y2='%.1f' stroke='%s' "
+                    "stroke-width='1.5'/>\n",
+                    lx - 8, ly, lx + 8, ly, colours[s % NCOLOURS]);
         marker(f, s, lx, ly);
         fprintf(f, "<text x='%.1f' y='%.1f' font-size='13'>", lx + 10, ly + 5);
         text_escaped(f, series[s]);
         fputs("</text>\n", f);
-        lx += 30 + 8.0 * (double)strlen(series[s]);
+        lx += legend_width(series, nseries, s);
     }
-    fprintf(f,
+    if (lx > MARGIN_L && lx + legend_width(series, nseries, nseries) > w - MARGIN_R)
+        lx = MARGIN_L, ly += LEGEND_H;
+    if (!lines)
+        fprintf(
+            f,
             "<line x1='%.1f' y1='%.1f' x2='%.1f' y2='%.1f' stroke='#444' stroke-width='1.5' "
             "stroke-dasharray='6,4'/><text x='%.1f' y='%.1f' font-size='13'>Pareto front</text>\n",
             lx, ly, lx + 30, ly, lx + 36, ly + 5);
@@ -248,4 +306,17 @@ int brt_chart_write_svg(const char *path, const char *title, const char *const *
         return -1;
     }
     return 0;
+}
+
+int brt_chart_write_svg(const char *path, const char *title, const char *const *series, int nseries,
+                        const brt_chart_panel *panels, int npanels, char *err, size_t errcap)
+{
+    return write_svg(path, title, series, nseries, panels, npanels, 0, err, errcap);
+}
+
+int brt_chart_write_svg_lines(const char *path, const char *title, const char *const *series,
+                              int nseries, const brt_chart_panel *panels, int npanels, char *err,
+                              size_t errcap)
+{
+    return write_svg(path, title, series, nseries, panels, npanels, 1, err, errcap);
 }

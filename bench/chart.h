@@ -1,4 +1,5 @@
-/* chart.h - log-log scatter charts as SVG (clbench's speed-versus-accuracy pictures). */
+/* chart.h - log-log charts as SVG: scatter panels with a Pareto front (clbench's
+ * speed-versus-accuracy pictures), or a line a series (costs against a size). */
 #ifndef BRT_CHART_H
 #define BRT_CHART_H
 
@@ -6,7 +7,7 @@
 
 typedef struct brt_chart_point {
     double x, y;       /* both > 0; y <= 0 is drawn at the panel's floor and said so */
-    int series;        /* index into the series names: colour and marker */
+    int series;        /* index into the series names (>= 0): colour and marker */
     const char *label; /* short text beside the point, or NULL */
 } brt_chart_point;
 
@@ -23,5 +24,12 @@ typedef struct brt_chart_panel {
 int brt_chart_write_svg(const char *path, const char *title, const char *const *series,
                         int nseries, const brt_chart_panel *panels, int npanels, char *err,
                         size_t errcap);
+
+/* As brt_chart_write_svg, each series drawn as a line through its points in order of x (a
+ * series has at most one point an x in a panel), with no Pareto front; points whose y <= 0
+ * (not measured) are left out, and labels are not drawn. */
+int brt_chart_write_svg_lines(const char *path, const char *title, const char *const *series,
+                              int nseries, const brt_chart_panel *panels, int npanels, char *err,
+                              size_t errcap);
 
 #endif
