@@ -17,6 +17,7 @@ static const struct command {
     {"scenes", brt_bench_cmd_scenes}, /* cmd_scenes.c */
     {"render", brt_bench_cmd_render}, /* cmd_render.c */
     {"stages", brt_bench_cmd_stages}, /* cmd_stages.c */
+    {"scale", brt_bench_cmd_scale},   /* cmd_scale.c */
 };
 
 int main(int argc, char **argv)
