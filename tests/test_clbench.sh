@@ -333,5 +333,93 @@ then ok "scenes --semantics all: surface rows beside distance rows"; else bad "s
 "$CLBENCH" scenes --scenes "$TMP/scenes" --semantics surface --methods budan 2> "$TMP/stderr"; rc=$?
 if [ $rc -eq 2 ] && grep -qF "'budan' is not a method of the surface semantics" "$TMP/stderr"; then ok "scenes: method of the other semantics refused"; else bad "scenes semantics mismatch (exit $rc)"; fi
 
+# clbench scale: two sizes of two scenes (gen_scenes' fractional scales: x1 and x4 of each),
+# each file measured in a process of its own; the JSON, CSV, SVG and Markdown say the same, the
+# time to first frame is the sum of its parts; bad arguments are refused.
+mkdir -p "$TMP/sc1" "$TMP/sc4"
+"$GEN" --out "$TMP/sc1" --only straight --scale 0.005 > /dev/null && "$GEN" --out "$TMP/sc4" --only straight --scale 0.02 > /dev/null \
+  && "$GEN" --out "$TMP/sc1" --only fur --scale 0.002 > /dev/null && "$GEN" --out "$TMP/sc4" --only fur --scale 0.008 > /dev/null; rc=$?
+"$CLBENCH" scale --scenes "$TMP/sc1,$TMP/sc4" --width 32 --height 32 --repeat 1 --json "$TMP/scale.json" --csv "$TMP/scale.csv" \
+  --chart "$TMP/scale.svg" --report "$TMP/scale.md" --commit abc1234 > "$TMP/stdout" 2> "$TMP/stderr" || rc=$?
+if [ $rc -eq 0 ] && [ "$(grep -c 'in a process of its own' "$TMP/stderr")" -eq 4 ] && python3 - "$TMP/scale.json" "$TMP/scale.csv" "$TMP/scale.md" "$TMP/stdout" <<'PY'
+import csv, json, sys
+d = json.load(open(sys.argv[1]))
+cr = list(csv.DictReader(open(sys.argv[2])))
+md, out = open(sys.argv[3]).read(), open(sys.argv[4]).read()
+close = lambda a, b: abs(a - b) <= 1e-4 * max(1.0, abs(b))
+rows = d["rows"]
+assert d["qualities"] == ["low", "medium", "high"] and d["methods"] == ["budan", "phantom", "embree-round"], d
+assert [(r["scene"], r["size"]) for r in rows] == [("straight", 1), ("straight", 4), ("fur", 1), ("fur", 4)], rows
+for r in rows:
+    assert r["segments"] > 0 and r["file_mb"] > 0 and r["read_ms"] > 0 and r["context_ms"] > 0, r
+    assert r["peak_rss_mb"] > 0 and close(r["rss_bytes_per_segment"], r["peak_rss_mb"] * 2**20 / r["segments"]), r
+    for k in ("rss_base_mb", "rss_after_read_mb", "rss_ours_mb", "rss_embree_mb"):
+        assert r[k] is None or 0 < r[k] <= r["peak_rss_mb"] * (1 + 1e-6), (k, r)
+    (e,) = r["embree"]
+    assert e["method"] == "embree-round" and e["build_ms"] > 0 and e["first_frame_ms"] > 0, e
+    assert close(e["ttff_ms"], r["read_ms"] + e["build_ms"] + e["first_frame_ms"]), e
+    assert [b["quality"] for b in r["builds"]] == ["low", "medium", "high"], r
+    for b in r["builds"]:
+        assert b["build_ms"] > 0 and b["upload_ms"] >= 0 and b["create_ms"] >= b["build_ms"], b
+        assert b["bvh_bytes_per_segment"] > 64 and b["bvh_refs_per_segment"] >= 1, b
+        assert close(b["build_ratio_to_embree"], b["build_ms"] / e["build_ms"]), b
+        assert [m["method"] for m in b["methods"]] == ["budan", "phantom"], b
+        for m in b["methods"]:
+            assert m["frames"] == 1 and m["first_frame_ms"] > 0 and m["frame_ms_median"] > 0, m
+            assert close(m["ttff_ms"], r["read_ms"] + b["build_ms"] + b["upload_ms"] + m["first_frame_ms"]), m
+            assert close(m["ttff_ratio_to_embree"], m["ttff_ms"] / e["ttff_ms"]), m
+g = d["build_growth"]
+assert [(x["scene"], x["build"]) for x in g] == [(s, q) for s in ("straight", "fur")
+                                                 for q in ("low", "medium", "high", "embree-round")], g
+assert all(x["segments_ratio"] == 4 and x["ratio"] > 0 for x in g), g
+t = d["ttff_ratio_at_x4"]
+assert len(t) == 12 and all(x["ratio"] > 0 for x in t), t
+# The CSV: a line a file, quality and method of ours, and a line a file for Embree.
+assert len(cr) == 4 * 7, len(cr)
+for k in ("scene", "size", "segments", "read_ms", "peak_rss_mb", "rss_bytes_per_segment", "method", "quality",
+          "build_ms", "upload_ms", "bvh_bytes_per_segment", "first_frame_ms", "frame_ms_median", "ttff_ms",
+          "build_ratio_to_embree", "ttff_ratio_to_embree"):
+    assert k in cr[0], k
+j = {(r["scene"], r["size"], m["method"], b["quality"]): m["ttff_ms"] for r in rows for b in r["builds"] for m in b["methods"]}
+j.update({(r["scene"], r["size"], "embree-round", ""): r["embree"][0]["ttff_ms"] for r in rows})
+assert len(j) == len(cr) and all(close(float(c["ttff_ms"]), j[(c["scene"], float(c["size"]), c["method"], c["quality"])]) for c in cr), cr
+# The report: its four tables and the ratios, on stdout as in the file.
+for s in ("at commit abc1234", "| scene | size | segments | file MB | read ms | peak RSS MiB |", "| straight | x4 |",
+          "| fur | x1 |", "Time to first frame, ms", "| budan low | budan medium | budan high | phantom low |",
+          "build growth x4 over x1", "time to first frame over embree-round's at x4"):
+    assert s in md, s
+assert md.strip() in out, "stdout lacks the report"
+PY
+then ok "scale: a process a file; JSON, CSV and report agree, TTFF the sum of its parts"; else bad "scale (exit $rc)"; cat "$TMP/stderr"; fi
+if python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$TMP/scale.svg" 2>/dev/null \
+   && [ "$(grep -c '<polyline' "$TMP/scale.svg")" -eq 24 ] && ! grep -q "Pareto front" "$TMP/scale.svg" \
+   && grep -q ">straight<" "$TMP/scale.svg" && grep -q ">fur<" "$TMP/scale.svg" && grep -q ">build low<" "$TMP/scale.svg" \
+   && grep -q ">embree-round build<" "$TMP/scale.svg" && grep -q ">TTFF phantom medium<" "$TMP/scale.svg"; then
+    ok "scale --chart: a panel a scene, a line a cost"
+else bad "scale --chart"; fi
+"$CLBENCH" scale --one "$TMP/sc1/fur.brs" --methods budan --qualities low --width 16 --height 16 --repeat 1 --json "$TMP/one.json" > /dev/null 2> "$TMP/stderr"; rc=$?
+if [ $rc -eq 0 ] && python3 -c "
+import json, sys
+d = json.load(open(sys.argv[1]))
+(r,) = d['rows']
+assert r['scene'] == 'fur' and r['embree'] == [] and [b['quality'] for b in r['builds']] == ['low'], r
+assert r['builds'][0]['methods'][0]['ttff_ratio_to_embree'] is None and d['ttff_ratio_at_x4'] == [], d
+" "$TMP/one.json"; then ok "scale --one: one file in this process, without Embree"; else bad "scale --one (exit $rc)"; cat "$TMP/stderr"; fi
+expect_scale_fail() {
+    name=$1 want=$2 msg=$3; shift 3
+    "$CLBENCH" scale --width 16 --height 16 --repeat 1 --json "$TMP/bad.json" "$@" > /dev/null 2> "$TMP/stderr"; rc=$?
+    if [ $rc -eq "$want" ] && grep -qF -- "$msg" "$TMP/stderr" && [ ! -e "$TMP/bad.json" ]; then ok "scale: $name"
+    else bad "scale: $name (exit $rc)"; cat "$TMP/stderr"; fi
+}
+expect_scale_fail "no --scenes" 2 "needs --scenes LIST (or --one FILE)"
+expect_scale_fail "unknown quality" 2 "--qualities: 'ultra' is not low, medium or high" --scenes "$TMP/sc1" --qualities low,ultra
+expect_scale_fail "unknown method" 2 "--methods: unknown method 'nosuch'" --scenes "$TMP/sc1" --methods budan,nosuch
+expect_scale_fail "no library method" 2 "needs one of the library's methods" --scenes "$TMP/sc1" --methods embree-round
+expect_scale_fail "a method twice" 2 "'budan' is given twice" --scenes "$TMP/sc1" --methods budan,budan
+expect_scale_fail "missing file" 1 "$TMP/none.brs: No such file" --scenes "$TMP/sc1/fur.brs,$TMP/none.brs"
+expect_scale_fail "--row-fd alone" 2 "--row-fd goes with --one" --scenes "$TMP/sc1" --row-fd 5
+expect_scale_fail "bad --repeat" 2 "--repeat '0'" --scenes "$TMP/sc1" --repeat 0
+expect_scale_fail "a bad scene file" 1 "trunc.brs: its process failed (exit 1)" --scenes "$TMP/trunc.brs,$TMP/sc1/fur.brs"
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
