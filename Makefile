@@ -47,7 +47,8 @@ DEPS_PKGS := pocl-opencl-icd ocl-icd-opencl-dev opencl-c-headers libcmocka-dev \
              libclang-rt-14-dev
 
 .PHONY: all test bench install uninstall clean deps run-tests check-exports test-install \
-        asan valgrind lib tests format scenes fuzz fuzz-regress check-kernels
+        asan valgrind lib tests format scenes fuzz fuzz-regress check-kernels bench-scale \
+        scale-scenes
 all: $(LIB) $(BUILD)/clbench $(BUILD)/gen_scenes
 
 lib: $(LIB)
@@ -265,6 +266,35 @@ bench: deps
 	@echo "bench: wrote $(BUILD)/pairs.json, $(BUILD)/pairs_surface.json, $(BUILD)/pairs_sweep.{svg,csv}," \
 	      "$(BUILD)/scenes.{json,csv,svg}, $(BUILD)/images/*.png, $(BUILD)/results.md (the README's table)," \
 	      "$(BUILD)/stages.json"
+
+# bench-scale: the time to first frame at scale, apart from `make bench` (whose running time it
+# would multiply). fur and straight at each of SCALE_SIZES in $(SCALE_DIR)/xS/, each file made
+# when missing or older than the generator's sources (not its binary, which every edit of this
+# Makefile relinks: x16 is 1.3 GB to write again); then clbench scale, each file in a process of
+# its own. SCALE_SIZES="1 4" leaves out x16 (4.8M segments of fur, 850 MB of text).
+SCALE_SIZES ?= 1 4 16
+SCALE_DIR := $(BUILD)/scale
+SCALE_FILES := $(foreach s,$(SCALE_SIZES),$(SCALE_DIR)/x$(s)/fur.brs $(SCALE_DIR)/x$(s)/straight.brs)
+SCALE_GEN_SRC := scenes/gen_scenes.c support/scene_io.c support/scene_io.h
+$(SCALE_DIR)/x%/fur.brs: $(SCALE_GEN_SRC) | $(BUILD)/gen_scenes
+	@mkdir -p $(@D)
+	$(BUILD)/gen_scenes --out $(@D) --only fur --scale $*
+$(SCALE_DIR)/x%/straight.brs: $(SCALE_GEN_SRC) | $(BUILD)/gen_scenes
+	@mkdir -p $(@D)
+	$(BUILD)/gen_scenes --out $(@D) --only straight --scale $*
+scale-scenes: $(SCALE_FILES)
+
+COMMA := ,
+EMPTY :=
+SPACE := $(EMPTY) $(EMPTY)
+bench-scale: deps
+	$(MAKE) all
+	$(MAKE) scale-scenes
+	$(BUILD)/clbench scale --scenes $(subst $(SPACE),$(COMMA),$(strip $(SCALE_FILES))) \
+	    --json $(BUILD)/scale.json --csv $(BUILD)/scale.csv --chart $(BUILD)/scale.svg \
+	    --report $(BUILD)/scale.md \
+	    --commit "$$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+	@echo "bench-scale: wrote $(BUILD)/scale.{json,csv,svg} and $(BUILD)/scale.md (the tables)"
 
 install: all
 	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR)
