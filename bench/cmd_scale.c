@@ -223,7 +223,8 @@ static int parse(int argc, char **argv, brt_scale_plan *plan)
     if (prc)
         return prc == 1 ? -1 : 2;
     if (!plan->scenes == !plan->one) {
-        fprintf(stderr, "clbench scale: needs --scenes LIST (or --one FILE), not both\n");
+        fprintf(stderr, plan->one ? "clbench scale: --scenes or --one, not both\n"
+                                  : "clbench scale: needs --scenes LIST (or --one FILE)\n");
         return 2;
     }
     if (plan->have_row_fd && !plan->one) {

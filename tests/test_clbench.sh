@@ -412,6 +412,7 @@ expect_scale_fail() {
     else bad "scale: $name (exit $rc)"; cat "$TMP/stderr"; fi
 }
 expect_scale_fail "no --scenes" 2 "needs --scenes LIST (or --one FILE)"
+expect_scale_fail "--scenes and --one" 2 "--scenes or --one, not both" --scenes "$TMP/sc1" --one "$TMP/sc1/fur.brs"
 expect_scale_fail "unknown quality" 2 "--qualities: 'ultra' is not low, medium or high" --scenes "$TMP/sc1" --qualities low,ultra
 expect_scale_fail "unknown method" 2 "--methods: unknown method 'nosuch'" --scenes "$TMP/sc1" --methods budan,nosuch
 expect_scale_fail "no library method" 2 "needs one of the library's methods" --scenes "$TMP/sc1" --methods embree-round
