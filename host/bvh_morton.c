@@ -82,6 +82,21 @@ static uint32_t first_with_bit(const uint64_t *code, uint32_t b, uint32_t e, int
     return b;
 }
 
+/* The leading zero bits of x != 0. */
+static int highest_clz(uint64_t x)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_clzll(x);
+#else
+    int n = 0;
+    while (!(x >> 63)) {
+        x <<= 1;
+        ++n;
+    }
+    return n;
+#endif
+}
+
 typedef struct mtask {
     uint32_t node, begin, end, depth;
 } mtask;
@@ -142,12 +157,8 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
         }
         const uint64_t diff = code[t.begin] ^ code[t.end - 1];
         uint32_t mid = t.begin + count / 2; /* equal codes: halves */
-        if (diff) {
-            int bit = 63;
-            while (!(diff >> bit & 1u))
-                --bit;
-            mid = first_with_bit(code, t.begin, t.end, bit);
-        }
+        if (diff)
+            mid = first_with_bit(code, t.begin, t.end, 63 - highest_clz(diff));
         nd->first = n;
         nd->count = 0;
         stack[sp++] = (mtask){n + 1, mid, t.end, t.depth + 1};
