@@ -493,14 +493,14 @@ static int job_refs_gather(const build_in *in, task t, job_refs *g)
 {
     const size_t c = t.end - t.begin;
     memset(g, 0, sizeof *g);
-    g->boxes = malloc(c * sizeof *g->boxes);
-    g->cent = malloc(c * sizeof *g->cent);
-    g->ref_seg = malloc(c * sizeof *g->ref_seg);
-    g->order = malloc(c * sizeof *g->order);
-    g->tmp = malloc(c * sizeof *g->tmp);
-    g->id = malloc(c * sizeof *g->id);
-    g->ref_piece = malloc(c);
-    g->pts = in->pts ? malloc(c * sizeof *g->pts) : NULL;
+    g->boxes = brt__alloc_big(c * sizeof *g->boxes);
+    g->cent = brt__alloc_big(c * sizeof *g->cent);
+    g->ref_seg = brt__alloc_big(c * sizeof *g->ref_seg);
+    g->order = brt__alloc_big(c * sizeof *g->order);
+    g->tmp = brt__alloc_big(c * sizeof *g->tmp);
+    g->id = brt__alloc_big(c * sizeof *g->id);
+    g->ref_piece = brt__alloc_big(c);
+    g->pts = in->pts ? brt__alloc_big(c * sizeof *g->pts) : NULL;
     if (!g->boxes || !g->cent || !g->ref_seg || !g->order || !g->tmp || !g->id || !g->ref_piece ||
         (in->pts && !g->pts))
         return 0;
@@ -537,8 +537,8 @@ static void build_job(void *arg, uint32_t begin, uint32_t end)
         p.stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *p.stack);
         p.fbox = malloc(FRAME_REFS * sizeof *p.fbox);
         p.fcent = malloc(FRAME_REFS * sizeof *p.fcent);
-        p.nodes = malloc(cap * sizeof *p.nodes);
-        p.range = malloc(2 * cap * sizeof *p.range);
+        p.nodes = brt__alloc_big(cap * sizeof *p.nodes);
+        p.range = brt__alloc_big(2 * cap * sizeof *p.range);
         p.nnodes = 1;
         ok = ok && p.stack && p.fbox && p.fcent && p.nodes && p.range &&
              build_tasks(&local, &p, (task){0, 0, count, t.depth});
@@ -694,8 +694,8 @@ static int sah_tree(const build_in *in, int threads, uint32_t m, brt_bvh_node **
                 for (uint32_t k = p1.nodes[i].first; k < p1.nodes[i].first + p1.nodes[i].count;
                      ++k)
                     in->pre_pts[k] = in->pts[in->order[k]];
-        tree = malloc((size_t)nnodes * sizeof *tree);
-        tree_range = malloc((size_t)nnodes * 2 * sizeof *tree_range);
+        tree = brt__alloc_big((size_t)nnodes * sizeof *tree);
+        tree_range = brt__alloc_big((size_t)nnodes * 2 * sizeof *tree_range);
         build_ref *rs = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *rs);
         ok = tree && tree_range && rs;
         if (ok)
@@ -757,21 +757,21 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
                          n, (unsigned long long)m64);
     }
     const uint32_t m = (uint32_t)m64;
-    box *boxes = malloc((size_t)m * sizeof *boxes);
-    float(*cent)[3] = malloc((size_t)m * sizeof *cent);
-    uint32_t *order = malloc((size_t)m * sizeof *order);
-    uint32_t *tmp = malloc((size_t)m * sizeof *tmp);
-    uint32_t *ref_seg = malloc((size_t)m * sizeof *ref_seg);
-    uint8_t *ref_piece = malloc((size_t)m);
-    brt_bvh_node *nodes = malloc((size_t)(2 * (size_t)m) * sizeof *nodes);
-    uint32_t *range = malloc((size_t)(4 * (size_t)m) * sizeof *range);
-    uint32_t *pre_seg = malloc((size_t)m * sizeof *pre_seg);
-    uint8_t *pre_piece = malloc((size_t)m);
+    box *boxes = brt__alloc_big((size_t)m * sizeof *boxes);
+    float(*cent)[3] = brt__alloc_big((size_t)m * sizeof *cent);
+    uint32_t *order = brt__alloc_big((size_t)m * sizeof *order);
+    uint32_t *tmp = brt__alloc_big((size_t)m * sizeof *tmp);
+    uint32_t *ref_seg = brt__alloc_big((size_t)m * sizeof *ref_seg);
+    uint8_t *ref_piece = brt__alloc_big((size_t)m);
+    brt_bvh_node *nodes = brt__alloc_big((size_t)(2 * (size_t)m) * sizeof *nodes);
+    uint32_t *range = brt__alloc_big((size_t)(4 * (size_t)m) * sizeof *range);
+    uint32_t *pre_seg = brt__alloc_big((size_t)m * sizeof *pre_seg);
+    uint8_t *pre_piece = brt__alloc_big((size_t)m);
     task *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
     box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
     float(*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
     /* The references' float points, for the faster levels' heuristics. */
-    ref_pts *pts = quality < BRT_BUILD_QUALITY_HIGH ? malloc((size_t)m * sizeof *pts) : NULL;
+    ref_pts *pts = quality < BRT_BUILD_QUALITY_HIGH ? brt__alloc_big((size_t)m * sizeof *pts) : NULL;
     if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
         !pre_seg || !pre_piece || !stack || !fbox || !fcent ||
         (quality < BRT_BUILD_QUALITY_HIGH && !pts)) {
@@ -806,7 +806,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
     free(pieces);
     /* The float points in BVH order, for the wide tree's frames: written by the jobs of the SAH
      * tree, gathered after the Morton one. */
-    ref_pts *pre_pts = pts ? malloc((size_t)m * sizeof *pre_pts) : NULL;
+    ref_pts *pre_pts = pts ? brt__alloc_big((size_t)m * sizeof *pre_pts) : NULL;
     const build_in in = {curves, boxes, cent, ref_seg, ref_piece, pts, pre_pts, order, tmp};
     uint32_t nnodes = 0, leaves = 0, depth_max = 0, leaf_max = 0;
     int ok = !pts || pre_pts;

@@ -105,9 +105,9 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
                      brt_bvh_node *nodes, uint32_t *range, uint32_t *nnodes, uint32_t *leaves,
                      uint32_t *depth)
 {
-    uint64_t *code = malloc((size_t)m * sizeof *code);
-    uint64_t *ktmp = malloc((size_t)m * sizeof *ktmp);
-    uint32_t *vtmp = malloc((size_t)m * sizeof *vtmp);
+    uint64_t *code = brt__alloc_big((size_t)m * sizeof *code);
+    uint64_t *ktmp = brt__alloc_big((size_t)m * sizeof *ktmp);
+    uint32_t *vtmp = brt__alloc_big((size_t)m * sizeof *vtmp);
     mtask *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
     int ok = code && ktmp && vtmp && stack;
     if (ok) {

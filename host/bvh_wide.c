@@ -355,11 +355,11 @@ brt_status brt__bvh_widen(brt__bvh *b, const brt_curve *curves)
     /* A wide node per binary inner node at most ((nodes - 1) / 2 of them: every inner node
      * has two children), or the one root slot of a tree that is a leaf. */
     const uint32_t nn2 = b->info.nodes, cap = nn2 > 1 ? (nn2 - 1) / 2 : 1;
-    b->wide = malloc((size_t)cap * sizeof *b->wide);
+    b->wide = brt__alloc_big((size_t)cap * sizeof *b->wide);
     wide_task *stack = malloc(WIDE_STACK * sizeof *stack);
-    uint32_t *height = malloc((size_t)nn2 * sizeof *height);
-    float *cost = malloc((size_t)nn2 * BRT_BVH_WIDTH * sizeof *cost);
-    wide_plan *plan = malloc((size_t)cap * sizeof *plan);
+    uint32_t *height = brt__alloc_big((size_t)nn2 * sizeof *height);
+    float *cost = brt__alloc_big((size_t)nn2 * BRT_BVH_WIDTH * sizeof *cost);
+    wide_plan *plan = brt__alloc_big((size_t)cap * sizeof *plan);
     if (!b->wide || !stack || !height || !cost || !plan) {
         free(plan);
         free(cost);

@@ -27,6 +27,10 @@ typedef struct brt__bvh {
     int threads; /* that build and widen it ($BRT_BUILD_THREADS or the processors online) */
 } brt__bvh;
 
+/* An array of `bytes` for the build (host/alloc.c: huge pages where it is large), freed with
+ * free(); NULL when out of memory. */
+void *brt__alloc_big(size_t bytes);
+
 /* The binary tree at quality `quality` (BRT_BUILD_QUALITY_LOW..HIGH). */
 brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt__bvh *out);
 /* The device's 8-wide tree from b->nodes (b->wide, b->wide_nodes, b->stack_need), its boxes
