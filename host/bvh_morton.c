@@ -7,36 +7,37 @@
 
 #include "bvh_internal.h"
 
-/* 21 bits of v spread to every third bit of 63. */
-static uint64_t spread3(uint32_t v)
+/* 10 bits of v spread to every third bit of 30. */
+static uint32_t spread3(uint32_t v)
 {
-    uint64_t x = v & 0x1fffffu;
-    x = (x | x << 32) & 0x001f00000000ffffull;
-    x = (x | x << 16) & 0x001f0000ff0000ffull;
-    x = (x | x << 8) & 0x100f00f00f00f00full;
-    x = (x | x << 4) & 0x10c30c30c30c30c3ull;
-    x = (x | x << 2) & 0x1249249249249249ull;
+    uint32_t x = v & 0x3ffu;
+    x = (x | x << 16) & 0x030000ffu;
+    x = (x | x << 8) & 0x0300f00fu;
+    x = (x | x << 4) & 0x030c30c3u;
+    x = (x | x << 2) & 0x09249249u;
     return x;
 }
 
-/* The cell (0 .. 2^21 - 1) of coordinate c on an axis of the bounds [lo, lo + extent). */
+/* The cell (0 .. 1023) of coordinate c on an axis of the bounds [lo, lo + extent): a scene's
+ * box cut into 2^30 cells, finer than its hairs' spacing even at millions of them (a cell's
+ * references are then halved in their sorted order). */
 static uint32_t cell(float c, float lo, float scale)
 {
     const float v = (c - lo) * scale;
-    return v <= 0.0f ? 0u : v >= 2097151.0f ? 2097151u : (uint32_t)v;
+    return v <= 0.0f ? 0u : v >= 1023.0f ? 1023u : (uint32_t)v;
 }
 
 /* Sorts the pairs (key[i], val[i]) by key, stably: least significant digit first, 11 bits a
  * pass (2048 buckets: the scatter stays in cache), with ktmp and vtmp as scratch (the result ends in key and val). Passes whose digit is
  * the same for every key are skipped. 0 when out of memory. */
-static int radix_sort(uint64_t *key, uint32_t *val, uint64_t *ktmp, uint32_t *vtmp, uint32_t n)
+static int radix_sort(uint32_t *key, uint32_t *val, uint32_t *ktmp, uint32_t *vtmp, uint32_t n)
 {
     uint32_t *hist = malloc(2048 * sizeof *hist);
     if (!hist)
         return 0;
-    uint64_t *ks = key, *kd = ktmp;
+    uint32_t *ks = key, *kd = ktmp;
     uint32_t *vs = val, *vd = vtmp;
-    for (int shift = 0; shift < 64; shift += 11) {
+    for (int shift = 0; shift < 32; shift += 11) {
         memset(hist, 0, 2048 * sizeof *hist);
         for (uint32_t i = 0; i < n; ++i)
             ++hist[(ks[i] >> shift) & 0x7ffu];
@@ -53,7 +54,7 @@ static int radix_sort(uint64_t *key, uint32_t *val, uint64_t *ktmp, uint32_t *vt
             kd[at] = ks[i];
             vd[at] = vs[i];
         }
-        uint64_t *kt = ks;
+        uint32_t *kt = ks;
         ks = kd;
         kd = kt;
         uint32_t *vt = vs;
@@ -70,7 +71,7 @@ static int radix_sort(uint64_t *key, uint32_t *val, uint64_t *ktmp, uint32_t *vt
 
 /* The first index in [b, e) whose code has bit `bit` set (the codes in [b, e) share every
  * bit above it, and are sorted). */
-static uint32_t first_with_bit(const uint64_t *code, uint32_t b, uint32_t e, int bit)
+static uint32_t first_with_bit(const uint32_t *code, uint32_t b, uint32_t e, int bit)
 {
     while (b < e) {
         const uint32_t mid = b + (e - b) / 2;
@@ -83,13 +84,13 @@ static uint32_t first_with_bit(const uint64_t *code, uint32_t b, uint32_t e, int
 }
 
 /* The leading zero bits of x != 0. */
-static int highest_clz(uint64_t x)
+static int highest_clz(uint32_t x)
 {
 #if defined(__GNUC__) || defined(__clang__)
-    return __builtin_clzll(x);
+    return __builtin_clz(x);
 #else
     int n = 0;
-    while (!(x >> 63)) {
+    while (!(x >> 31)) {
         x <<= 1;
         ++n;
     }
@@ -105,8 +106,8 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
                      brt_bvh_node *nodes, uint32_t *range, uint32_t *nnodes, uint32_t *leaves,
                      uint32_t *depth)
 {
-    uint64_t *code = brt__alloc_big((size_t)m * sizeof *code);
-    uint64_t *ktmp = brt__alloc_big((size_t)m * sizeof *ktmp);
+    uint32_t *code = brt__alloc_big((size_t)m * sizeof *code);
+    uint32_t *ktmp = brt__alloc_big((size_t)m * sizeof *ktmp);
     uint32_t *vtmp = brt__alloc_big((size_t)m * sizeof *vtmp);
     mtask *stack = malloc((size_t)(MAX_DEPTH + 2) * 2 * sizeof *stack);
     int ok = code && ktmp && vtmp && stack;
@@ -120,7 +121,7 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
         float scale[3];
         for (int a = 0; a < 3; ++a) {
             const float ext = cb.hi[a] - cb.lo[a];
-            scale[a] = ext > 0 ? 2097152.0f / ext : 0.0f;
+            scale[a] = ext > 0 ? 1024.0f / ext : 0.0f;
         }
         for (uint32_t i = 0; i < m; ++i) {
             code[i] = spread3(cell(cent[i][0], cb.lo[0], scale[0])) << 2 |
@@ -155,10 +156,10 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
             ++nl;
             continue;
         }
-        const uint64_t diff = code[t.begin] ^ code[t.end - 1];
+        const uint32_t diff = code[t.begin] ^ code[t.end - 1];
         uint32_t mid = t.begin + count / 2; /* equal codes: halves */
         if (diff)
-            mid = first_with_bit(code, t.begin, t.end, 63 - highest_clz(diff));
+            mid = first_with_bit(code, t.begin, t.end, 31 - highest_clz(diff));
         nd->first = n;
         nd->count = 0;
         stack[sp++] = (mtask){n + 1, mid, t.end, t.depth + 1};
