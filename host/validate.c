@@ -66,17 +66,20 @@ static brt_status check_size(brt_context *ctx, const where *w, const char *field
     return refuse(ctx, w, field, what);
 }
 
-/* The largest side of the box of the control points (in double, so that it cannot overflow). */
+/* The largest side of the box of the control points (in double, so that it cannot overflow).
+ * The coordinates are finite (checked first), so plain compares: fmin and fmax are calls, and a
+ * scene of millions of segments is checked before its build. */
 double brt__extent(const brt_curve *c)
 {
     double e = 0;
     for (int k = 0; k < 3; ++k) {
         double lo = c->cp[0][k], hi = lo;
         for (int p = 1; p < 4; ++p) {
-            lo = fmin(lo, c->cp[p][k]);
-            hi = fmax(hi, c->cp[p][k]);
+            const double v = c->cp[p][k];
+            lo = v < lo ? v : lo;
+            hi = v > hi ? v : hi;
         }
-        e = fmax(e, hi - lo);
+        e = hi - lo > e ? hi - lo : e;
     }
     return e;
 }
