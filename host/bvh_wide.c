@@ -10,7 +10,7 @@
 
 /* The most references of a child the medium and low levels' choice of frame looks at, and the
  * cosine above which two candidate directions count as one (about 2.6 degrees). */
-#define ORIENT_SAMPLE 64
+#define ORIENT_SAMPLE 16
 #define ORIENT_SAME_DIR 0.999
 
 static double node_area(const brt_bvh_node *n)
