@@ -217,8 +217,10 @@ split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t coun
 {
     const split none = {-1, 0, INFINITY};
     *farea = 0.0;
+    /* The frame's direction from at most 64 of the chords, evenly strided. */
     double z[3] = {0, 0, 0};
-    for (uint32_t i = 0; i < count; ++i)
+    const uint32_t step = (count + 63) / 64;
+    for (uint32_t i = 0; i < count; i += step)
         pts_chord_add(pts[ix[i]].chord, z);
     frame f;
     if (!frame_make(z, bounds, &f))
