@@ -19,7 +19,6 @@
 #include "bvh_internal.h"
 #include "pool.h"
 
-#define BINS 16
 #define MAX_LEAF 8
 
 /* Leaves hold each segment once: references of one segment that met in a leaf are merged (the
@@ -50,11 +49,11 @@ static uint32_t merge_leaf_duplicates(brt_bvh_node *nodes, uint32_t nnodes, uint
 }
 
 /* The bin of centroid coordinate c on `axis` of the centroid bounds cb (extent > 0 there). */
-static int split_bin(float c, const box *cb, int axis)
+static int split_bin(float c, const box *cb, int axis, int nb)
 {
-    const float scale = (float)BINS / (cb->hi[axis] - cb->lo[axis]);
+    const float scale = (float)nb / (cb->hi[axis] - cb->lo[axis]);
     const int b = (int)((c - cb->lo[axis]) * scale);
-    return b < 0 ? 0 : b >= BINS ? BINS - 1 : b;
+    return b < 0 ? 0 : b >= nb ? nb - 1 : b;
 }
 
 /* The bins of a binned SAH split: per axis, each bin's box and count, and the bin arithmetic
@@ -64,15 +63,17 @@ typedef struct sah_bins {
     uint32_t bc[3][BINS];
     float lo[3], scale[3];
     int live[3];
+    int nb; /* bins used on each axis (at most BINS) */
 } sah_bins;
 
-static void bins_init(sah_bins *s, const box *cb)
+static void bins_init(sah_bins *s, const box *cb, int nb)
 {
+    s->nb = nb;
     for (int axis = 0; axis < 3; ++axis) {
         s->live[axis] = cb->hi[axis] - cb->lo[axis] > 0;
         s->lo[axis] = cb->lo[axis];
-        s->scale[axis] = s->live[axis] ? (float)BINS / (cb->hi[axis] - cb->lo[axis]) : 0.0f;
-        for (int b = 0; b < BINS; ++b) {
+        s->scale[axis] = s->live[axis] ? (float)nb / (cb->hi[axis] - cb->lo[axis]) : 0.0f;
+        for (int b = 0; b < nb; ++b) {
             box_empty(&s->bb[axis][b]);
             s->bc[axis][b] = 0;
         }
@@ -83,12 +84,13 @@ static void bins_init(sah_bins *s, const box *cb)
 static void bins_add(sah_bins *s, const box *bx, float (*ce)[3], const uint32_t *ix,
                      uint32_t begin, uint32_t end)
 {
+    const int nb = s->nb;
     for (uint32_t i = begin; i < end; ++i) {
         const uint32_t r = ix ? ix[i] : i;
         for (int axis = 0; axis < 3; ++axis) {
             /* split_bin's arithmetic, its scale hoisted (the same bins). */
             const int b0 = (int)((ce[r][axis] - s->lo[axis]) * s->scale[axis]);
-            const int b = b0 < 0 ? 0 : b0 >= BINS ? BINS - 1 : b0;
+            const int b = b0 < 0 ? 0 : b0 >= nb ? nb - 1 : b0;
             ++s->bc[axis][b];
             box_grow(&s->bb[axis][b], &bx[r]);
         }
@@ -99,7 +101,7 @@ static void bins_add(sah_bins *s, const box *bx, float (*ce)[3], const uint32_t 
 static void bins_merge(sah_bins *d, const sah_bins *s)
 {
     for (int axis = 0; axis < 3; ++axis)
-        for (int b = 0; b < BINS; ++b) {
+        for (int b = 0; b < d->nb; ++b) {
             box_grow(&d->bb[axis][b], &s->bb[axis][b]);
             d->bc[axis][b] += s->bc[axis][b];
         }
@@ -108,7 +110,8 @@ static void bins_merge(sah_bins *d, const sah_bins *s)
 /* The least-cost split of the binned references. */
 static split bins_best(const sah_bins *s)
 {
-    split best = {-1, 0, INFINITY};
+    split best = {-1, 0, INFINITY, s->nb};
+    const int nb = s->nb;
     for (int axis = 0; axis < 3; ++axis) {
         if (!s->live[axis])
             continue;
@@ -120,7 +123,7 @@ static split bins_best(const sah_bins *s)
         box_empty(&acc);
         uint32_t nacc = 0;
         double area = 0.0;
-        for (int b = BINS - 1; b > 0; --b) {
+        for (int b = nb - 1; b > 0; --b) {
             if (bc[b]) { /* an empty bin leaves the box as it was */
                 box_grow(&acc, &bb[b]);
                 nacc += bc[b];
@@ -131,7 +134,7 @@ static split bins_best(const sah_bins *s)
         }
         box_empty(&acc);
         nacc = 0;
-        for (int b = 0; b < BINS - 1; ++b) {
+        for (int b = 0; b < nb - 1; ++b) {
             /* After an empty bin the split is the one before it, at the same cost, never
              * taken (the least cost is kept by a strict compare). */
             if (!bc[b])
@@ -142,21 +145,26 @@ static split bins_best(const sah_bins *s)
                 continue;
             const double cost = box_area(&acc) * nacc + right_area[b + 1] * right_count[b + 1];
             if (cost < best.cost)
-                best = (split){axis, b + 1, cost};
+                best = (split){axis, b + 1, cost, nb};
         }
     }
     return best;
 }
 
 /* The best split of `count` references, the i-th with box bx[ix[i]] and centroid ce[ix[i]]
- * (ix NULL: bx[i], ce[i]), whose centroids span cb. */
+ * (ix NULL: bx[i], ce[i]), whose centroids span cb, on nb bins an axis (2..BINS). */
 split brt__sah_split(const box *bx, float (*ce)[3], const uint32_t *ix, uint32_t count,
-                     const box *cb)
+                     const box *cb, int nb)
 {
     sah_bins s;
-    bins_init(&s, cb);
+    bins_init(&s, cb, nb);
     bins_add(&s, bx, ce, ix, 0, count);
     return bins_best(&s);
+}
+
+int brt__bins_for(uint32_t count)
+{
+    return count < BINS / 2 ? 2 * (int)count : BINS;
 }
 
 typedef struct task {
@@ -263,7 +271,7 @@ static int par_node_split(const build_in *in, int threads, task t, box *bounds, 
             box_grow(bounds, &P.bounds[c]);
             box_grow(cb, &P.cbounds[c]);
         }
-        bins_init(&init, cb);
+        bins_init(&init, cb, BINS);
         P.init = &init;
         P.pass = 1;
         brt__pool_for(threads, count, PAR_BIN_CHUNK, par_node_chunk, &P);
@@ -318,7 +326,7 @@ static int build_tasks(const build_in *in, build_part *p, task root)
         range[2 * t.node] = t.begin;
         range[2 * t.node + 1] = t.end;
         box bounds, cb;
-        split par_best = {-1, 0, INFINITY};
+        split par_best = {-1, 0, INFINITY, BINS};
         const int par = p->threads > 1 && count > PAR_BIN_REFS;
         if (par) {
             if (!par_node_split(in, p->threads, t, &bounds, &cb, &par_best))
@@ -374,11 +382,12 @@ static int build_tasks(const build_in *in, build_part *p, task root)
             p->nnodes += 2;
             continue;
         }
-        split best = {-1, 0, INFINITY};
+        split best = {-1, 0, INFINITY, BINS};
         double split_cost = INFINITY; /* SAH_TRAVERSAL + sum of area x count / area */
         /* At medium quality (in->pts) the lower tree bins in the frame first (below). */
         if (count > 1 && t.depth < MAX_DEPTH && !(in->pts && count <= FRAME_REFS)) {
-            best = par ? par_best : brt__sah_split(boxes, cent, order + t.begin, count, &cb);
+            best = par ? par_best
+                       : brt__sah_split(boxes, cent, order + t.begin, count, &cb, BINS);
             if (best.axis >= 0 && area > 0)
                 split_cost = SAH_TRAVERSAL + best.cost / area;
         }
@@ -400,7 +409,8 @@ static int build_tasks(const build_in *in, build_part *p, task root)
              * leaf (hairs crossing, whose mean direction suits neither). */
             if (in->pts && t.depth < MAX_DEPTH &&
                 (best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count))) {
-                const split ws = brt__sah_split(boxes, cent, order + t.begin, count, &cb);
+                const split ws = brt__sah_split(boxes, cent, order + t.begin, count, &cb,
+                                                brt__bins_for(count));
                 if (ws.axis >= 0 && area > 0 && SAH_TRAVERSAL + ws.cost / area < split_cost) {
                     best = ws;
                     split_cost = SAH_TRAVERSAL + ws.cost / area;
@@ -419,7 +429,7 @@ static int build_tasks(const build_in *in, build_part *p, task root)
             for (uint32_t i = t.begin; i < t.end; ++i) {
                 const float c =
                     in_frame ? p->fcent[i - t.begin][best.axis] : cent[order[i]][best.axis];
-                if (split_bin(c, sb, best.axis) < best.bin)
+                if (split_bin(c, sb, best.axis, best.nb) < best.bin)
                     left[nl++] = order[i];
                 else
                     tmp[t.end - 1 - nr++] = order[i];

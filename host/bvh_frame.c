@@ -157,7 +157,7 @@ split brt__frame_split(const brt_curve *curves, const uint32_t *ref_seg, const u
                        const uint32_t *ix, uint32_t count, const box *bounds, box *fbox,
                        float (*fcent)[3], box *fcb, double *farea)
 {
-    const split none = {-1, 0, INFINITY};
+    const split none = {-1, 0, INFINITY, BINS};
     *farea = 0.0;
     double z[3] = {0, 0, 0};
     for (uint32_t i = 0; i < count; ++i)
@@ -182,7 +182,7 @@ split brt__frame_split(const brt_curve *curves, const uint32_t *ref_seg, const u
         box_grow(fcb, &c);
     }
     *farea = box_area(&fbounds);
-    return brt__sah_split(fbox, fcent, NULL, count, fcb);
+    return brt__sah_split(fbox, fcent, NULL, count, fcb, BINS);
 }
 
 /* Adds chord d to z, turned to agree with the sum so far (chord_add's rule, from floats). */
@@ -215,7 +215,7 @@ split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t coun
                            const box *bounds, box *fbox, float (*fcent)[3], box *fcb,
                            double *farea)
 {
-    const split none = {-1, 0, INFINITY};
+    const split none = {-1, 0, INFINITY, BINS};
     *farea = 0.0;
     /* The frame's direction from at most 64 of the chords, evenly strided. */
     double z[3] = {0, 0, 0};
@@ -239,7 +239,7 @@ split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t coun
         box_grow(fcb, &c);
     }
     *farea = box_area(&fbounds);
-    return brt__sah_split(fbox, fcent, NULL, count, fcb);
+    return brt__sah_split(fbox, fcent, NULL, count, fcb, brt__bins_for(count));
 }
 
 /* The float box of binary node i's references in frame f, from their float points, grown by a

@@ -95,11 +95,15 @@ typedef struct frame {
     float m[3][4];
 } frame;
 
-/* A binned SAH split: its axis (-1: none), the first bin of its right side, and its cost, the
- * sum over both sides of their box's area times their count. */
+/* Bins an axis of a binned SAH split. */
+#define BINS 16
+
+/* A binned SAH split: its axis (-1: none), the first bin of its right side, its cost (the sum
+ * over both sides of their box's area times their count), and the bins an axis it was found on. */
 typedef struct split {
     int axis, bin;
     double cost;
+    int nb;
 } split;
 
 /* A reference's stretch as the faster levels' heuristics read it (medium and low): its control
@@ -185,6 +189,9 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
 
 /* bvh_build.c: the best binned SAH split of `count` references. */
 split brt__sah_split(const box *bx, float (*ce)[3], const uint32_t *ix, uint32_t count,
-                     const box *cb);
+                     const box *cb, int nb);
+/* The bins an axis the medium level gives a node of `count` references: twice the count for a
+ * small node, else BINS (high always bins on BINS). */
+int brt__bins_for(uint32_t count);
 
 #endif /* BRT_BVH_INTERNAL_H */
