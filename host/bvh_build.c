@@ -212,8 +212,8 @@ typedef struct build_part {
 
 /* Nodes of more references than this bound and bin them on the threads (PAR_BIN_CHUNK
  * references a chunk), in the upper tree, which one thread builds. */
-#define PAR_BIN_REFS 65536u
-#define PAR_BIN_CHUNK 16384u
+#define PAR_BIN_REFS 32768u
+#define PAR_BIN_CHUNK 8192u
 
 /* A big node's references chunk by chunk on the threads: their bounds and centroid bounds
  * (pass 0), then their bins (pass 1), each chunk into its own part, merged in order after. */

@@ -422,12 +422,12 @@ static void build_threads_same_tree(brt_context *ctx, brt_build_quality quality)
     }
     unsetenv("BRT_BUILD_THREADS");
     /* Enough references for several jobs (a job here holds at most JOB_REFS of them, 4096:
-     * host/bvh_build.c), and for the root to be binned on the threads (PAR_BIN_REFS, 65536);
+     * host/bvh_build.c), and for the root to be binned on the threads (PAR_BIN_REFS, 32768);
      * the low level's Morton tree has a reference a segment. */
     if (quality == BRT_BUILD_QUALITY_LOW)
         assert_int_equal(info[0].references, N);
     else
-        assert_true(info[0].references > 65536);
+        assert_true(info[0].references > 32768);
     size_t nhit = 0;
     for (int i = 0; i < NRAY; ++i)
         nhit += hits[0][i].segment != BRT_NO_HIT;
