@@ -2,6 +2,7 @@
  * many stretches of its parameter range each segment gets, their boxes, and the arrays of
  * references the build starts from. */
 #include <math.h>
+#include <string.h>
 
 #include "bvh_internal.h"
 
@@ -49,10 +50,8 @@ void brt__piece_points(const brt_curve *c, double a, double b, double q[4][4])
 
 /* The box of the stretch [a, b] of the segment: the hull of its own control points grown by
  * their largest radius, which bounds the radius over the stretch. */
-static void piece_box(const brt_curve *c, double a, double b, box *out)
+static void points_box(double q[4][4], box *out)
 {
-    double q[4][4];
-    brt__piece_points(c, a, b, q);
     const double r = dmax(dmax(q[0][3], q[1][3]), dmax(q[2][3], q[3][3]));
     for (int k = 0; k < 3; ++k) {
         const double lo = dmin(dmin(q[0][k], q[1][k]), dmin(q[2][k], q[3][k]));
@@ -60,6 +59,13 @@ static void piece_box(const brt_curve *c, double a, double b, box *out)
         out->lo[k] = widen((float)(lo - r), 0);
         out->hi[k] = widen((float)(hi + r), 1);
     }
+}
+
+static void piece_box(const brt_curve *c, double a, double b, box *out)
+{
+    double q[4][4];
+    brt__piece_points(c, a, b, q);
+    points_box(q, out);
 }
 
 /* How many references the segment gets: the finest cut (1, 2, 4 .. MAX_PIECES equal stretches)
@@ -85,6 +91,8 @@ static uint32_t segment_pieces(const brt_curve *c)
     return pieces > 1 && brt__own_frame_area(c) <= OWN_FRAME_GAIN * kept ? 1 : pieces;
 }
 
+static void points_ref(const brt_curve *c, double q[4][4], ref_pts *out);
+
 /* The float points of stretch p of `pieces` of segment c, for the faster levels' heuristics. */
 static void ref_points(const brt_curve *c, uint32_t p, uint32_t pieces, ref_pts *out)
 {
@@ -96,6 +104,12 @@ static void ref_points(const brt_curve *c, uint32_t p, uint32_t pieces, ref_pts 
     } else {
         brt__piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
     }
+    points_ref(c, q, out);
+}
+
+/* The float points of a stretch of segment c whose control points are q. */
+static void points_ref(const brt_curve *c, double q[4][4], ref_pts *out)
+{
     for (int j = 0; j < 4; ++j) {
         out->x[j] = (float)q[j][0];
         out->y[j] = (float)q[j][1];
@@ -183,6 +197,31 @@ void brt__make_refs(void *arg, uint32_t begin, uint32_t end)
     refs_in *r = arg;
     const uint8_t *pieces = r->pieces;
     for (uint32_t i = begin, j = r->first[begin / PAR_CHUNK]; i < end; ++i) {
+        if (r->halving && pieces[i] > 1) {
+            /* Medium: the stretches by halving, each made once for its box and its points. */
+            double q[4][4][4], h[2][4][4];
+            for (int a = 0; a < 4; ++a)
+                for (int k = 0; k < 4; ++k)
+                    q[0][a][k] = r->curves[i].cp[a][k];
+            bezier_halves(q[0], h[0], h[1]);
+            if (pieces[i] == 2) {
+                memcpy(q[0], h[0], sizeof q[0]);
+                memcpy(q[1], h[1], sizeof q[1]);
+            } else {
+                bezier_halves(h[0], q[0], q[1]);
+                bezier_halves(h[1], q[2], q[3]);
+            }
+            for (uint32_t p = 0; p < pieces[i]; ++p, ++j) {
+                points_box(q[p], &r->boxes[j]);
+                for (int k = 0; k < 3; ++k)
+                    r->cent[j][k] = 0.5f * (r->boxes[j].lo[k] + r->boxes[j].hi[k]);
+                points_ref(&r->curves[i], q[p], &r->pts[j]);
+                r->ref_seg[j] = i;
+                r->ref_piece[j] = (uint8_t)(p | (uint32_t)pieces[i] << 4);
+                r->order[j] = j;
+            }
+            continue;
+        }
         for (uint32_t p = 0; p < pieces[i]; ++p, ++j) {
             if (pieces[i] == 1)
                 segment_box(&r->curves[i], &r->boxes[j]);
