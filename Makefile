@@ -2,7 +2,9 @@
 # Debian packages it needs first (as root), so on a fresh Debian 12 machine they are the set-up.
 VERSION := $(shell sed -n 's/^.define BRT_VERSION_\(MAJOR\|MINOR\|PATCH\) *\([0-9]*\).*/\2/p' \
              include/bezierrt.h | paste -sd.)
-SOMAJOR := $(firstword $(subst ., ,$(VERSION)))
+# The soname's version: the major number, and before 1.0 the minor one too (a 0.x release may
+# change the ABI, as 0.5 grew brt_bvh_info, so 0.4 and 0.5 are different libraries to the loader).
+SOMAJOR := $(shell echo $(VERSION) | awk -F. '{ print ($$1 == 0 ? $$1 "." $$2 : $$1) }')
 PREFIX  ?= /usr/local
 LIBDIR  ?= $(PREFIX)/lib
 INCDIR  ?= $(PREFIX)/include

@@ -48,11 +48,19 @@ static uint32_t merge_leaf_duplicates(brt_bvh_node *nodes, uint32_t nnodes, uint
     return w;
 }
 
+/* The integer part of a bin coordinate v, 0 where it is negative, NaN or beyond int (a centroid
+ * span so small that its scale overflowed): what x86's conversion gave, without the undefined
+ * behaviour of converting such a value. */
+static inline int bin_index(float v)
+{
+    return v >= 0.0f && v < 2147483648.0f ? (int)v : 0;
+}
+
 /* The bin of centroid coordinate c on `axis` of the centroid bounds cb (extent > 0 there). */
 static int split_bin(float c, const box *cb, int axis, int nb)
 {
     const float scale = (float)nb / (cb->hi[axis] - cb->lo[axis]);
-    const int b = (int)((c - cb->lo[axis]) * scale);
+    const int b = bin_index((c - cb->lo[axis]) * scale);
     return b < 0 ? 0 : b >= nb ? nb - 1 : b;
 }
 
@@ -89,7 +97,7 @@ static void bins_add(sah_bins *s, const box *bx, float (*ce)[3], const uint32_t 
         const uint32_t r = ix ? ix[i] : i;
         for (int axis = 0; axis < 3; ++axis) {
             /* split_bin's arithmetic, its scale hoisted (the same bins). */
-            const int b0 = (int)((ce[r][axis] - s->lo[axis]) * s->scale[axis]);
+            const int b0 = bin_index((ce[r][axis] - s->lo[axis]) * s->scale[axis]);
             const int b = b0 < 0 ? 0 : b0 >= nb ? nb - 1 : b0;
             ++s->bc[axis][b];
             box_grow(&s->bb[axis][b], &bx[r]);
@@ -210,8 +218,8 @@ typedef struct build_part {
     float (*fcent)[3];
 } build_part;
 
-/* Nodes of more references than this bound and bin them on the threads (PAR_BIN_CHUNK
- * references a chunk), in the upper tree, which one thread builds. */
+/* In the upper tree, which the calling thread builds, a node of more references than
+ * PAR_BIN_REFS is binned on all the threads, PAR_BIN_CHUNK references a chunk. */
 #define PAR_BIN_REFS 32768u
 #define PAR_BIN_CHUNK 8192u
 
@@ -648,7 +656,8 @@ static void build_assemble(const build_part *p1, const build_jobs *J, const int3
 
 /* The SAH tree of the m references (quality medium or high) into *nodes and *range (room for
  * 2m - 1 nodes, replaced by arrays that fit): the nodes above the jobs in the calling thread, then
- * the jobs on the threads, then the parts as one. Returns 0 when out of memory (both freed). */
+ * the jobs on the threads, then the parts as one. Returns 0 when out of memory (what is left in *nodes_io and *range_io is the
+ * caller's to free). */
 static int sah_tree(const build_in *in, int threads, uint32_t m, brt_bvh_node **nodes_io,
                     uint32_t **range_io, uint32_t *nnodes_out, uint32_t *leaves_out,
                     uint32_t *depth_out, task *stack, box *fbox, float (*fcent)[3])
@@ -758,7 +767,7 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
             first[i / PAR_CHUNK] = (uint32_t)(m64 < UINT32_MAX ? m64 : UINT32_MAX);
         m64 += pieces[i];
     }
-    if (m64 > UINT32_MAX / 2) {
+    if (m64 > UINT32_MAX / 4) { /* nodes up to 2m, their ranges at 2 node + 1 */
         free(first);
         free(pieces);
         return brt__fail(NULL, BRT_ERR_OUT_OF_MEMORY,

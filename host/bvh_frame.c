@@ -244,7 +244,7 @@ split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t coun
 
 /* The float box of binary node i's references in frame f, from their float points, grown by a
  * bound on every rounding between it and the exact box of the exact stretches: the points'
- * rounding to float (u |p| each), the float dot products and sums (3 u of the terms' magnitudes),
+ * rounding to float (u |p| each), the float dot products and sums (4 u of the terms' magnitudes),
  * the radius's and the bounds' own rounding (u each), u = 2^-24. With |x|, |y|, |z| at most the
  * node's world box's magnitudes and r at most its largest radius, 8 u (sum |M_ak| |c_k| + |m_a| +
  * r) covers them all with room; the radius is also grown by 1e-6 of itself as ref_frame_grow's. */

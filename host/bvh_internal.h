@@ -1,6 +1,7 @@
 /* bvh_internal.h - what the BVH's files share: bvh_refs.c (the references and their boxes),
- * bvh_frame.c (oriented frames), bvh_build.c (the binned SAH build of the binary tree) and
- * bvh_wide.c (the device's 8-wide tree from it). Their constants and structs, the box helpers,
+ * bvh_frame.c (oriented frames), bvh_build.c (the binned SAH build of the binary tree),
+ * bvh_morton.c (the low quality's Morton-ordered one) and bvh_wide.c (the device's 8-wide tree
+ * from either). Their constants and structs, the box helpers,
  * and the functions one of them calls in another (brt__ names, hidden like all of them). */
 #ifndef BRT_BVH_INTERNAL_H
 #define BRT_BVH_INTERNAL_H
@@ -27,8 +28,8 @@
 /* The chunk of the loops over segments (brt__count_pieces, brt__make_refs) and over wide nodes. */
 #define PAR_CHUNK 4096u
 
-/* A box; the fourth lane is padding (0 or the empty box's bounds, never read), so that a compiler
- * makes box_grow two vector instructions. */
+/* A box; the fourth lane is padding, so that a compiler makes box_grow two vector instructions:
+ * it is grown like the others but may hold anything, and nothing reads it for a result. */
 typedef struct box {
     float lo[4], hi[4];
 } box;

@@ -18,13 +18,13 @@ static uint32_t spread3(uint32_t v)
     return x;
 }
 
-/* The cell (0 .. 1023) of coordinate c on an axis of the bounds [lo, lo + extent): a scene's
- * box cut into 2^30 cells, finer than its hairs' spacing even at millions of them (a cell's
- * references are then halved in their sorted order). */
+/* The cell (0 .. 1023) of coordinate c on an axis of the bounds [lo, lo + extent): the
+ * centroids' box cut into 2^30 cells. References that share a cell (dense hair, or a box
+ * stretched by an outlier) are halved in their sorted order, not by position. */
 static uint32_t cell(float c, float lo, float scale)
 {
     const float v = (c - lo) * scale;
-    return v <= 0.0f ? 0u : v >= 1023.0f ? 1023u : (uint32_t)v;
+    return !(v > 0.0f) ? 0u : v >= 1023.0f ? 1023u : (uint32_t)v; /* NaN: 0 */
 }
 
 /* Sorts the pairs (key[i], val[i]) by key, stably: least significant digit first, 11 bits a

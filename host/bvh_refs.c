@@ -138,21 +138,22 @@ static void bezier_halves(double p[4][4], double l[4][4], double h[4][4])
     }
 }
 
-/* The area of the box of control points q grown by their largest radius (piece_box's box, in
- * double). */
+/* The area of the box of control points q grown by their largest radius, widened as piece_box's
+ * is. */
 static double points_area(double q[4][4])
 {
     const double r = dmax(dmax(q[0][3], q[1][3]), dmax(q[2][3], q[3][3]));
     box b;
     for (int k = 0; k < 3; ++k) {
-        b.lo[k] = (float)(dmin(dmin(q[0][k], q[1][k]), dmin(q[2][k], q[3][k])) - r);
-        b.hi[k] = (float)(dmax(dmax(q[0][k], q[1][k]), dmax(q[2][k], q[3][k])) + r);
+        b.lo[k] = widen((float)(dmin(dmin(q[0][k], q[1][k]), dmin(q[2][k], q[3][k])) - r), 0);
+        b.hi[k] = widen((float)(dmax(dmax(q[0][k], q[1][k]), dmax(q[2][k], q[3][k])) + r), 1);
     }
     return box_area(&b);
 }
 
 /* segment_pieces' rule with the stretches made by halving (medium quality): the same cut but
- * where an area lies within rounding of a threshold. */
+ * where an area lies within rounding of a threshold (halving rounds otherwise than evaluating
+ * the curve at the stretch's ends). */
 static uint32_t segment_pieces_halving(const brt_curve *c)
 {
     box b;

@@ -27,8 +27,8 @@ typedef struct brt__bvh {
     int threads; /* that build and widen it ($BRT_BUILD_THREADS or the processors online) */
 } brt__bvh;
 
-/* An array of `bytes` for the build (host/alloc.c: huge pages where it is large), freed with
- * free(); NULL when out of memory. */
+/* An array of `bytes` for the build (host/alloc.c: huge pages where it is large), for realloc and
+ * free like malloc's; NULL when out of memory. */
 void *brt__alloc_big(size_t bytes);
 
 /* The binary tree at quality `quality` (BRT_BUILD_QUALITY_LOW..HIGH). */

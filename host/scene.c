@@ -96,6 +96,8 @@ static brt_status scene_upload(brt_scene *sc, const brt_curve *curves, const uin
         sc->nodes = upload(ctx, sc->bvh.wide, nbytes, &e4);
         err = e3 != CL_SUCCESS ? e3 : e4 != CL_SUCCESS ? e4 : clFinish(ctx->queue);
     }
+    if (err != CL_SUCCESS)
+        clFinish(ctx->queue); /* the unmaps done before the buffers are released */
     BRT_TRY_CL(ctx, err);
     sc->bvh.info.bytes = (uint64_t)n * (sizeof(brt_curve) + 2 * sizeof(uint32_t)) + nbytes;
     sc->bvh.info.device_nodes = sc->bvh.wide_nodes;

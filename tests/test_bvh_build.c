@@ -180,7 +180,7 @@ static void test_bvh_invariants(void **state)
  * children), is still wider than binary, and a ray aimed at each segment gets the pair
  * kernel's hit on it. The outer cube's half-side is 2^32, so that the innermost segments, 4^-26
  * of it, lie well inside the input range (include/bezierrt.h, "The input range"). */
-static void test_deep_tree_within_stack(void **state)
+static void deep_tree_within_stack(brt_context *ctx, brt_build_quality quality)
 {
     enum { LEVELS = 26, N = 7 * LEVELS + 1 };
     brt_curve c[N];
@@ -211,26 +211,34 @@ static void test_deep_tree_within_stack(void **state)
     }
     assert_int_equal(n, N);
     brt_scene *sc = NULL;
-    assert_int_equal(brt_scene_create(*state, c, NULL, N, &sc), BRT_OK);
+    const brt_scene_desc desc = {c, NULL, N, quality};
+    assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc), BRT_OK);
     const brt_bvh_node *nodes;
     const uint32_t *order;
     brt_bvh_info info;
     assert_int_equal(brt_scene_get_bvh(sc, &nodes, &order, &info), BRT_OK);
-    print_message("deep: depth %u, %u nodes, %u device nodes, stack need %u of %d\n", info.depth,
-                  info.nodes, info.device_nodes, info.stack_need, BRT_BVH_STACK);
+    print_message("deep (%s): depth %u, %u nodes, %u device nodes, stack need %u of %d\n",
+                  quality_names[quality], info.depth, info.nodes, info.device_nodes,
+                  info.stack_need, BRT_BVH_STACK);
     assert_true(info.stack_need <= BRT_BVH_STACK);
     assert_true(info.device_nodes < (info.nodes - 1) / 4); /* binary: (nodes - 1) / 2 */
     brt_hit hits[N];
     brt_pair_hit ph[N];
     assert_int_equal(
         brt_scene_intersect(sc, BRT_METHOD_BUDAN, BRT_QUERY_CLOSEST, rays, hits, N, NULL), BRT_OK);
-    assert_int_equal(brt_intersect_pairs(*state, BRT_METHOD_BUDAN, rays, c, ph, N, NULL), BRT_OK);
+    assert_int_equal(brt_intersect_pairs(ctx, BRT_METHOD_BUDAN, rays, c, ph, N, NULL), BRT_OK);
     for (int i = 0; i < N; ++i) {
         assert_true(ph[i].hit);
         assert_int_equal(hits[i].segment, (uint32_t)i);
         assert_true(hits[i].s == ph[i].s && hits[i].t == ph[i].t);
     }
     brt_scene_release(sc);
+}
+
+static void test_deep_tree_within_stack(void **state)
+{
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q)
+        deep_tree_within_stack(*state, (brt_build_quality)q);
 }
 
 /* Oriented nodes (a frame about the hairs' common direction): straight parallel diagonal
@@ -241,7 +249,7 @@ static void test_deep_tree_within_stack(void **state)
  * axis, normal to both (so parallel to its box's faces in the frame, 1e-4 r inside: a box a
  * few ulps too tight loses them); the same at 0.99 r from 2000 units away (the pad that covers
  * the rounding of the ray's transform, 1e-3 there, grows with |o|); along a world axis. */
-static void oriented_patch(brt_context *ctx, double at, int min_hits)
+static void oriented_patch(brt_context *ctx, double at, int min_hits, brt_build_quality quality)
 {
     bvh_rng = test_seed(9001) | 1;
     enum { NSEG = 500, NRAY = 320 };
@@ -266,12 +274,14 @@ static void oriented_patch(brt_context *ctx, double at, int min_hits)
         }
     }
     brt_scene *sc = NULL;
-    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    const brt_scene_desc desc = {c, NULL, NSEG, quality};
+    assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc), BRT_OK);
     brt_bvh_info info;
     assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
-    print_message("oriented (at %g): %u segments, %u references, %u of %u device nodes "
+    print_message("oriented (%s, at %g): %u segments, %u references, %u of %u device nodes "
                   "oriented\n",
-                  at, NSEG, info.references, info.oriented_nodes, info.device_nodes);
+                  quality_names[quality], at, NSEG, info.references, info.oriented_nodes,
+                  info.device_nodes);
     assert_true(info.oriented_nodes > info.device_nodes / 2);
     assert_true(info.references < NSEG + NSEG / 10); /* straight hairs stay whole */
     brt_ray *rays = calloc(NRAY, sizeof *rays);
@@ -327,20 +337,24 @@ static void oriented_patch(brt_context *ctx, double at, int min_hits)
 
 /* The patch at the origin, where at least 90% of each class hits, and moved to (1e4, 1e4,
  * 1e4), where the frames' offsets and the pad's base are 1e4 and float32 rounds the hairs and
- * rays by 1e-3 (a fifth of a radius): fewer grazing rays hit there, but each as brute force. */
+ * rays by 1e-3 (a fifth of a radius): fewer grazing rays hit there, but each as brute force. At
+ * every build quality: high's boxes in double, medium's and low's from float points padded by
+ * their rounding bound. */
 static void test_oriented_nodes_match_brute_force(void **state)
 {
-    oriented_patch(*state, 0.0, 72);
-    oriented_patch(*state, 1e4, 32);
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q) {
+        oriented_patch(*state, 0.0, 72, (brt_build_quality)q);
+        oriented_patch(*state, 1e4, 32, (brt_build_quality)q);
+    }
 }
 
 /* Two bundles of straight hairs crossing at right angles, along (1, 1, 1) and (1, -1, 0),
  * interleaved 0.05 apart along their common normal: the mean direction of all suits neither,
- * so a node's frame comes from one child's own hairs; every device node is oriented (with the
- * mean of all alone, most were not), and traversal matches brute force. */
-static void test_crossed_bundles_get_frames(void **state)
+ * so a node's frame comes from one child's own hairs; at medium and high every device node is
+ * oriented (with the mean of all alone, as at low, most were not), and at every quality
+ * traversal matches brute force. */
+static void crossed_bundles(brt_context *ctx, brt_build_quality quality)
 {
-    brt_context *ctx = *state;
     enum { NSEG = 16, NRAY = 400 };
     brt_curve c[NSEG];
     const double a[3] = {1 / sqrt(3.0), 1 / sqrt(3.0), 1 / sqrt(3.0)};
@@ -353,13 +367,15 @@ static void test_crossed_bundles_get_frames(void **state)
             c[i].cp[p][3] = 0.01f;
         }
     brt_scene *sc = NULL;
-    assert_int_equal(brt_scene_create(ctx, c, NULL, NSEG, &sc), BRT_OK);
+    const brt_scene_desc desc = {c, NULL, NSEG, quality};
+    assert_int_equal(brt_scene_create_desc(ctx, &desc, &sc), BRT_OK);
     brt_bvh_info info;
     assert_int_equal(brt_scene_get_bvh(sc, NULL, NULL, &info), BRT_OK);
-    print_message("crossed bundles: %u of %u device nodes oriented\n", info.oriented_nodes,
-                  info.device_nodes);
+    print_message("crossed bundles (%s): %u of %u device nodes oriented\n",
+                  quality_names[quality], info.oriented_nodes, info.device_nodes);
     assert_true(info.device_nodes > 1);
-    assert_int_equal(info.oriented_nodes, info.device_nodes);
+    if (quality != BRT_BUILD_QUALITY_LOW)
+        assert_int_equal(info.oriented_nodes, info.device_nodes);
     bvh_rng = test_seed(31) | 1;
     brt_ray rays[NRAY];
     int cls[NRAY];
@@ -385,6 +401,12 @@ static void test_crossed_bundles_get_frames(void **state)
         assert_true(hits[m][0] >= NRAY * 9 / 10);
     }
     brt_scene_release(sc);
+}
+
+static void test_crossed_bundles_get_frames(void **state)
+{
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q)
+        crossed_bundles(*state, (brt_build_quality)q);
 }
 
 /* The tree is the same however many threads build it ($BRT_BUILD_THREADS): the binary nodes,
