@@ -49,4 +49,10 @@ void brt_scene_data_finish(brt_scene_data *s);
 /* A camera framing the bounding box from the +z side, for files without one. */
 void brt_scene_default_camera(brt_scene_data *s);
 
+/* The text reader's fast number parser, for the tests: where the decimal at s is one it can
+ * convert exactly (short, with a small exponent, not next to a halfway point between two
+ * floats), stores strtof's value in *out and returns the end of the number, as strtof would;
+ * otherwise returns NULL, and the reader calls strtof. */
+const char *brt_scene_fast_float(const char *s, float *out);
+
 #endif
