@@ -114,7 +114,7 @@ $(BUILD)/clbench: $(CLBENCH_OBJ) $(SUPPORT_LIB) $(LIB)
 	      -Wl,-rpath,'$$ORIGIN' -lOpenImageIO -lOpenImageIO_Util -lembree3 -lm -lpthread
 
 $(BUILD)/gen_scenes: scenes/gen_scenes.c $(SUPPORT_LIB) Makefile
-	$(CC) $(CFLAGS) -Isupport $(LDFLAGS) -o $@ scenes/gen_scenes.c $(SUPPORT_LIB) -lm
+	$(CC) $(CFLAGS) -Isupport $(LDFLAGS) -o $@ scenes/gen_scenes.c $(SUPPORT_LIB) -lm -lpthread
 
 # Every test links the support library, the tests' own shared sources (tests/*.c that are
 # neither a test nor the README's example) and the library, through an rpath.
@@ -202,10 +202,10 @@ $(BUILD)/fuzz/fuzz_pairs: tests/fuzz/fuzz_pairs.c support/pairs_io.c support/pai
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ tests/fuzz/fuzz_pairs.c support/pairs_io.c
 $(BUILD)/fuzz/fuzz_scene: tests/fuzz/fuzz_scene.c support/scene_io.c support/scene_io.h
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_TEXT -o $@ tests/fuzz/fuzz_scene.c support/scene_io.c -lm
+	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_TEXT -o $@ tests/fuzz/fuzz_scene.c support/scene_io.c -lm -lpthread
 $(BUILD)/fuzz/fuzz_hair: tests/fuzz/fuzz_scene.c support/scene_io.c support/scene_io.h
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_HAIR -o $@ tests/fuzz/fuzz_scene.c support/scene_io.c -lm
+	$(FUZZ_CC) $(FUZZ_FLAGS) -DBRT_FUZZ_KIND=BRT_SCENE_HAIR -o $@ tests/fuzz/fuzz_scene.c support/scene_io.c -lm -lpthread
 fuzz_corpus = $(patsubst fuzz_%,%,$(1))
 fuzz: $(FUZZ_BIN)
 	@set -e; for f in $(FUZZERS); do c=$$(echo $$f | sed 's/^fuzz_//'); \

@@ -18,6 +18,8 @@
 #include <errno.h>
 #include <float.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -676,8 +678,26 @@ static int parse_numbers(char *s, float *v, int n, const char *const *names, con
 /* Lines from a stream, read a chunk at a time into one buffer and handed out in place. The part
  * of a line at the end of a chunk moves to the front of the buffer before the next read; the
  * buffer doubles when a line fills half of it. Past the data, NUMBER_PAD zero bytes. A read
- * error ends the lines, as for getline. */
-enum { LINE_CHUNK = 1 << 20 };
+ * error ends the lines, as for getline.
+ *
+ * With more than one thread, the other threads parse ahead: the whole lines of a chunk are cut
+ * into blocks, which they take from the end of the chunk while the reader goes through the
+ * lines from the start, in order, as it always does. Each block is the reader's or a thread's,
+ * whoever takes it first (an atomic exchange). Where the reader expects a control point line it
+ * takes the numbers from a thread's finished block, else it parses the line itself (also in a
+ * block a thread is still on: it never waits for one but before the next read). Every other
+ * decision stays with the reader, so what it reads and says is what one thread would. While the
+ * threads run the buffer is not written: a line for the general path is copied out first. */
+enum { LINE_CHUNK = 4 << 20, BLOCK = 16 << 10, MAX_BLOCKS = 256, MAX_THREADS = 4 };
+enum { BLOCK_FREE, BLOCK_THREAD, BLOCK_DONE, BLOCK_READER };
+
+/* A control point line parsed ahead: where it starts and where the next line starts (0: not
+ * a line for the fast path), with its numbers. */
+typedef struct early_line {
+    float v[4];
+    uint32_t start, end;
+} early_line;
+
 typedef struct line_reader {
     FILE *f;
     char *buf;
@@ -686,7 +706,131 @@ typedef struct line_reader {
     size_t full; /* buf[pos, full) is whole lines, each with its '\n' */
     size_t len;  /* the data end */
     int eof;
+    char *line; /* the copy next_line hands out */
+    size_t line_cap;
+    /* parsing ahead */
+    int threads, running;
+    pthread_t tid[MAX_THREADS];
+    int nblocks;                /* of this chunk; 0: none */
+    size_t bstart[MAX_BLOCKS + 1];
+    size_t per_block;           /* entries in e for each block */
+    early_line *e;
+    size_t e_cap;
+    size_t bn[MAX_BLOCKS];      /* entries of a finished block */
+    atomic_int state[MAX_BLOCKS];
+    atomic_int next_claim;      /* the block a thread tries next, counting down */
+    int blk, mode;              /* the reader's block; how it reads it (-1: not decided yet) */
+    size_t cur;                 /* its next entry */
 } line_reader;
+
+/* The number of threads for reading a text scene: $BRT_READ_THREADS if set (1: the reader's
+ * own only), else the processors online, at most MAX_THREADS. */
+static int read_threads(void)
+{
+    const char *v = getenv("BRT_READ_THREADS");
+    long n = v && *v ? strtol(v, NULL, 10) : sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : n > MAX_THREADS ? MAX_THREADS : (int)n;
+}
+
+/* Parses block k's lines as control point lines. */
+static void parse_block(line_reader *r, int k)
+{
+    early_line *e = r->e + (size_t)k * r->per_block;
+    size_t n = 0, p = r->bstart[k];
+    const size_t to = r->bstart[k + 1];
+    for (; p < to && n < r->per_block; ++n) {
+        const char *after = fast_point(r->buf + p, e[n].v);
+        e[n].start = (uint32_t)p;
+        e[n].end = after ? (uint32_t)(after - r->buf) : 0;
+        if (!after) /* the block ends in a '\n' */
+            after = (const char *)memchr(r->buf + p, '\n', to - p) + 1;
+        p = (size_t)(after - r->buf);
+    }
+    r->bn[k] = n; /* lines past the entries: the reader parses them itself */
+}
+
+static void *parse_ahead(void *arg)
+{
+    line_reader *r = arg;
+    for (;;) {
+        const int k = atomic_fetch_sub(&r->next_claim, 1);
+        int expected = BLOCK_FREE;
+        if (k < 0 || !atomic_compare_exchange_strong(&r->state[k], &expected, BLOCK_THREAD))
+            return NULL; /* the reader is there: the blocks before are its */
+        parse_block(r, k);
+        atomic_store_explicit(&r->state[k], BLOCK_DONE, memory_order_release);
+    }
+}
+
+static void stop_threads(line_reader *r)
+{
+    for (int t = 0; t < r->running; ++t)
+        pthread_join(r->tid[t], NULL);
+    r->running = 0;
+    r->nblocks = 0;
+}
+
+/* Cuts the whole lines of the chunk just read into blocks and starts the threads on them. */
+static void start_threads(line_reader *r)
+{
+    const size_t size = r->full - r->pos;
+    int nb = (int)(size / BLOCK < MAX_BLOCKS ? size / BLOCK : MAX_BLOCKS);
+    if (r->threads < 2 || nb < 2 || r->full > UINT32_MAX)
+        return;
+    r->per_block = size / (size_t)nb / 24 + 16; /* a line for every 24 bytes; more: unparsed */
+    if ((size_t)nb * r->per_block > r->e_cap) {
+        early_line *e = realloc(r->e, (size_t)nb * r->per_block * sizeof *e);
+        if (!e)
+            return;
+        r->e = e;
+        r->e_cap = (size_t)nb * r->per_block;
+    }
+    r->bstart[0] = r->pos;
+    for (int k = 1; k < nb; ++k) {
+        const size_t from = r->pos + size / (size_t)nb * (size_t)k;
+        const char *nl = memchr(r->buf + from, '\n', r->full - from);
+        r->bstart[k] = nl ? (size_t)(nl + 1 - r->buf) : r->full;
+        if (r->bstart[k] < r->bstart[k - 1])
+            r->bstart[k] = r->bstart[k - 1];
+    }
+    r->bstart[nb] = r->full;
+    for (int k = 0; k < nb; ++k)
+        atomic_init(&r->state[k], BLOCK_FREE);
+    atomic_init(&r->next_claim, nb - 1);
+    r->nblocks = nb;
+    r->blk = 0;
+    r->mode = -1;
+    r->cur = 0;
+    for (int t = 0; t + 1 < r->threads; ++t)
+        if (pthread_create(&r->tid[r->running], NULL, parse_ahead, r) == 0)
+            ++r->running;
+}
+
+/* The line parsed ahead that starts at pos, or NULL (then the reader parses it). */
+static const early_line *early_at(line_reader *r)
+{
+    if (r->nblocks == 0)
+        return NULL;
+    while (r->blk + 1 < r->nblocks && r->pos >= r->bstart[r->blk + 1]) {
+        ++r->blk;
+        r->mode = -1;
+        r->cur = 0;
+    }
+    if (r->mode < 0) { /* a finished block, or the reader's own */
+        int st = atomic_load_explicit(&r->state[r->blk], memory_order_acquire);
+        if (st == BLOCK_FREE &&
+            !atomic_compare_exchange_strong(&r->state[r->blk], &st, BLOCK_READER))
+            st = atomic_load_explicit(&r->state[r->blk], memory_order_acquire);
+        r->mode = st == BLOCK_DONE;
+    }
+    if (!r->mode)
+        return NULL;
+    const early_line *e = r->e + (size_t)r->blk * r->per_block;
+    const size_t n = r->bn[r->blk];
+    while (r->cur < n && e[r->cur].start < r->pos)
+        ++r->cur;
+    return r->cur < n && e[r->cur].start == r->pos ? &e[r->cur] : NULL;
+}
 
 static int lines_open(line_reader *r, FILE *f)
 {
@@ -701,12 +845,22 @@ static int lines_open(line_reader *r, FILE *f)
         cap = (size_t)(end - at) + 16;
     r->buf = malloc(cap + NUMBER_PAD);
     r->cap = cap;
+    r->threads = cap >= 2 * (size_t)BLOCK ? read_threads() : 1;
     return r->buf ? 0 : -1;
+}
+
+static void lines_close(line_reader *r)
+{
+    stop_threads(r);
+    free(r->buf);
+    free(r->line);
+    free(r->e);
 }
 
 /* Moves the unread bytes (part of a line) to the front and reads the next chunk after them. */
 static void refill(line_reader *r)
 {
+    stop_threads(r);
     const size_t rest = r->len - r->pos;
     memmove(r->buf, r->buf + r->pos, rest);
     r->pos = r->full = 0;
@@ -729,27 +883,31 @@ static void refill(line_reader *r)
     while (k > rest && r->buf[k - 1] != '\n')
         --k;
     r->full = k > rest ? k : 0;
+    start_threads(r);
 }
 
-/* The next line with its '\n' replaced by a NUL (a last line without one gets a NUL after it),
- * or NULL at the end. */
+/* A copy of the next line, NUL-terminated, or NULL at the end (or out of memory, as getline). */
 static char *next_line(line_reader *r)
 {
     for (;;) {
-        char *start = r->buf + r->pos;
-        char *nl = memchr(start, '\n', r->len - r->pos);
-        if (nl) {
-            *nl = '\0';
-            r->pos = (size_t)(nl + 1 - r->buf);
-            return start;
+        const char *start = r->buf + r->pos;
+        const char *nl = memchr(start, '\n', r->len - r->pos);
+        if (nl || (r->eof && r->pos < r->len)) {
+            const size_t n = nl ? (size_t)(nl - start) : r->len - r->pos;
+            if (n + 1 > r->line_cap) {
+                char *grown = realloc(r->line, n + 1);
+                if (!grown)
+                    return NULL;
+                r->line = grown;
+                r->line_cap = n + 1;
+            }
+            memcpy(r->line, start, n);
+            r->line[n] = '\0';
+            r->pos += n + (nl != NULL);
+            return r->line;
         }
-        if (r->eof) {
-            if (r->pos == r->len)
-                return NULL;
-            r->buf[r->len] = '\0';
-            r->pos = r->len;
-            return start;
-        }
+        if (r->eof)
+            return NULL;
         refill(r);
     }
 }
@@ -760,6 +918,27 @@ static inline int whole_line(line_reader *r)
     if (r->pos >= r->full && !r->eof)
         refill(r);
     return r->pos < r->full;
+}
+
+/* A control point line at pos on the fast path: its numbers in v and the line taken, else 0. */
+static int point_line(line_reader *r, float v[4])
+{
+    if (!whole_line(r))
+        return 0;
+    const early_line *e = early_at(r);
+    const char *after;
+    if (e) {
+        if (!e->end)
+            return 0;
+        memcpy(v, e->v, sizeof e->v);
+        after = r->buf + e->end;
+    } else {
+        after = fast_point(r->buf + r->pos, v);
+        if (!after)
+            return 0;
+    }
+    r->pos = (size_t)(after - r->buf);
+    return 1;
 }
 
 /* A "strand N\n" line (N from 1 to 100000, no sign or leading zero, one space) at pos, taken
@@ -798,13 +977,9 @@ static int read_strand(line_reader *lines, long nseg, size_t *lineno, brt_scene_
     float (*pts)[4] = *pts_io;
     const size_t strand_line = *lineno;
     for (size_t k = 0; k < npts; ++k) {
-        if (whole_line(lines)) {
-            const char *after = fast_point(lines->buf + lines->pos, pts[k]);
-            if (after) {
-                lines->pos = (size_t)(after - lines->buf);
-                ++*lineno;
-                continue;
-            }
+        if (point_line(lines, pts[k])) {
+            ++*lineno;
+            continue;
         }
         char *line = next_line(lines);
         if (!line)
@@ -907,7 +1082,7 @@ static int read_text(FILE *f, const char *path, brt_scene_data *s, char *err, si
                      lineno, word);
         }
     }
-    free(lines.buf);
+    lines_close(&lines);
     free(pts);
     if (!rc && !have_header)
         rc = ERR("%s: empty file (expected 'bezierrt-scene 1')", path);
