@@ -1,5 +1,7 @@
 /* test_scene_io.c - the scene format and the cyHair reader: round trips, the Catmull-Rom
- * conversion, and refusals that name the file, the line or offset, and the field. Host only. */
+ * conversion, the text reader's numbers against strtof, and refusals that name the file, the
+ * line or offset, and the field. Host only. */
+#include <errno.h>
 #include <float.h>
 #include <math.h>
 #include <unistd.h>
@@ -159,6 +161,191 @@ static void test_text_round_trip(void **state)
     brt_scene_data_free(&r);
 }
 
+/* Number texts of every kind the fast parser must get right or leave to strtof: plain decimals
+ * as %.9g and other formats print them, decimals at and next to halfway points between two
+ * floats (exactly, and rounded to 8 to 21 digits), halfway integers, exponents, subnormals,
+ * signs, leading zeros, and texts that are not plain decimals at all. Returns 1 for the plain
+ * decimals of 6 to 9 digits near 1 that scene files are made of, else 0. */
+static int number_text(unsigned long long *st, char *buf, size_t cap)
+{
+    static const char *const odd[] = {
+        "16777217", "16777219", "1.6777217e7", "33554434", "33554438", "0.0000000596046447753906250",
+        "1.00000005960464477539062500001", "1.00000005960464477539062499999", "1.0000000596046448",
+        "1.000000059604645", "1e-45", "7e-46", "1.4e-45", "1.17549435e-38", "1.1754942e-38",
+        "3.40282347e38", "3.4028235e38", "3.40282357e38", "-0", "+0", "-0.0e5", "0e99999",
+        "000123.4500", "0.000000000000000000001234", "00000000000000000000001", "-000.5", "1.",
+        ".5", "-.5e1", "+.5", "5e", ".", "e5", "1e+", "1e-", "0x1p3", "0x10", "inf", "-inf", "nan",
+        "infinity", "1.5x", "1e5x", "", "-", "+", "+.", "1e999", "1e-999", "9999999999999999999",
+        "18446744073709551616", "9007199254740993", "9007199254740992e-22", "123456789e22",
+        "1e22", "1e23", "1e-22", "1e-23", "4.5E+10", "1E5", "0.1e1", "1..2", "1.2.3", "--1", "1-2"};
+    const double u = test_rand(st);
+    uint32_t bits = (uint32_t)(test_rand(st) * 4294967296.0);
+    float f;
+    memcpy(&f, &bits, sizeof f);
+    if (!isfinite(f))
+        f = (float)(test_rand(st) - 0.5);
+    if (u < 0.1) {
+        snprintf(buf, cap, "%s", odd[(size_t)(test_rand(st) * (sizeof odd / sizeof *odd))]);
+    } else if (u < 0.35) { /* a plain decimal near 1, as in scene files */
+        const double x = (test_rand(st) - 0.5) * ldexp(1.0, (int)(test_rand(st) * 24) - 12);
+        snprintf(buf, cap, "%.*g", 6 + (int)(test_rand(st) * 4), x);
+        return 1;
+    } else if (u < 0.5) { /* any float, as the writer prints it, or in another format */
+        switch ((int)(test_rand(st) * 6)) {
+        case 0: snprintf(buf, cap, "%.17g", (double)f); break;
+        case 1: snprintf(buf, cap, "%.6g", (double)f); break;
+        case 2: snprintf(buf, cap, "%.8e", (double)f); break;
+        case 3: snprintf(buf, cap, "%.3f", (double)f); break;
+        case 4: snprintf(buf, cap, "%+.9g", (double)f); break;
+        default: snprintf(buf, cap, "%.9g", (double)f); break;
+        }
+    } else if (u < 0.8) { /* the halfway point above f, exactly or rounded, or a hair off */
+        const float g = nextafterf(f, INFINITY);
+        const double mid = ((double)f + (double)g) / 2; /* exact */
+        const int digits = (int)(test_rand(st) * 14) + 8;
+        const double off = test_rand(st) < 0.5 ? 0 : mid * (test_rand(st) - 0.5) * 1e-15;
+        snprintf(buf, cap, "%.*g", test_rand(st) < 0.2 ? 40 : digits, mid + off);
+    } else if (u < 0.9) { /* a subnormal or tiny float */
+        const float t = ldexpf((float)test_rand(st), -126 - (int)(test_rand(st) * 24));
+        snprintf(buf, cap, "%.*g", 1 + (int)(test_rand(st) * 12), (double)t);
+    } else { /* an integer mantissa with an exponent, signs and zeros */
+        const unsigned long long m = (unsigned long long)(test_rand(st) * 1e15);
+        snprintf(buf, cap, "%s%s%llue%d", test_rand(st) < 0.3 ? "-" : test_rand(st) < 0.2 ? "+" : "",
+                 test_rand(st) < 0.2 ? "000" : "", m, (int)(test_rand(st) * 50) - 30);
+    }
+    return 0;
+}
+
+/* The fast parser answers only for numbers it gets exactly right: strtof's float, bit for bit,
+ * and strtof's end. It must answer for most plain decimals, or the reader would be slow. */
+static void test_fast_float_matches_strtof(void **state)
+{
+    (void)state;
+    unsigned long long st = test_seed(2024) | 1;
+    enum { N = 200000 };
+    size_t fast = 0, plain = 0, plain_fast = 0;
+    char buf[128];
+    for (int i = 0; i < N; ++i) {
+        const int is_plain = number_text(&st, buf, sizeof buf);
+        float got = 0;
+        const char *end = brt_scene_fast_float(buf, &got);
+        char *want_end = NULL;
+        const float want = strtof(buf, &want_end);
+        plain += is_plain;
+        if (!end)
+            continue;
+        ++fast;
+        plain_fast += is_plain;
+        if (end != want_end || memcmp(&got, &want, sizeof got) != 0) {
+            print_error("'%s': fast %a (end %td), strtof %a (end %td)\n", buf, (double)got,
+                        end - buf, (double)want, want_end - buf);
+            fail();
+        }
+    }
+    print_message("%d texts: the fast path took %zu, with strtof's bits each time, and %zu of "
+                  "the %zu plain decimals\n", N, fast, plain_fast, plain);
+    assert_true(plain_fast > plain * 99 / 100);
+}
+
+/* A scene of many strands whose numbers come from number_text (those the reader accepts), in
+ * varied spacing: every control point must be strtof's float of its text, bit for bit, read
+ * with one thread or several (the file is large enough to be shared out). */
+static void test_text_reader_values_match_strtof(void **state)
+{
+    (void)state;
+    unsigned long long st = test_seed(77) | 1;
+    enum { STRANDS = 4000 };
+    const size_t npts_max = (size_t)STRANDS * 13;
+    float (*want)[4] = malloc(npts_max * sizeof *want);
+    size_t cap = 64 << 20, len = 0, npts = 0;
+    char *text = malloc(cap);
+    assert_true(want && text);
+    len += (size_t)snprintf(text, cap, "bezierrt-scene 1\nname strtof\n");
+    for (int k = 0; k < STRANDS; ++k) {
+        const int nseg = 1 + (int)(test_rand(&st) * 4);
+        len += (size_t)snprintf(text + len, cap - len, "strand %d\n", nseg);
+        for (int i = 0; i < 3 * nseg + 1; ++i, ++npts) {
+            const int plain_line = test_rand(&st) < 0.5;
+            for (int j = 0; j < 4; ++j) {
+                char num[128];
+                float v;
+                char *end;
+                do { /* a number the reader takes: finite, a float32, no negative radius */
+                    if (plain_line) { /* as scene files have them: the SIMD line path */
+                        const double x = (test_rand(&st) - (j == 3 ? 0 : 0.5)) *
+                                         ldexp(1.0, (int)(test_rand(&st) * 24) - 12);
+                        snprintf(num, sizeof num, "%.*g", 6 + (int)(test_rand(&st) * 4), x);
+                    } else {
+                        number_text(&st, num, sizeof num);
+                    }
+                    errno = 0;
+                    const double d = strtod(num, &end);
+                    v = strtof(num, NULL);
+                    if (end == num || *end || !isfinite(d) || fabs(d) > FLT_MAX ||
+                        (j == 3 && v < 0))
+                        v = NAN;
+                } while (isnan(v));
+                want[npts][j] = v;
+                const char *sep = j == 0 ? (test_rand(&st) < 0.05 ? " \t" : "")
+                                         : (!plain_line && test_rand(&st) < 0.1 ? "\t " : " ");
+                len += (size_t)snprintf(text + len, cap - len, "%s%s", sep, num);
+            }
+            len += (size_t)snprintf(text + len, cap - len,
+                                    !plain_line && test_rand(&st) < 0.05 ? " \r\n" : "\n");
+            assert_true(len + 1024 < cap);
+        }
+    }
+    char path[512], err[512];
+    write_file(path_of("strtof.brs", path, sizeof path), text, len);
+    print_message("%zu control points, %zu bytes\n", npts, len);
+    brt_scene_data s[2];
+    for (int run = 0; run < 2; ++run) {
+        setenv("BRT_READ_THREADS", run ? "1" : "4", 1);
+        assert_int_equal(brt_scene_read(path, &s[run], err, sizeof err), 0);
+        size_t k = 0;
+        for (size_t seg = 0; seg < s[run].nseg; ++seg) {
+            const int first = s[run].ends[seg] & BRT_END_T0;
+            for (int p = first ? 0 : 1; p < 4; ++p, ++k)
+                if (memcmp(s[run].curves[seg].cp[p], want[k], sizeof want[k]) != 0) {
+                    print_error("control point %zu: %a %a %a %a, strtof %a %a %a %a\n", k,
+                                (double)s[run].curves[seg].cp[p][0], (double)s[run].curves[seg].cp[p][1],
+                                (double)s[run].curves[seg].cp[p][2], (double)s[run].curves[seg].cp[p][3],
+                                (double)want[k][0], (double)want[k][1], (double)want[k][2],
+                                (double)want[k][3]);
+                    fail();
+                }
+        }
+        assert_int_equal(k, npts);
+    }
+    unsetenv("BRT_READ_THREADS");
+    assert_memory_equal(s[0].curves, s[1].curves, s[0].nseg * sizeof *s[0].curves);
+    brt_scene_data_free(&s[0]);
+    brt_scene_data_free(&s[1]);
+
+    /* A refusal deep in the file names the same line with one thread or several. */
+    char *line = text + len / 2;
+    line = strchr(line, '\n') + 1;
+    while (strncmp(line, "strand", 6) == 0)
+        line = strchr(line, '\n') + 1;
+    size_t lineno = 1;
+    for (const char *c = text; c < line; ++c)
+        lineno += *c == '\n';
+    memcpy(line, "x", 1);
+    write_file(path, text, len);
+    char needle[64], errs[2][512];
+    snprintf(needle, sizeof needle, ":%zu: field x: 'x", lineno);
+    for (int run = 0; run < 2; ++run) {
+        setenv("BRT_READ_THREADS", run ? "1" : "4", 1);
+        assert_int_equal(brt_scene_read(path, &s[0], errs[run], sizeof errs[run]), -1);
+        print_message("  %s\n", errs[run]);
+        assert_non_null(strstr(errs[run], needle));
+    }
+    unsetenv("BRT_READ_THREADS");
+    assert_string_equal(errs[0], errs[1]);
+    free(text);
+    free(want);
+}
+
 static void test_text_refusals(void **state)
 {
     (void)state;
@@ -249,6 +436,92 @@ static void test_cyhair_read(void **state)
     brt_scene_data_free(&s);
 }
 
+/* A cyHair file of many strands, long and short (a strand of 65535 segments among them), is read
+ * a group of strands at a time: the result must be what brt_scene_add_strand makes of the same
+ * points and radii, strand by strand, with and without the segments and thickness arrays. */
+static void test_cyhair_groups_match_add_strand(void **state)
+{
+    (void)state;
+    unsigned long long st = test_seed(5) | 1;
+    enum { NHAIR = 3000 };
+    uint16_t *segs = malloc(NHAIR * sizeof *segs);
+    assert_non_null(segs);
+    for (int arrays = 0; arrays < 2; ++arrays) {
+        uint32_t npts = 0;
+        const uint32_t dseg = 30;
+        for (int i = 0; i < NHAIR; ++i) {
+            segs[i] = !arrays ? (uint16_t)dseg
+                      : i == 1234 ? 65535
+                                  : (uint16_t)(test_rand(&st) < 0.05 ? 0 : test_rand(&st) * 40);
+            npts += segs[i] + 1u;
+        }
+        float *pts = malloc(npts * 12u), *thick = malloc(npts * 4u);
+        assert_true(pts && thick);
+        for (uint32_t i = 0; i < npts; ++i) {
+            for (int k = 0; k < 3; ++k)
+                pts[3 * i + k] = (float)((test_rand(&st) - 0.5) * ldexp(1.0, (int)(i % 9) - 4));
+            thick[i] = (float)(0.01 * test_rand(&st));
+        }
+        const uint32_t nhair = NHAIR, bits = 2u | (arrays ? 1u | 4u : 0u);
+        const float dthick = 0.003f;
+        const size_t size = 128 + (arrays ? 2u * NHAIR + 16u * npts : 12u * npts);
+        unsigned char *buf = calloc(size, 1);
+        assert_non_null(buf);
+        memcpy(buf, "HAIR", 4);
+        memcpy(buf + 4, &nhair, 4);
+        memcpy(buf + 8, &npts, 4);
+        memcpy(buf + 12, &bits, 4);
+        memcpy(buf + 16, &dseg, 4);
+        memcpy(buf + 20, &dthick, 4);
+        size_t off = 128;
+        if (arrays) {
+            memcpy(buf + off, segs, 2u * NHAIR);
+            off += 2u * NHAIR;
+        }
+        memcpy(buf + off, pts, 12u * npts);
+        off += 12u * npts;
+        if (arrays)
+            memcpy(buf + off, thick, 4u * npts);
+        char path[512], err[512];
+        write_file(path_of("groups.hair", path, sizeof path), buf, size);
+        brt_scene_data got, want;
+        assert_int_equal(brt_scene_read(path, &got, err, sizeof err), 0);
+        brt_scene_data_init(&want, "groups.hair");
+        float (*strand)[4] = malloc(65536 * sizeof *strand);
+        assert_non_null(strand);
+        uint32_t first = 0;
+        for (int i = 0; i < NHAIR; ++i) {
+            const uint32_t n = segs[i] + 1u;
+            for (uint32_t k = 0; k < n; ++k) {
+                memcpy(strand[k], pts + 3 * (first + k), 12);
+                strand[k][3] = 0.5f * (arrays ? thick[first + k] : dthick);
+            }
+            if (n >= 2)
+                assert_int_equal(brt_scene_add_strand(&want, (const float (*)[4])strand, n), 0);
+            first += n;
+        }
+        brt_scene_data_finish(&want);
+        print_message("%s: %zu strands, %zu segments\n", arrays ? "arrays" : "defaults",
+                      got.nstrands, got.nseg);
+        assert_int_equal(got.nseg, want.nseg);
+        assert_int_equal(got.nstrands, want.nstrands);
+        assert_memory_equal(got.curves, want.curves, got.nseg * sizeof *got.curves);
+        assert_memory_equal(got.ends, want.ends, got.nseg);
+        assert_memory_equal(got.strand_first, want.strand_first,
+                            (got.nstrands + 1) * sizeof *got.strand_first);
+        assert_memory_equal(got.bbox_lo, want.bbox_lo, sizeof got.bbox_lo);
+        assert_memory_equal(got.bbox_hi, want.bbox_hi, sizeof got.bbox_hi);
+        assert_true(got.rmin == want.rmin && got.rmax == want.rmax);
+        brt_scene_data_free(&got);
+        brt_scene_data_free(&want);
+        free(strand);
+        free(buf);
+        free(pts);
+        free(thick);
+    }
+    free(segs);
+}
+
 static void expect_hair_error(const unsigned char *buf, size_t n, const char *needle)
 {
     char path[512], err[512];
@@ -299,8 +572,11 @@ int main(void)
         cmocka_unit_test(test_catmull_rom_strands_are_c1_through_their_points),
         cmocka_unit_test(test_catmull_rom_joints_are_bit_exact),
         cmocka_unit_test(test_text_round_trip),
+        cmocka_unit_test(test_fast_float_matches_strtof),
+        cmocka_unit_test(test_text_reader_values_match_strtof),
         cmocka_unit_test(test_text_refusals),
         cmocka_unit_test(test_cyhair_read),
+        cmocka_unit_test(test_cyhair_groups_match_add_strand),
         cmocka_unit_test(test_cyhair_refusals),
     };
     return cmocka_run_group_tests_name("scene_io", tests, setup, teardown);
