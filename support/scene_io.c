@@ -172,19 +172,16 @@ static inline void joint(float a, float h, float *next, float *prev)
     joint_points(a, h, next, prev);
 }
 
-/* brt_scene_add_strand for points whose coordinates are at p + i * ps and whose radius is at
- * r + i * rs (rs = 0: one radius for the whole strand); n >= 2. The tangent at a point is worked
+/* The n - 1 segments (into c) and end bits (into ends) of brt_scene_add_strand for the n >= 2
+ * points whose coordinates are at p + i * ps and whose radius is at r + i * rs (rs = 0: one
+ * radius for the whole strand). The tangent at a point is worked
  * out once and used by both segments that share the point. With SSE2 the three coordinates go
  * together, the same float operations lane by lane; each point is then read as 16 bytes, so for
  * ps = 3 there must be 4 readable bytes after the last point. */
-static int add_catmull_rom(brt_scene_data *s, const float *p, size_t ps, const float *r,
-                           size_t rs, size_t n)
+static void catmull_rom(brt_curve *c, uint8_t *ends, const float *p, size_t ps, const float *r,
+                        size_t rs, size_t n)
 {
     const size_t m = n - 1;
-    if (reserve(s, s->nseg + m, s->nstrands + 1) != 0)
-        return -1;
-    brt_curve *c = s->curves + s->nseg;
-    uint8_t *ends = s->ends + s->nseg;
 #if BRT_SSE2
     const __m128 two = _mm_set1_ps(2), six = _mm_set1_ps(6);
     __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + ps);
@@ -245,6 +242,16 @@ static int add_catmull_rom(brt_scene_data *s, const float *p, size_t ps, const f
         c[i].cp[3][3] = rb;
         ends[i] = (uint8_t)((i == 0 ? BRT_END_T0 : 0) | (i + 1 == m ? BRT_END_T1 : 0));
     }
+}
+
+/* catmull_rom onto the end of s. */
+static int add_catmull_rom(brt_scene_data *s, const float *p, size_t ps, const float *r,
+                           size_t rs, size_t n)
+{
+    const size_t m = n - 1;
+    if (reserve(s, s->nseg + m, s->nstrands + 1) != 0)
+        return -1;
+    catmull_rom(s->curves + s->nseg, s->ends + s->nseg, p, ps, r, rs, n);
     s->strand_first[s->nstrands] = s->nseg;
     s->nseg += m;
     s->nstrands += 1;
@@ -312,6 +319,15 @@ static void bounds_add(bounds *b, const brt_curve *c, size_t n)
                 b->hi[k] = x > b->hi[k] ? x : b->hi[k];
             }
 #endif
+}
+
+/* Adds the bounds o to b. */
+static void bounds_merge(bounds *b, const bounds *o)
+{
+    for (int k = 0; k < 4; ++k) {
+        b->lo[k] = o->lo[k] < b->lo[k] ? o->lo[k] : b->lo[k];
+        b->hi[k] = o->hi[k] > b->hi[k] ? o->hi[k] : b->hi[k];
+    }
 }
 
 static void bounds_store(brt_scene_data *s, bounds *b)
@@ -706,6 +722,7 @@ typedef struct line_reader {
     size_t full; /* buf[pos, full) is whole lines, each with its '\n' */
     size_t len;  /* the data end */
     int eof;
+    size_t size, base; /* bytes in the stream from where reading began (0: not known); before buf */
     char *line; /* the copy next_line hands out */
     size_t line_cap;
     /* parsing ahead */
@@ -841,8 +858,11 @@ static int lines_open(line_reader *r, FILE *f)
     long at = ftell(f), end = -1;
     if (at >= 0 && fseek(f, 0, SEEK_END) == 0)
         end = ftell(f);
-    if (at >= 0 && fseek(f, at, SEEK_SET) == 0 && end >= at && (unsigned long)(end - at) < cap)
-        cap = (size_t)(end - at) + 16;
+    if (at >= 0 && fseek(f, at, SEEK_SET) == 0 && end >= at) {
+        r->size = (size_t)(end - at);
+        if (r->size < cap)
+            cap = r->size + 16;
+    }
     r->buf = malloc(cap + NUMBER_PAD);
     r->cap = cap;
     r->threads = cap >= 2 * (size_t)BLOCK ? read_threads() : 1;
@@ -862,6 +882,7 @@ static void refill(line_reader *r)
 {
     stop_threads(r);
     const size_t rest = r->len - r->pos;
+    r->base += r->pos;
     memmove(r->buf, r->buf + r->pos, rest);
     r->pos = r->full = 0;
     r->len = rest;
@@ -1022,7 +1043,19 @@ static int read_text(FILE *f, const char *path, brt_scene_data *s, char *err, si
     size_t pts_cap = 0;
     bounds b;
     bounds_init(&b);
+    int estimated = 0;
     while (!rc) {
+        if (!estimated && s->nseg >= 4096 && lines.size) {
+            /* Room for the whole file's segments, at the rate of the part read so far (at most
+             * one for every 24 bytes: 3 lines of 8), so that the array need not be copied as
+             * it grows; pages that stay unused are never touched. */
+            estimated = 1;
+            const double rate = 1.03 * (double)lines.size / (double)(lines.base + lines.pos);
+            const size_t most = lines.size / 24 + 64;
+            const double nseg = (double)s->nseg * rate + 64, nstrands = (double)s->nstrands * rate + 64;
+            (void)reserve_to(s, nseg < (double)most ? (size_t)nseg : most,
+                             nstrands < (double)most ? (size_t)nstrands : most, 1);
+        }
         long nseg;
         if (have_header && (nseg = fast_strand_line(&lines)) > 0) {
             ++lineno;
@@ -1140,6 +1173,41 @@ static int any_bad_thickness(const float *v, size_t n)
     return any != 0;
 }
 
+/* A group of whole strands of a cyHair file, read and checked, to be converted into the
+ * segments from seg and the strands from strand on (the arrays are reserved for all of them). */
+typedef struct hair_group {
+    brt_scene_data *s;
+    const uint16_t *segs; /* NULL: dseg segments a strand */
+    uint32_t dseg;
+    float half_dthick;
+    uint32_t i, j; /* its strands */
+    size_t n, cap; /* points, and room for them */
+    float *pts, *thick;
+    int has_thick;
+    size_t seg, strand;
+    bounds b;
+} hair_group;
+
+static void *convert_group(void *arg)
+{
+    hair_group *w = arg;
+    brt_scene_data *s = w->s;
+    size_t at = 0, seg = w->seg, strand = w->strand; /* the strand's first point in the group */
+    for (uint32_t i = w->i; i < w->j; ++i) {
+        const size_t np = (size_t)(w->segs ? w->segs[i] : w->dseg) + 1;
+        if (np >= 2) {
+            catmull_rom(s->curves + seg, s->ends + seg, w->pts + 3 * at, 3,
+                        w->has_thick ? w->thick + at : &w->half_dthick, w->has_thick ? 1 : 0, np);
+            s->strand_first[strand++] = seg;
+            seg += np - 1;
+        }
+        at += np;
+    }
+    bounds_init(&w->b);
+    bounds_add(&w->b, s->curves + w->seg, seg - w->seg);
+    return NULL;
+}
+
 /* cyHair: a 128-byte header, then the arrays its bit field announces, in this order. */
 static int read_hair(FILE *f, const char *path, brt_scene_data *s, char *err, size_t errcap)
 {
@@ -1199,7 +1267,6 @@ static int read_hair(FILE *f, const char *path, brt_scene_data *s, char *err, si
      * or colour array, which comes before running out of memory; so after a thickness error or
      * running out of memory the remaining points are still checked. */
     uint16_t *segs = NULL;
-    float *pts = NULL, *thick = NULL;
     const long pts_off = 128 + ((bits & 1) ? 2L * nhair : 0);
     const long thick_off = pts_off + 12L * npts;
     const long rest_off = thick_off + ((bits & 4) ? 4L * npts : 0);
@@ -1217,13 +1284,17 @@ static int read_hair(FILE *f, const char *path, brt_scene_data *s, char *err, si
                      "point_count (offset 8) is %u",
                      path, (unsigned long long)sum, npts);
     }
+    /* The points and their thickness are read a group of whole strands at a time (up to
+     * GROUP_POINTS points, at least one strand) and checked; the groups of a batch, one for each
+     * thread, are then converted at once, each into its own place in the arrays reserved for
+     * all the segments. */
     enum { GROUP_POINTS = 1 << 16 }; /* a strand of the segments array has at most this many */
     const float half_dthick = 0.5f * dthick;
     int thick_bad = 0, oom = 0;
     bounds b;
     bounds_init(&b);
+    size_t nseg = 0, nstrands = 0;
     if (!rc) { /* the segments all at once: their number is known */
-        size_t nseg = 0, nstrands = 0;
         for (uint32_t i = 0; i < nhair; ++i) {
             const size_t np = (size_t)((bits & 1) ? segs[i] : dseg) + 1;
             nseg += np - 1;
@@ -1231,77 +1302,109 @@ static int read_hair(FILE *f, const char *path, brt_scene_data *s, char *err, si
         }
         oom = nseg > 0 && reserve_to(s, nseg, nstrands, 1) != 0;
     }
-    size_t cap = 0;
-    uint64_t first = 0; /* the group's first point */
+    const int threads = npts > GROUP_POINTS ? read_threads() : 1;
+    hair_group g[MAX_THREADS];
+    memset(g, 0, sizeof g);
+    uint64_t first = 0;          /* the next group's first point */
+    size_t seg = 0, strand = 0;  /* and its first segment and strand */
     for (uint32_t i = 0; !rc && i < nhair;) {
-        /* Whole strands up to GROUP_POINTS points, at least one strand. */
-        uint32_t j = i;
-        size_t n = 0;
-        do
-            n += (size_t)((bits & 1) ? segs[j] : dseg) + 1;
-        while (++j < nhair && n + (size_t)((bits & 1) ? segs[j] : dseg) + 1 <= GROUP_POINTS);
-        if (n > cap) {
-            free(pts);
-            free(thick);
-            pts = malloc(n * 12 + 16); /* add_catmull_rom reads 4 bytes past a point */
-            thick = (bits & 4) ? malloc(n * 4) : NULL;
-            if (!pts || ((bits & 4) && !thick)) {
-                rc = ERR("%s: out of memory", path);
-                break;
-            }
-            cap = n;
-        }
-        if (fseek(f, pts_off + 12L * (long)first, SEEK_SET) != 0 || fread(pts, 12, n, f) != n) {
-            rc = ERR("%s: offset %ld: points array: truncated (%u points expected)", path,
-                     pts_off, npts);
-            break;
-        }
-        if (any_not_finite(pts, 3 * n))
-            for (size_t q = 0; q < 3 * n; ++q)
-                if (!isfinite(pts[q])) {
-                    const uint32_t at = (uint32_t)(3 * first + q);
-                    rc = ERR("%s: offset %ld: points array: point %u coordinate %c is %s", path,
-                             pts_off + 4L * at, at / 3, "xyz"[at % 3],
-                             isnan(pts[q]) ? "NaN" : "infinite");
+        int ng = 0;
+        for (; ng < threads && i < nhair; ++ng) {
+            hair_group *w = &g[ng];
+            w->s = s;
+            w->segs = segs;
+            w->dseg = dseg;
+            w->half_dthick = half_dthick;
+            w->i = i;
+            w->seg = seg;
+            w->strand = strand;
+            size_t n = 0;
+            do {
+                const size_t np = (size_t)((bits & 1) ? segs[i] : dseg) + 1;
+                n += np;
+                seg += np - 1;
+                strand += np >= 2;
+            } while (++i < nhair && n + (size_t)((bits & 1) ? segs[i] : dseg) + 1 <= GROUP_POINTS);
+            w->j = i;
+            w->n = n;
+            if (n > w->cap) {
+                free(w->pts);
+                free(w->thick);
+                w->pts = malloc(n * 12 + 16); /* catmull_rom reads 4 bytes past a point */
+                w->thick = (bits & 4) ? malloc(n * 4) : NULL;
+                w->cap = n;
+                if (!w->pts || ((bits & 4) && !w->thick)) {
+                    w->cap = 0;
+                    rc = ERR("%s: out of memory", path);
                     break;
                 }
-        if (rc)
-            break;
-        if ((bits & 4) && !thick_bad) {
-            if (fseek(f, thick_off + 4L * (long)first, SEEK_SET) != 0 ||
-                fread(thick, 4, n, f) != n) {
-                (void)ERR("%s: offset %ld: thickness array: truncated (%u values expected)", path,
-                          thick_off, npts);
-                thick_bad = 1;
-            } else if (any_bad_thickness(thick, n)) {
-                for (size_t q = 0; !thick_bad; ++q)
-                    if (!(isfinite(thick[q]) && thick[q] >= 0)) {
-                        (void)ERR("%s: offset %ld: thickness array: value %u is %g", path,
-                                  thick_off + 4L * (long)(first + q), (uint32_t)(first + q),
-                                  (double)thick[q]);
-                        thick_bad = 1;
-                    }
-            } else {
-                for (size_t q = 0; q < n; ++q)
-                    thick[q] *= 0.5f; /* thickness is the diameter */
             }
+            float *pts = w->pts, *thick = w->thick;
+            if (fseek(f, pts_off + 12L * (long)first, SEEK_SET) != 0 ||
+                fread(pts, 12, n, f) != n) {
+                rc = ERR("%s: offset %ld: points array: truncated (%u points expected)", path,
+                         pts_off, npts);
+                break;
+            }
+            if (any_not_finite(pts, 3 * n))
+                for (size_t q = 0; q < 3 * n; ++q)
+                    if (!isfinite(pts[q])) {
+                        const uint32_t at = (uint32_t)(3 * first + q);
+                        rc = ERR("%s: offset %ld: points array: point %u coordinate %c is %s",
+                                 path, pts_off + 4L * at, at / 3, "xyz"[at % 3],
+                                 isnan(pts[q]) ? "NaN" : "infinite");
+                        break;
+                    }
+            if (rc)
+                break;
+            w->has_thick = (bits & 4) != 0;
+            if ((bits & 4) && !thick_bad) {
+                if (fseek(f, thick_off + 4L * (long)first, SEEK_SET) != 0 ||
+                    fread(thick, 4, n, f) != n) {
+                    (void)ERR("%s: offset %ld: thickness array: truncated (%u values expected)",
+                              path, thick_off, npts);
+                    thick_bad = 1;
+                } else if (any_bad_thickness(thick, n)) {
+                    for (size_t q = 0; !thick_bad; ++q)
+                        if (!(isfinite(thick[q]) && thick[q] >= 0)) {
+                            (void)ERR("%s: offset %ld: thickness array: value %u is %g", path,
+                                      thick_off + 4L * (long)(first + q), (uint32_t)(first + q),
+                                      (double)thick[q]);
+                            thick_bad = 1;
+                        }
+                } else {
+                    for (size_t q = 0; q < n; ++q)
+                        thick[q] *= 0.5f; /* thickness is the diameter */
+                }
+            }
+            first += n;
         }
-        size_t at = 0; /* the strand's first point in the group */
-        const size_t before = s->nseg;
-        for (; !thick_bad && !oom && i < j; ++i) {
-            const size_t np = (size_t)((bits & 1) ? segs[i] : dseg) + 1;
-            if (np >= 2 && add_catmull_rom(s, pts + 3 * at, 3, thick ? thick + at : &half_dthick,
-                                           thick ? 1 : 0, np) != 0)
-                oom = 1;
-            at += np;
+        if (rc || thick_bad || oom)
+            continue; /* a point error ends the reading; otherwise the points are still checked */
+        pthread_t tid[MAX_THREADS];
+        int started[MAX_THREADS] = {0};
+        for (int t = 1; t < ng; ++t)
+            started[t] = pthread_create(&tid[t], NULL, convert_group, &g[t]) == 0;
+        convert_group(&g[0]);
+        for (int t = 1; t < ng; ++t) {
+            if (started[t])
+                pthread_join(tid[t], NULL);
+            else
+                convert_group(&g[t]);
+            bounds_merge(&b, &g[t].b);
         }
-        bounds_add(&b, s->curves + before, s->nseg - before);
-        i = j;
-        first += n;
+        bounds_merge(&b, &g[0].b);
+    }
+    if (!rc && !thick_bad && !oom) {
+        s->nseg = nseg;
+        s->nstrands = nstrands;
+        s->strand_first[nstrands] = nseg;
+    }
+    for (int t = 0; t < MAX_THREADS; ++t) {
+        free(g[t].pts);
+        free(g[t].thick);
     }
     free(segs);
-    free(pts);
-    free(thick);
     if (rc || thick_bad)
         return -1;
     /* Transparency and colour arrays are not used, but they must be there. */
