@@ -1204,7 +1204,8 @@ static void *convert_group(void *arg)
         at += np;
     }
     bounds_init(&w->b);
-    bounds_add(&w->b, s->curves + w->seg, seg - w->seg);
+    if (seg > w->seg) /* (no segments at all: no array) */
+        bounds_add(&w->b, s->curves + w->seg, seg - w->seg);
     return NULL;
 }
 
