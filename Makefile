@@ -214,7 +214,7 @@ fuzz: $(FUZZ_BIN)
 	  $(BUILD)/fuzz/$$f -max_total_time=$(FUZZ_TIME) -rss_limit_mb=2048 -max_len=65536 \
 	    -artifact_prefix=$(BUILD)/fuzz/ -print_final_stats=1 $(BUILD)/fuzz/corpus-$$c 2>&1 | \
 	    grep -E "^(#[0-9]+.*DONE|stat::number_of_executed_units|stat::peak_rss_mb|==.*ERROR|SUMMARY)" || true; \
-	  if ls $(BUILD)/fuzz/crash-* $(BUILD)/fuzz/leak-* $(BUILD)/fuzz/oom-* $(BUILD)/fuzz/timeout-* >/dev/null 2>&1; then \
+	  if ls $(BUILD)/fuzz/crash-* $(BUILD)/fuzz/leak-* $(BUILD)/fuzz/oom-* $(BUILD)/fuzz/timeout-* 2>/dev/null | grep -q .; then \
 	    echo "fuzz: $$f found a failing input in $(BUILD)/fuzz/"; exit 1; fi; done
 # Every kept input (seeds and fixed crashes) through each harness once.
 fuzz-regress: $(FUZZ_BIN)
