@@ -9,9 +9,10 @@
  * `#` starts a comment line. Every refusal names the file, the line and the field.
  *
  * Both readers go through the file in large chunks and never hold a second copy of all of it:
- * the text reader hands out its lines in place from a buffer of about a MiB (a line that runs
- * past the end of the buffer is carried over to the next chunk), and the cyHair reader reads its
- * point and thickness arrays a group of whole strands at a time. */
+ * the text reader hands out its lines in place from a buffer of a few MiB (a line that runs past
+ * the end of the buffer is carried over to the next chunk), and the cyHair reader reads its
+ * point and thickness arrays a group of whole strands at a time. Both share the work out to
+ * other threads where there are processors for them (line_reader, hair_group). */
 #if defined(__linux__)
 #define _DEFAULT_SOURCE /* madvise */
 #endif
@@ -65,12 +66,12 @@ void brt_scene_data_free(brt_scene_data *s)
 static brt_curve *grow_curves(brt_curve *old, size_t used, size_t n)
 {
 #if defined(MADV_HUGEPAGE)
-    enum { HUGE = 2 << 20 };
+    enum { HUGE_PAGE = 2 << 20 };
     const size_t bytes = n * sizeof *old;
-    if (bytes >= 4 * (size_t)HUGE) {
-        const size_t rounded = (bytes + HUGE - 1) / HUGE * HUGE;
+    if (bytes >= 4 * (size_t)HUGE_PAGE) {
+        const size_t rounded = (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE;
         void *p = NULL;
-        if (posix_memalign(&p, HUGE, rounded) != 0)
+        if (posix_memalign(&p, HUGE_PAGE, rounded) != 0)
             return NULL;
         (void)madvise(p, rounded, MADV_HUGEPAGE); /* a hint: refused, it changes nothing */
         if (used)
