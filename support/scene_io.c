@@ -59,30 +59,43 @@ void brt_scene_data_free(brt_scene_data *s)
     memset(s, 0, sizeof *s);
 }
 
-/* The segment array grown to n entries, of which the first `used` are kept. A large one is
- * allocated afresh, aligned to 2 MiB and marked for transparent huge pages where the system
- * has them only on request (Linux's "madvise" mode): its pages are then faulted in 2 MiB at a
- * time instead of 4 KiB, which for a big scene is much of the time it takes to read. */
-static brt_curve *grow_curves(brt_curve *old, size_t used, size_t n)
+/* Memory for a large array: of 4 MiB or more, aligned to 2 MiB and marked for transparent huge
+ * pages where the system gives them only on request (Linux's "madvise" mode). Its pages are
+ * then faulted in 2 MiB at a time instead of 4 KiB, which for a big scene is much of the time
+ * it takes to read. Freed with free(); never given to realloc (big_realloc copies). */
+enum { HUGE_PAGE = 2 << 20 };
+static void *big_alloc(size_t bytes)
 {
 #if defined(MADV_HUGEPAGE)
-    enum { HUGE_PAGE = 2 << 20 };
-    const size_t bytes = n * sizeof *old;
-    if (bytes >= 4 * (size_t)HUGE_PAGE) {
+    if (bytes >= 2 * (size_t)HUGE_PAGE) {
         const size_t rounded = (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE;
         void *p = NULL;
         if (posix_memalign(&p, HUGE_PAGE, rounded) != 0)
             return NULL;
         (void)madvise(p, rounded, MADV_HUGEPAGE); /* a hint: refused, it changes nothing */
+        return p;
+    }
+#endif
+    return malloc(bytes);
+}
+
+/* An array from big_alloc (or NULL) grown to `bytes`, the first `used` bytes kept. */
+static void *big_realloc(void *old, size_t used, size_t bytes)
+{
+#if defined(MADV_HUGEPAGE)
+    if (bytes >= 2 * (size_t)HUGE_PAGE) {
+        void *p = big_alloc(bytes);
+        if (!p)
+            return NULL;
         if (used)
-            memcpy(p, old, used * sizeof *old);
+            memcpy(p, old, used);
         free(old);
         return p;
     }
 #else
     (void)used;
 #endif
-    return realloc(old, n * sizeof *old);
+    return realloc(old, bytes);
 }
 
 /* Room for nseg segments and nstrands strands (strand_first holds nstrands + 1 offsets):
@@ -94,7 +107,7 @@ static int reserve_to(brt_scene_data *s, size_t nseg, size_t nstrands, int exact
         while (cap < nseg && !exact)
             cap *= 2;
         cap = cap < nseg ? nseg : cap;
-        brt_curve *c = grow_curves(s->curves, s->nseg, cap);
+        brt_curve *c = big_realloc(s->curves, s->nseg * sizeof *c, cap * sizeof *c);
         if (!c)
             return -1;
         s->curves = c;
@@ -797,7 +810,7 @@ static void start_threads(line_reader *r)
         return;
     r->per_block = size / (size_t)nb / 24 + 16; /* a line for every 24 bytes; more: unparsed */
     if ((size_t)nb * r->per_block > r->e_cap) {
-        early_line *e = realloc(r->e, (size_t)nb * r->per_block * sizeof *e);
+        early_line *e = big_realloc(r->e, 0, (size_t)nb * r->per_block * sizeof *e);
         if (!e)
             return;
         r->e = e;
@@ -855,7 +868,7 @@ static int lines_open(line_reader *r, FILE *f)
     memset(r, 0, sizeof *r);
     r->f = f;
     /* A small file gets a buffer its size (the fuzzers read many). */
-    size_t cap = LINE_CHUNK;
+    size_t cap = LINE_CHUNK - NUMBER_PAD; /* a whole number of huge pages */
     long at = ftell(f), end = -1;
     if (at >= 0 && fseek(f, 0, SEEK_END) == 0)
         end = ftell(f);
@@ -864,7 +877,7 @@ static int lines_open(line_reader *r, FILE *f)
         if (r->size < cap)
             cap = r->size + 16;
     }
-    r->buf = malloc(cap + NUMBER_PAD);
+    r->buf = big_alloc(cap + NUMBER_PAD);
     r->cap = cap;
     r->threads = cap >= 2 * (size_t)BLOCK ? read_threads() : 1;
     return r->buf ? 0 : -1;
@@ -888,7 +901,7 @@ static void refill(line_reader *r)
     r->pos = r->full = 0;
     r->len = rest;
     if (rest > r->cap / 2) {
-        char *grown = realloc(r->buf, 2 * r->cap + NUMBER_PAD);
+        char *grown = big_realloc(r->buf, r->len, 2 * r->cap + NUMBER_PAD);
         if (!grown) { /* as getline fails */
             r->eof = 1, r->len = 0;
             return;
