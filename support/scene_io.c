@@ -976,6 +976,27 @@ static int point_line(line_reader *r, float v[4])
     return 1;
 }
 
+/* A comment line at pos (blanks, then '#'), skipped without keeping it: a long one does not
+ * grow the buffer. 0 where the line is something else, or its start is not in the buffer. */
+static int skip_comment(line_reader *r)
+{
+    size_t p = r->pos;
+    while (p < r->len && (r->buf[p] == ' ' || r->buf[p] == '\t' || r->buf[p] == '\r'))
+        ++p;
+    if (p >= r->len || r->buf[p] != '#')
+        return 0;
+    for (;;) {
+        const char *nl = memchr(r->buf + p, '\n', r->len - p);
+        if (nl || r->eof) {
+            r->pos = nl ? (size_t)(nl + 1 - r->buf) : r->len;
+            return 1;
+        }
+        r->pos = r->len; /* all of it read: the next chunk starts afresh */
+        refill(r);
+        p = r->pos;
+    }
+}
+
 /* A "strand N\n" line (N from 1 to 100000, no sign or leading zero, one space) at pos, taken
  * without going through next_line: N, or 0 for any other line, which the general path reads. */
 static long fast_strand_line(line_reader *r)
@@ -1069,6 +1090,10 @@ static int read_text(FILE *f, const char *path, brt_scene_data *s, char *err, si
             const double nseg = (double)s->nseg * rate + 64, nstrands = (double)s->nstrands * rate + 64;
             (void)reserve_to(s, nseg < (double)most ? (size_t)nseg : most,
                              nstrands < (double)most ? (size_t)nstrands : most, 1);
+        }
+        if (skip_comment(&lines)) {
+            ++lineno;
+            continue;
         }
         long nseg;
         if (have_header && (nseg = fast_strand_line(&lines)) > 0) {

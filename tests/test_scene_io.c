@@ -346,6 +346,38 @@ static void test_text_reader_values_match_strtof(void **state)
     free(want);
 }
 
+/* Lines longer than the reader's buffer: a comment (skipped as it streams by) and a name (the
+ * buffer grows to hold it); the lines after them are still counted right. */
+static void test_text_long_lines(void **state)
+{
+    (void)state;
+    const size_t big = 9u << 20;
+    char *text = malloc(2 * big + 4096);
+    assert_non_null(text);
+    size_t len = (size_t)sprintf(text, "bezierrt-scene 1\nstrand 1\n0 0 0 1\n1 0 0 1\n2 0 0 1\n"
+                                       "3 0 0 1\n  # ");
+    memset(text + len, 'c', big);
+    len += big;
+    len += (size_t)sprintf(text + len, "\nname long ");
+    memset(text + len, 'n', big);
+    len += big;
+    len += (size_t)sprintf(text + len, "\nstrand 1\n0 0 0 1\n1 0 0 1\n2 0 0 1\n3 0 0 1");
+    char path[512], err[512];
+    write_file(path_of("long.brs", path, sizeof path), text, len);
+    brt_scene_data s;
+    assert_int_equal(brt_scene_read(path, &s, err, sizeof err), 0);
+    assert_int_equal(s.nseg, 2);
+    assert_int_equal(strlen(s.name), sizeof s.name - 1); /* cut to the field */
+    assert_true(s.curves[1].cp[3][0] == 3);
+    brt_scene_data_free(&s);
+    len += (size_t)sprintf(text + len, "\nstrand 1\n0 0 0 1\n1 0 0 1\n2 0 x 1\n");
+    write_file(path, text, len);
+    assert_int_equal(brt_scene_read(path, &s, err, sizeof err), -1);
+    print_message("  %.100s\n", err);
+    assert_non_null(strstr(err, ":17: field z: 'x' is not a number"));
+    free(text);
+}
+
 static void test_text_refusals(void **state)
 {
     (void)state;
@@ -574,6 +606,7 @@ int main(void)
         cmocka_unit_test(test_text_round_trip),
         cmocka_unit_test(test_fast_float_matches_strtof),
         cmocka_unit_test(test_text_reader_values_match_strtof),
+        cmocka_unit_test(test_text_long_lines),
         cmocka_unit_test(test_text_refusals),
         cmocka_unit_test(test_cyhair_read),
         cmocka_unit_test(test_cyhair_groups_match_add_strand),
