@@ -351,7 +351,7 @@ static void test_text_reader_values_match_strtof(void **state)
 static void test_text_long_lines(void **state)
 {
     (void)state;
-    const size_t big = 9u << 20;
+    const size_t big = 5u << 20; /* more than the reader's chunk */
     char *text = malloc(2 * big + 4096);
     assert_non_null(text);
     size_t len = (size_t)sprintf(text, "bezierrt-scene 1\nstrand 1\n0 0 0 1\n1 0 0 1\n2 0 0 1\n"
