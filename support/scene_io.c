@@ -705,10 +705,11 @@ static int parse_numbers(char *s, float *v, int n, const char *const *names, con
     return 0;
 }
 
-/* Lines from a stream, read a chunk at a time into one buffer and handed out in place. The part
- * of a line at the end of a chunk moves to the front of the buffer before the next read; the
- * buffer doubles when a line fills half of it. Past the data, NUMBER_PAD zero bytes. A read
- * error ends the lines, as for getline.
+/* Lines from a stream, read a chunk at a time into one buffer: the fast paths (control point,
+ * strand and comment lines) read them there, next_line hands out a copy. The part of a line at
+ * the end of a chunk moves to the front of the buffer before the next read; the buffer doubles
+ * when a line fills half of it. Past the data, NUMBER_PAD zero bytes. A read error ends the
+ * lines, as for getline.
  *
  * With more than one thread, the other threads parse ahead: the whole lines of a chunk are cut
  * into blocks, which they take from the end of the chunk while the reader goes through the
