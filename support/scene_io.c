@@ -29,7 +29,7 @@
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
-#if defined(__SSE2__) && defined(__GNUC__)
+#if defined(__SSE2__) && defined(__GNUC__) && !defined(BRT_SCENE_NO_SIMD) /* (the portable code) */
 #include <emmintrin.h>
 #define BRT_SSE2 1
 #endif
@@ -174,6 +174,7 @@ static void joint_points(float a, float h, float *next, float *prev)
     *prev = a - h;
 }
 
+#if !defined(BRT_SSE2)
 /* joint_points for one coordinate, with its first try (which nearly always works) inline. */
 static inline void joint(float a, float h, float *next, float *prev)
 {
@@ -185,18 +186,19 @@ static inline void joint(float a, float h, float *next, float *prev)
     }
     joint_points(a, h, next, prev);
 }
+#endif
 
 /* The n - 1 segments (into c) and end bits (into ends) of brt_scene_add_strand for the n >= 2
  * points whose coordinates are at p + i * ps and whose radius is at r + i * rs (rs = 0: one
- * radius for the whole strand). The tangent at a point is worked
- * out once and used by both segments that share the point. With SSE2 the three coordinates go
+ * radius for the whole strand). The tangent at a point is worked out once and used by both
+ * segments that share the point. With SSE2 the three coordinates go
  * together, the same float operations lane by lane; each point is then read as 16 bytes, so for
  * ps = 3 there must be 4 readable bytes after the last point. */
 static void catmull_rom(brt_curve *c, uint8_t *ends, const float *p, size_t ps, const float *r,
                         size_t rs, size_t n)
 {
     const size_t m = n - 1;
-#if BRT_SSE2
+#if defined(BRT_SSE2)
     const __m128 two = _mm_set1_ps(2), six = _mm_set1_ps(6);
     __m128 a = _mm_loadu_ps(p), b = _mm_loadu_ps(p + ps);
     __m128 h = _mm_div_ps(_mm_sub_ps(b, _mm_sub_ps(_mm_mul_ps(two, a), b)), six);
@@ -308,7 +310,7 @@ static void bounds_init(bounds *b)
 
 static void bounds_add(bounds *b, const brt_curve *c, size_t n)
 {
-#if BRT_SSE2
+#if defined(BRT_SSE2)
     /* minps / maxps (x, m) are x < m ? x : m and x > m ? x : m, as below. One pair of
      * accumulators for each control point of a segment, merged at the end. */
     __m128 l[4], h[4];
@@ -537,7 +539,7 @@ const char *brt_scene_fast_float(const char *s, float *out)
     return end;
 }
 
-#if BRT_SSE2
+#if defined(BRT_SSE2)
 /* The value of the first k <= 8 bytes of x (little-endian), all digits; 0 for k = 0. The
  * borrows of the subtraction start only at the bytes after the digits, which the shift drops. */
 static ALWAYS_INLINE uint64_t digits8_value(uint64_t x, int k)
@@ -660,7 +662,7 @@ static const char *fast_point_simd(const char *s, float v[4])
  * refusals). The line must end in '\n' and have NUMBER_PAD readable bytes after it. */
 static const char *fast_point(const char *s, float v[4])
 {
-#if BRT_SSE2
+#if defined(BRT_SSE2)
     const char *end = fast_point_simd(s, v);
     if (end)
         return end;
@@ -1171,7 +1173,7 @@ static int any_not_finite(const float *v, size_t n)
 {
     size_t i = 0;
     uint32_t any = 0;
-#if BRT_SSE2
+#if defined(BRT_SSE2)
     const __m128i e = _mm_set1_epi32(0x7f800000);
     __m128i acc = _mm_setzero_si128();
     for (; i + 4 <= n; i += 4) {
@@ -1194,7 +1196,7 @@ static int any_bad_thickness(const float *v, size_t n)
 {
     size_t i = 0;
     uint32_t any = 0;
-#if BRT_SSE2
+#if defined(BRT_SSE2)
     const __m128i e = _mm_set1_epi32(0x7f800000), minus_zero = _mm_set1_epi32(INT32_MIN);
     __m128i acc = _mm_setzero_si128();
     for (; i + 4 <= n; i += 4) {
