@@ -121,8 +121,9 @@ static int orient_node(const brt__bvh *b, const brt_curve *curves, uint32_t i, c
     frame f;
     box fb[BRT_BVH_WIDTH];
     if (b->pre_pts) {
-        /* Medium and low: the candidates' areas from the float points, then the chosen frame's
-         * boxes exactly. */
+        /* Medium and low: the candidates' areas estimated from the float points, then the
+         * chosen frame's boxes from all of them, padded to contain the exact ones
+         * (brt__frame_box_pts). */
         const ref_pts *pts = b->pre_pts;
         const int cands = b->info.quality == BRT_BUILD_QUALITY_LOW ? 0 : k;
         int found = 0, ndirs = 0;
