@@ -350,12 +350,7 @@ static int build_tasks(const build_in *in, build_part *p, task root)
             }
         }
         brt_bvh_node *nd = &nodes[t.node];
-        nd->min_x = bounds.lo[0];
-        nd->min_y = bounds.lo[1];
-        nd->min_z = bounds.lo[2];
-        nd->max_x = bounds.hi[0];
-        nd->max_y = bounds.hi[1];
-        nd->max_z = bounds.hi[2];
+        node_set_box(nd, &bounds);
         if (t.depth > p->depth_max)
             p->depth_max = t.depth;
 

@@ -73,15 +73,8 @@ double brt__own_frame_area(const brt_curve *c)
 static void ref_frame_grow(const brt_curve *c, uint32_t code, const frame *f, double lo[3],
                            double hi[3])
 {
-    const uint32_t pieces = code >> 4, p = code & 15u;
     double q[4][4];
-    if (pieces == 1) {
-        for (int j = 0; j < 4; ++j)
-            for (int k = 0; k < 4; ++k)
-                q[j][k] = c->cp[j][k];
-    } else {
-        brt__piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
-    }
+    brt__stretch_points(c, code & 15u, code >> 4, q);
     const double r = dmax(dmax(q[0][3], q[1][3]), dmax(q[2][3], q[3][3])) * (1.0 + 1e-6);
     for (int a = 0; a < 3; ++a) {
         for (int j = 0; j < 4; ++j) {

@@ -70,6 +70,17 @@ static inline float fminf_(float a, float b)
     return a < b ? a : b;
 }
 
+/* A binary node's bounds from box b. */
+static inline void node_set_box(brt_bvh_node *nd, const box *b)
+{
+    nd->min_x = b->lo[0];
+    nd->min_y = b->lo[1];
+    nd->min_z = b->lo[2];
+    nd->max_x = b->hi[0];
+    nd->max_y = b->hi[1];
+    nd->max_z = b->hi[2];
+}
+
 /* Surface area; 0 for an empty or flat box. The difference of two floats in double is positive
  * exactly when hi > lo, so the compare comes after the subtraction (no branch). */
 static inline double box_area(const box *b)
@@ -151,6 +162,8 @@ typedef struct refs_in {
 /* bvh_refs.c: the control points of the stretch [a, b] of segment c; the stretches of segments
  * [begin, end) and their references (arg a refs_in, chunks of brt__pool_for). */
 void brt__piece_points(const brt_curve *c, double a, double b, double q[4][4]);
+/* The control points of stretch p of `pieces` equal stretches of segment c (pieces 1: its own). */
+void brt__stretch_points(const brt_curve *c, uint32_t p, uint32_t pieces, double q[4][4]);
 void brt__count_pieces(void *arg, uint32_t begin, uint32_t end);
 void brt__make_refs(void *arg, uint32_t begin, uint32_t end);
 

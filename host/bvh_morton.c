@@ -183,12 +183,7 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
                 box_grow(&b, &cbx);
             }
         }
-        nd->min_x = b.lo[0];
-        nd->min_y = b.lo[1];
-        nd->min_z = b.lo[2];
-        nd->max_x = b.hi[0];
-        nd->max_y = b.hi[1];
-        nd->max_z = b.hi[2];
+        node_set_box(nd, &b);
     }
     *nnodes = n;
     *leaves = nl;

@@ -48,6 +48,17 @@ void brt__piece_points(const brt_curve *c, double a, double b, double q[4][4])
     }
 }
 
+void brt__stretch_points(const brt_curve *c, uint32_t p, uint32_t pieces, double q[4][4])
+{
+    if (pieces == 1) {
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k)
+                q[j][k] = c->cp[j][k];
+    } else {
+        brt__piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
+    }
+}
+
 /* The box of the stretch [a, b] of the segment: the hull of its own control points grown by
  * their largest radius, which bounds the radius over the stretch. */
 static void points_box(double q[4][4], box *out)
@@ -97,13 +108,7 @@ static void points_ref(const brt_curve *c, double q[4][4], ref_pts *out);
 static void ref_points(const brt_curve *c, uint32_t p, uint32_t pieces, ref_pts *out)
 {
     double q[4][4];
-    if (pieces == 1) {
-        for (int j = 0; j < 4; ++j)
-            for (int k = 0; k < 4; ++k)
-                q[j][k] = c->cp[j][k];
-    } else {
-        brt__piece_points(c, (double)p / pieces, (double)(p + 1) / pieces, q);
-    }
+    brt__stretch_points(c, p, pieces, q);
     points_ref(c, q, out);
 }
 
