@@ -51,7 +51,7 @@ DEPS_PKGS := pocl-opencl-icd ocl-icd-opencl-dev opencl-c-headers libcmocka-dev \
 .PHONY: all test bench install uninstall clean deps run-tests check-exports test-install \
         asan valgrind lib tests format scenes fuzz fuzz-regress check-kernels bench-scale \
         scale-scenes
-all: $(LIB) $(BUILD)/clbench $(BUILD)/gen_scenes
+all: $(LIB) $(BUILD)/clbench $(BUILD)/gen_scenes $(BUILD)/bezierrt.cl
 
 lib: $(LIB)
 
@@ -98,7 +98,24 @@ $(SUPPORT_LIB): $(SUPPORT_SRC:%.c=$(BUILD)/%.o)
 $(BUILD)/tests/%.o: tests/%.c Makefile
 	@mkdir -p $(@D)
 	$(CC) -c $(CFLAGS) -Isupport -Itests -DBRT_SOURCE_ROOT='"$(CURDIR)"' \
-	      -DBRT_KERNEL_LIB_SRC='"$(KERNEL_LIB_SRC)"' -o $@ $<
+	      -DBRT_KERNEL_LIB_SRC='"$(KERNEL_LIB_SRC)"' -DBRT_KERNEL_FILE='"$(BUILD)/bezierrt.cl"' \
+	      -o $@ $<
+
+# bezierrt.cl: the one kernel file to embed (make install puts it in share/bezierrt): the types
+# header and the kernel library, KERNEL_LIB_SRC in order, each after a #line naming it; the
+# header's host-only #include lines are blanked (each file keeps its line numbers), and the
+# recipe fails if any #include is left.
+$(BUILD)/bezierrt.cl: $(KERNEL_LIB_SRC) Makefile
+	@mkdir -p $(@D)
+	{ echo '/* bezierrt.cl - bezierrt $(VERSION): the types header and the kernel library in one file,'; \
+	  echo ' * made by make from the sources the Makefile lists in KERNEL_LIB_SRC, each after a #line'; \
+	  echo ' * naming it; do not edit. OpenCL C 1.2: build it ahead of your own kernels (README.md,'; \
+	  echo ' * "Using the kernels in your own OpenCL program"). */'; \
+	  for f in $(KERNEL_LIB_SRC); do printf '#line 1 "%s"\n' "$$f"; \
+	    sed 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*<.*>.*$$//' "$$f"; done; } > $@.tmp
+	@if grep -n '^[[:space:]]*#[[:space:]]*include' $@.tmp; then \
+	  echo "$@: an #include is left" >&2; rm -f $@.tmp; exit 1; fi
+	mv $@.tmp $@
 
 $(BUILD)/bench/%.o: bench/%.c Makefile
 	@mkdir -p $(@D)
@@ -127,7 +144,7 @@ $(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(TEST_COMMON_OBJ) $(SUPPORT_LIB)
 	$(CC) $(LDFLAGS) -o $@ $< $(TEST_COMMON_OBJ) $(SUPPORT_LIB) -L$(BUILD) -lbezierrt \
 	      -Wl,-rpath,'$$ORIGIN/..' $(CL_LIBS) -lcmocka -lm -lpthread
 
-tests: $(TEST_BIN)
+tests: $(TEST_BIN) $(BUILD)/bezierrt.cl
 
 # The kernel build uses -Werror in tests so that kernel warnings fail the suite; programs are
 # cached under $(BUILD)/cache, away from the user's cache (TEST_CACHE; the asan build shares the
@@ -137,7 +154,8 @@ tests: $(TEST_BIN)
 TEST_CACHE ?= $(CURDIR)/$(BUILD)/cache
 TEST_ENV := BRT_CACHE_DIR=$(TEST_CACHE) BRT_BUILD_OPTIONS=-Werror \
             BRT_TESTDATA=$(CURDIR)/tests/data
-run-tests: $(TEST_BIN) check-exports check-kernels $(BUILD)/clbench $(BUILD)/gen_scenes
+run-tests: $(TEST_BIN) check-exports check-kernels $(BUILD)/clbench $(BUILD)/gen_scenes \
+           $(BUILD)/bezierrt.cl
 	@rm -f $(BUILD)/test-output.log
 	@for t in $(TESTS); do echo "== $$t"; \
 	  $(TEST_ENV) $(BUILD)/tests/$$t > $(BUILD)/test-one.log 2>&1; rc=$$?; \
@@ -299,7 +317,8 @@ bench-scale: deps
 	@echo "bench-scale: wrote $(BUILD)/scale.{json,csv,svg} and $(BUILD)/scale.md (the tables)"
 
 install: all
-	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR)
+	install -d $(DESTDIR)$(LIBDIR)/pkgconfig $(DESTDIR)$(INCDIR) $(DESTDIR)$(PREFIX)/share/bezierrt
+	install -m 644 $(BUILD)/bezierrt.cl $(DESTDIR)$(PREFIX)/share/bezierrt/bezierrt.cl
 	install -m 755 $(LIB) $(DESTDIR)$(LIBDIR)/libbezierrt.so.$(VERSION)
 	ln -sf libbezierrt.so.$(VERSION) $(DESTDIR)$(LIBDIR)/libbezierrt.so.$(SOMAJOR)
 	ln -sf libbezierrt.so.$(SOMAJOR) $(DESTDIR)$(LIBDIR)/libbezierrt.so
@@ -309,7 +328,9 @@ install: all
 
 uninstall:
 	rm -f $(DESTDIR)$(LIBDIR)/libbezierrt.so* $(DESTDIR)$(LIBDIR)/pkgconfig/bezierrt.pc \
-	      $(DESTDIR)$(INCDIR)/bezierrt.h $(DESTDIR)$(INCDIR)/bezierrt_types.h
+	      $(DESTDIR)$(INCDIR)/bezierrt.h $(DESTDIR)$(INCDIR)/bezierrt_types.h \
+	      $(DESTDIR)$(PREFIX)/share/bezierrt/bezierrt.cl
+	-rmdir $(DESTDIR)$(PREFIX)/share/bezierrt
 
 # Installs into a scratch DESTDIR and builds the README's example against it with pkg-config.
 test-install:
@@ -320,6 +341,9 @@ test-install:
 	  sh -c '$(CC) -std=c11 -Wall -Wextra -Werror -o $(BUILD)/stage/example tests/example.c \
 	         $$(pkg-config --cflags --libs bezierrt) -Wl,-rpath,$(CURDIR)/$(BUILD)/stage/usr/lib'
 	BRT_CACHE_DIR=$(CURDIR)/$(BUILD)/cache $(BUILD)/stage/example
+	kd=$$(PKG_CONFIG_PATH=$(CURDIR)/$(BUILD)/stage/usr/lib/pkgconfig \
+	      pkg-config --variable=kerneldir bezierrt) && test "$$kd" = /usr/share/bezierrt && \
+	  cmp $(BUILD)/stage$$kd/bezierrt.cl $(BUILD)/bezierrt.cl
 	@echo "test-install: ok"
 
 # The lines changed since HEAD, in the C sources and headers (the kernels are laid out by hand).

@@ -8,9 +8,9 @@
  * points); an isolated minimum is bisected BRT_BUDAN_K times and finished with one Ridders step.
  * docs/algorithm.md, section "budan", gives the steps and the float32 safeguards used here.
  *
- * Use from another OpenCL program: concatenate include/bezierrt_types.h, kernels/math.cl and
- * this file ahead of your own code, and call brt_budan_intersect(). Nothing here touches global
- * memory or assumes anything of the host. */
+ * Use from another OpenCL program: build bezierrt.cl (make install puts it in share/bezierrt),
+ * or the Makefile's KERNEL_LIB_SRC in its order, ahead of your own code, and call
+ * brt_budan_intersect(). Nothing here touches global memory or assumes anything of the host. */
 
 /* Bisections of an isolated bracket before the Ridders step. 8 is the smallest K at which every
  * stress category but `thin` reaches the float32 floor (coincident control points need it: their

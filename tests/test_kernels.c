@@ -1,8 +1,9 @@
 /* test_kernels.c - the intersector's building blocks run on the device, and the embedding
- * contract: this test compiles the embeddable kernel sources (BRT_KERNEL_LIB_SRC, as listed in
- * the Makefile and README.md) into an OpenCL program of its own, with its own context and entry
- * points (tests/kernels_test.cl) and no libbezierrt host code, and checks it against host math
- * in double and against the library. */
+ * contract: this test compiles the embeddable kernel sources into an OpenCL program of its own,
+ * with its own context and entry points (tests/kernels_test.cl) and no libbezierrt host code,
+ * and checks it against host math in double and against the library. Twice: from the sources
+ * as the Makefile lists them (BRT_KERNEL_LIB_SRC), and from the one file that make install
+ * installs (BRT_KERNEL_FILE, build/bezierrt.cl), which must also build alone. */
 #include <ctype.h>
 #include <float.h>
 #include <math.h>
@@ -69,7 +70,27 @@ static int append_source(char **src, size_t *len, const char *rel)
     return 0;
 }
 
-static int group_setup(void **state)
+/* Builds src (len bytes) for the device of e with the tests' options; 0 or -1 with the log. */
+static int build_program(cl_env *e, const char *src, size_t len, cl_program *out)
+{
+    cl_int err;
+    *out = clCreateProgramWithSource(e->ctx, 1, &src, &len, &err);
+    if (err != CL_SUCCESS)
+        return -1;
+    err = clBuildProgram(*out, 1, &e->dev, "-cl-std=CL1.2 -Werror", NULL, NULL);
+    if (err != CL_SUCCESS) {
+        char log[16384] = "";
+        clGetProgramBuildInfo(*out, e->dev, CL_PROGRAM_BUILD_LOG, sizeof log - 1, log, NULL);
+        print_error("build failed (%d):\n%s\n", err, log);
+        clReleaseProgram(*out);
+        *out = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+/* single: the program from BRT_KERNEL_FILE (built alone first), else from BRT_KERNEL_LIB_SRC. */
+static int setup_from(void **state, int single)
 {
     cl_env *e = calloc(1, sizeof *e);
     cl_platform_id plats[16];
@@ -104,26 +125,47 @@ static int group_setup(void **state)
     e->q = clCreateCommandQueue(e->ctx, e->dev, 0, &err);
     char *src = NULL;
     size_t len = 0;
-    char list[] = BRT_KERNEL_LIB_SRC;
-    for (char *tok = strtok(list, " "); tok; tok = strtok(NULL, " "))
-        if (append_source(&src, &len, tok) != 0)
+    if (single) {
+        /* The installed file alone: no entry points, but it must build, #include-free. */
+        if (append_source(&src, &len, BRT_KERNEL_FILE) != 0)
             return -1;
+        if (strstr(src, "#include")) {
+            print_error("%s holds an #include\n", BRT_KERNEL_FILE);
+            free(src);
+            return -1;
+        }
+        cl_program alone = NULL;
+        if (build_program(e, src, len, &alone) != 0) {
+            free(src);
+            return -1;
+        }
+        clReleaseProgram(alone);
+        print_message("%s (%zu bytes) builds alone\n", BRT_KERNEL_FILE, len);
+    } else {
+        char list[] = BRT_KERNEL_LIB_SRC;
+        for (char *tok = strtok(list, " "); tok; tok = strtok(NULL, " "))
+            if (append_source(&src, &len, tok) != 0)
+                return -1;
+    }
     if (append_source(&src, &len, "kernels/probe.cl") != 0 ||
         append_source(&src, &len, "tests/kernels_test.cl") != 0)
         return -1;
-    const char *csrc = src;
-    e->prog = clCreateProgramWithSource(e->ctx, 1, &csrc, &len, &err);
-    err = clBuildProgram(e->prog, 1, &e->dev, "-cl-std=CL1.2 -Werror", NULL, NULL);
-    if (err != CL_SUCCESS) {
-        char log[16384] = "";
-        clGetProgramBuildInfo(e->prog, e->dev, CL_PROGRAM_BUILD_LOG, sizeof log - 1, log, NULL);
-        print_error("build failed (%d):\n%s\n", err, log);
-        free(src);
-        return -1;
-    }
+    const int rc = build_program(e, src, len, &e->prog);
     free(src);
+    if (rc != 0)
+        return -1;
     *state = e;
     return 0;
+}
+
+static int group_setup(void **state)
+{
+    return setup_from(state, 0);
+}
+
+static int group_setup_single(void **state)
+{
+    return setup_from(state, 1);
 }
 
 static int group_teardown(void **state)
@@ -730,5 +772,7 @@ int main(void)
         cmocka_unit_test(test_linear_depth_formula),
         cmocka_unit_test(test_embedded_intersector_matches_library),
     };
-    return cmocka_run_group_tests_name("kernels", tests, group_setup, group_teardown);
+    const int failed = cmocka_run_group_tests_name("kernels", tests, group_setup, group_teardown);
+    return failed + cmocka_run_group_tests_name("kernels from bezierrt.cl", tests,
+                                                group_setup_single, group_teardown);
 }
