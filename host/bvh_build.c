@@ -651,8 +651,8 @@ static void build_assemble(const build_part *p1, const build_jobs *J, const int3
 
 /* The SAH tree of the m references (quality medium or high) into *nodes and *range (room for
  * 2m - 1 nodes, replaced by arrays that fit): the nodes above the jobs in the calling thread, then
- * the jobs on the threads, then the parts as one. Returns 0 when out of memory (what is left in *nodes_io and *range_io is the
- * caller's to free). */
+ * the jobs on the threads, then the parts as one. Returns 0 when out of memory (what is left in
+ * *nodes_io and *range_io is then the caller's to free). */
 static int sah_tree(const build_in *in, int threads, uint32_t m, brt_bvh_node **nodes_io,
                     uint32_t **range_io, uint32_t *nnodes_out, uint32_t *leaves_out,
                     uint32_t *depth_out, task *stack, box *fbox, float (*fcent)[3])
@@ -785,7 +785,8 @@ brt_status brt__bvh_build(const brt_curve *curves, uint32_t n, int quality, brt_
     box *fbox = malloc(FRAME_REFS * sizeof *fbox); /* a node's references in its frame */
     float(*fcent)[3] = malloc(FRAME_REFS * sizeof *fcent);
     /* The references' float points, for the faster levels' heuristics. */
-    ref_pts *pts = quality < BRT_BUILD_QUALITY_HIGH ? brt__alloc_big((size_t)m * sizeof *pts) : NULL;
+    ref_pts *pts =
+        quality < BRT_BUILD_QUALITY_HIGH ? brt__alloc_big((size_t)m * sizeof *pts) : NULL;
     if (!boxes || !cent || !order || !tmp || !ref_seg || !ref_piece || !nodes || !range ||
         !pre_seg || !pre_piece || !stack || !fbox || !fcent ||
         (quality < BRT_BUILD_QUALITY_HIGH && !pts)) {

@@ -28,8 +28,9 @@ static uint32_t cell(float c, float lo, float scale)
 }
 
 /* Sorts the pairs (key[i], val[i]) by key, stably: least significant digit first, 11 bits a
- * pass (2048 buckets: the scatter stays in cache), with ktmp and vtmp as scratch (the result ends in key and val). Passes whose digit is
- * the same for every key are skipped. 0 when out of memory. */
+ * pass (2048 buckets: the scatter stays in cache), with ktmp and vtmp as scratch (the result ends
+ * in key and val). Passes whose digit is the same for every key are skipped. 0 when out of memory.
+ */
 static int radix_sort(uint32_t *key, uint32_t *val, uint32_t *ktmp, uint32_t *vtmp, uint32_t n)
 {
     uint32_t *hist = malloc(2048 * sizeof *hist);
@@ -115,7 +116,8 @@ int brt__morton_tree(const box *boxes, float (*cent)[3], uint32_t m, uint32_t *o
         box cb;
         box_empty(&cb);
         for (uint32_t i = 0; i < m; ++i) {
-            const box c = {{cent[i][0], cent[i][1], cent[i][2]}, {cent[i][0], cent[i][1], cent[i][2]}};
+            const box c = {{cent[i][0], cent[i][1], cent[i][2]},
+                           {cent[i][0], cent[i][1], cent[i][2]}};
             box_grow(&cb, &c);
         }
         float scale[3];
