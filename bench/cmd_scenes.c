@@ -268,8 +268,8 @@ static int setup_methods(brt_context *ctx, const brt_scenes_plan *plan, scene_st
         rw->read_ms = r->read_ms;
         rw->semantics = row_semantics(plan, rn);
         const int library = rn->method >= 0;
-        fprintf(stderr, "clbench: %s: %s: %s\n", r->sd.name, rw->method,
-                library ? "candidate pairs timed" : "Embree build");
+        brt_progress_note(plan->progress, 0.3 + 0.1 * mi / plan->nm, "%s: %s", rw->method,
+                          library ? "candidate pairs timed" : "Embree build");
         if (rn->prepare(rn, r, st->threads, &st->state[mi], &rw->build_ms))
             return 1;
         /* Only the library's kernels have a per-test time (Embree exposes none). */
@@ -317,16 +317,18 @@ static int run_rounds(const brt_scenes_plan *plan, scene_state *st, const brt_sc
                       unsigned long *frames)
 {
     const int nm = plan->nm;
-    fprintf(stderr,
-            "clbench: %s: whole frames, %d methods in rounds (a warm-up, then at "
-            "least %lu)\n",
-            st->r.sd.name, nm, plan->repeat);
     int rc = 0;
     unsigned long k = 0;
     for (int more = 1; !rc && more; ++k) {
         more = 0;
         for (int j = 0; j < nm && !rc; ++j) {
             const int mi = brt_bench_round_order(k, j, nm);
+            /* The rounds' share of the scene: at least --repeat and a warm-up. */
+            const double done = (double)(k * (unsigned long)nm + (unsigned long)j) /
+                                (double)((plan->repeat + 1) * (unsigned long)nm);
+            brt_progress_note(plan->progress, 0.4 + 0.45 * (done < 1 ? done : 1),
+                              "whole frames, round %lu%s, %s", k, k ? "" : " (the warm-up)",
+                              plan->methods[mi]->name);
             rc = run_frame(plan, st, mrow, mi, &st->times[(size_t)mi * st->stride + k]);
             more |= more_frames(k + 1, plan->repeat, &st->times[(size_t)mi * st->stride]);
         }
@@ -387,7 +389,7 @@ static int write_scene_image(const brt_scenes_plan *plan, const scene_state *st,
         brt_frame_shade(&r->sd, &r->cam, r->rays, st->hits, w, h, rgb);
     const int rc = brt_frame_write_image(path, w, h, rgb) ? 1 : 0;
     if (!rc)
-        fprintf(stderr, "clbench: %s: image -> %s\n", r->sd.name, path);
+        brt_progress_note(plan->progress, 0.9, "image -> %s", path);
     free(rgb);
     return rc;
 }
@@ -400,6 +402,8 @@ static int score_methods(const brt_scenes_plan *plan, scene_state *st, brt_scene
     const brt_scene_run *r = &st->r;
     unsigned imaged = 0; /* bit s: this scene's image of semantics s is written */
     for (int mi = 0; mi < plan->nm; ++mi) {
+        brt_progress_note(plan->progress, 0.85 + 0.05 * mi / plan->nm,
+                          "scoring %s against the exact reference", plan->methods[mi]->name);
         brt_scenes_row *rw = &mrow[mi];
         const int srow = rw->semantics == BRT_SEMANTICS_SURFACE;
         rw->peak_rss_mb = peak_rss_mb();
@@ -436,8 +440,11 @@ static int run_scene(brt_context *ctx, const brt_scenes_plan *plan, int threads,
     scene_state st;
     memset(&st, 0, sizeof st);
     st.threads = threads;
+    brt_progress_note(plan->progress, 0, "reading, building, the exact references");
     int rc = brt_scene_run_prepare(ctx, path, (int)plan->w, (int)plan->h, plan->want, plan->caps,
-                                   &st.r, 1) != 0;
+                                   &st.r, 0) != 0;
+    if (!rc)
+        snprintf(plan->progress->scene, sizeof plan->progress->scene, "%s", st.r.sd.name);
     if (!rc) {
         st.np = brt_scene_run_pairs(&st.r, 1u << 20, &st.prays, &st.pcurves, &st.tests);
         st.hits = malloc(st.r.nrays * sizeof *st.hits);
@@ -459,6 +466,11 @@ static int run_scene(brt_context *ctx, const brt_scenes_plan *plan, int threads,
         rc = score_methods(plan, &st, mrow, path, nrows);
     if (!rc && op)
         rc = brt_scenes_oppoint_run(ctx, plan, st.r.sd.name, st.prays, st.pcurves, st.np, op);
+    if (!rc)
+        brt_progress_scene_done(plan->progress, "%d methods, %lu rounds of frames", plan->nm,
+                                frames);
+    else
+        brt_progress_clear(plan->progress);
     scene_state_free(plan, &st);
     return rc;
 }
@@ -492,7 +504,12 @@ int brt_bench_cmd_scenes(int argc, char **argv)
     rc = res.rows && (res.op || !plan.operating_point) ? 0 : 1;
     /* Embree traces on the host with as many threads as the device has compute units. */
     const int threads = info.compute_units > 0 ? (int)info.compute_units : 1;
+    brt_progress progress;
+    brt_progress_init(&progress, plan.ns, plan.paths);
+    plan.progress = &progress;
     for (int si = 0; si < plan.ns && !rc; ++si) {
+        const char *base = strrchr(plan.paths[si], '/');
+        brt_progress_scene(&progress, si, base ? base + 1 : plan.paths[si], plan.paths[si]);
         rc = run_scene(ctx, &plan, threads, plan.paths[si], res.rows, &res.nrows,
                        res.op ? &res.op[si] : NULL);
         res.nop += !rc && res.op;

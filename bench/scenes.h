@@ -8,6 +8,7 @@
 
 #include "frame.h"
 #include "oppoint.h"
+#include "progress.h"
 #include "runners.h"
 #include "scene_run.h"
 
@@ -28,6 +29,7 @@ typedef struct brt_scenes_plan {
     char (*paths)[4096]; /* the scenes, ns of them */
     int ns;
     int operating_point; /* --operating-point: brt_scenes_oppoint_run on each scene */
+    brt_progress *progress; /* where the run is, on stderr (progress.h) */
 } brt_scenes_plan;
 
 /* One method on one scene. */

@@ -133,13 +133,13 @@ int brt_scenes_oppoint_run(brt_context *ctx, const brt_scenes_plan *plan, const 
         fprintf(stderr, "clbench: out of memory for %zu pairs\n", n);
     const brt_bench_batch batch = {plan->repeat, BRT_SCENES_MIN_BATCH};
     for (int k = 0; k < BRT_OPPOINT_RUNS && !rc; ++k) {
-        fprintf(stderr, "clbench: %s: operating point: %s on the candidate pairs\n", scene,
-                run_label(k));
+        brt_progress_note(plan->progress, 0.92, "operating point: %s on the candidate pairs",
+                          run_label(k));
         rc = time_run(ctx, k, &j, &batch, &out->ns[k]);
     }
     if (!rc) {
-        fprintf(stderr, "clbench: %s: operating point: scoring against the exact reference\n",
-                scene);
+        brt_progress_note(plan->progress, 0.98,
+                          "operating point: scoring against the exact reference");
         rc = score_runs(&j, out);
     }
     if (!rc)

@@ -197,7 +197,17 @@ if grep -qF "at commit abc1234" "$TMP/r.md" && grep -qF "Portable Computing Lang
    && grep -q '^| budan | [0-9.e-]* (0/0) | [0-9.e-]* (0/0) |$' "$TMP/r.md" \
    && [ "$(grep -c '^| embree-flat |' "$TMP/r.md")" -eq 2 ]; then
     ok "scenes --report: Markdown tables, commit and device"; else bad "scenes --report"; cat "$TMP/r.md"; fi
-if grep -q "clbench: curls: budan" "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 9 ]; then ok "scenes: progress on stderr, CSV, images"; else bad "scenes outputs"; fi
+# stderr not a terminal: one line a scene, nothing else.
+if [ "$(wc -l < "$TMP/stderr")" -eq 2 ] && [ "$(grep -c '^clbench: .* (scene [12] of 2): 4 methods, [0-9]* rounds of frames, [0-9.]* s$' "$TMP/stderr")" -eq 2 ] \
+   && grep -q '^clbench: curls (scene ' "$TMP/stderr" && [ -s "$TMP/curls.png" ] && [ "$(wc -l < "$TMP/s.csv")" -eq 9 ]; then ok "scenes: a line a scene on stderr, CSV, images"; else bad "scenes outputs"; cat "$TMP/stderr"; fi
+# stderr a terminal (script(1) gives the command one): a status line rewritten in place, with
+# the scene, its step and the time left, then the same line a scene.
+script -qfec "\"$CLBENCH\" scenes --scenes \"$TMP/scenes\" --methods budan,embree-round --width 32 --height 32 --repeat 1 > \"$TMP/tty.out\"" "$TMP/tty.log" > /dev/null; rc=$?
+# Each scene's first status line is written at once (later ones at most every 100 ms); the
+# second scene's has the time left (the first scene's file, an eighth of the two, is done).
+if [ $rc -eq 0 ] && tr '\r' '\n' < "$TMP/tty.log" | grep -q '^.\[Kclbench: single_hair.brs (scene 1 of 2): reading, building, the exact references$' \
+   && tr '\r' '\n' < "$TMP/tty.log" | grep -q '^.\[Kclbench: curls.brs (scene 2 of 2): reading, building, the exact references; about [0-9]* s left$' \
+   && [ "$(tr '\r' '\n' < "$TMP/tty.log" | grep -c ': 2 methods, [0-9]* rounds of frames')" -eq 2 ]; then ok "scenes: progress on a terminal"; else bad "scenes progress on a terminal (exit $rc)"; tr '\r' '\n' < "$TMP/tty.log" | head -20; fi
 # The CSV carries the JSON's frames and BVH columns, row for row.
 if python3 - "$TMP/s.json" "$TMP/s.csv" <<'PY'
 import csv, json, sys
