@@ -7,11 +7,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/utsname.h>
-#include <time.h>
 
 #include "atomic_file.h"
 #include "chart.h"
 #include "json.h"
+#include "timing.h"
 #include "peer_embree.h"
 #include "scale.h"
 #include "scene_run.h"
@@ -344,11 +344,8 @@ static void ratios(FILE *f, const view *v)
 static void write_report(FILE *f, const view *v)
 {
     const brt_scale_plan *plan = v->plan;
-    char date[32] = "?";
-    const time_t now = time(NULL);
-    struct tm tm;
-    if (gmtime_r(&now, &tm))
-        strftime(date, sizeof date, "%Y-%m-%d", &tm);
+    char date[32];
+    brt_bench_utc_date(date, sizeof date);
     struct utsname u;
     const int have_u = uname(&u) == 0;
     const brt_scale_row *r0 = v->n ? &v->rows[0] : NULL;

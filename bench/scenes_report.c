@@ -5,12 +5,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/utsname.h>
-#include <time.h>
 
 #include "atomic_file.h"
 #include "chart.h"
 #include "cli.h"
 #include "json.h"
+#include "timing.h"
 #include "peer_embree.h"
 #include "scenes.h"
 
@@ -189,11 +189,8 @@ static void report_cell(const brt_scenes_row *x, int what, char *out, size_t cap
  * (the library's methods) and the accuracy against the exact reference. */
 static void write_report(FILE *f, const brt_scenes_plan *plan, const brt_scenes_result *res)
 {
-    char date[32] = "?";
-    const time_t now = time(NULL);
-    struct tm tm;
-    if (gmtime_r(&now, &tm))
-        strftime(date, sizeof date, "%Y-%m-%d", &tm);
+    char date[32];
+    brt_bench_utc_date(date, sizeof date);
     struct utsname u;
     const int have_u = uname(&u) == 0;
     const int nm = plan->nm, nsc = nm ? res->nrows / nm : 0;

@@ -1,4 +1,5 @@
 /* timing.c - see timing.h. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 
@@ -22,4 +23,15 @@ double brt_bench_median(double *v, size_t n)
 {
     qsort(v, n, sizeof *v, cmp_double);
     return v[n / 2];
+}
+
+void brt_bench_utc_date(char *out, size_t cap)
+{
+    const time_t now = time(NULL);
+    struct tm tm;
+    if (!cap)
+        return;
+    out[0] = '\0';
+    if (!gmtime_r(&now, &tm) || !strftime(out, cap, "%Y-%m-%d", &tm))
+        snprintf(out, cap, "?");
 }
