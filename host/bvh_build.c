@@ -308,9 +308,11 @@ static int defer_task(build_part *p, task t)
     return 1;
 }
 
-/* Builds task root's subtree into part p (root.node one of p's nodes, counted in p->nnodes):
- * binned SAH splits, top down. Returns 0 when out of memory. */
-static int build_tasks(const build_in *in, build_part *p, task root)
+/* How node task t splits (its references order[t.begin..t.end), their box bounds and their
+ * centroids' cb; par: its world split already binned on the threads, par_best). Returns 1 for a
+ * leaf; else 0, the references partitioned and the right child's first at *mid. */
+static int node_split(const build_in *in, build_part *p, task t, const box *bounds, const box *cb,
+                      int par, split par_best, uint32_t *mid)
 {
     const brt_curve *curves = in->curves;
     const box *boxes = in->boxes;
@@ -318,6 +320,98 @@ static int build_tasks(const build_in *in, build_part *p, task root)
     const uint32_t *ref_seg = in->ref_seg;
     const uint8_t *ref_piece = in->ref_piece;
     uint32_t *order = in->order, *tmp = in->tmp;
+    const uint32_t count = t.end - t.begin;
+    /* The best binned SAH split over the world's axes, and in the lower tree over those of
+     * the frame of the node's own hairs (the frame brt__bvh_widen may give a wide node
+     * about them), where the boxes of parallel hairs side by side do not overlap: the split
+     * whose children's boxes have the smaller area for the node's box in the same frame
+     * wins. */
+    const double area = box_area(bounds);
+    if (in->pts && count == 2 && t.depth < MAX_DEPTH) {
+        /* Medium, two references: the one split there is, priced in their frame, then in
+         * the world's axes, as the bins would price it (without filling them). */
+        double c2 = SAH_TRAVERSAL + brt__pair_frame_cost(&in->pts[order[t.begin]],
+                                                         &in->pts[order[t.begin + 1]],
+                                                         bounds);
+        if (c2 >= 2.0 && area > 0) {
+            const double w = SAH_TRAVERSAL + (box_area(&boxes[order[t.begin]]) +
+                                              box_area(&boxes[order[t.begin + 1]])) /
+                                                 area;
+            c2 = w < c2 ? w : c2;
+        }
+        *mid = t.begin + 1;
+        return !(c2 < 2.0);
+    }
+    split best = {-1, 0, INFINITY, BINS};
+    double split_cost = INFINITY; /* SAH_TRAVERSAL + sum of area x count / area */
+    /* At medium quality (in->pts) the lower tree bins in the frame first (below). */
+    if (count > 1 && t.depth < MAX_DEPTH && !(in->pts && count <= FRAME_REFS)) {
+        best = par ? par_best
+                   : brt__sah_split(boxes, cent, order + t.begin, count, cb, BINS);
+        if (best.axis >= 0 && area > 0)
+            split_cost = SAH_TRAVERSAL + best.cost / area;
+    }
+    int in_frame = 0;
+    box fcb;
+    if (count > 1 && count <= FRAME_REFS && t.depth < MAX_DEPTH) {
+        double farea;
+        const split fs =
+            in->pts ? brt__frame_split_pts(in->pts, order + t.begin, count, bounds, p->fbox,
+                                           p->fcent, &fcb, &farea)
+                    : brt__frame_split(curves, ref_seg, ref_piece, order + t.begin, count,
+                                       bounds, p->fbox, p->fcent, &fcb, &farea);
+        if (fs.axis >= 0 && farea > 0 && SAH_TRAVERSAL + fs.cost / farea < split_cost) {
+            best = fs;
+            split_cost = SAH_TRAVERSAL + fs.cost / farea;
+            in_frame = 1;
+        }
+        /* Medium: the world's axes too where the frame's split finds none or would make a
+         * leaf (hairs crossing, whose mean direction suits neither). */
+        if (in->pts && t.depth < MAX_DEPTH &&
+            (best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count))) {
+            const split ws = brt__sah_split(boxes, cent, order + t.begin, count, cb,
+                                            brt__bins_for(count));
+            if (ws.axis >= 0 && area > 0 && SAH_TRAVERSAL + ws.cost / area < split_cost) {
+                best = ws;
+                split_cost = SAH_TRAVERSAL + ws.cost / area;
+                in_frame = 0;
+            }
+        }
+    }
+    /* SAH with traversal cost SAH_TRAVERSAL and intersection cost 1 against a leaf of
+     * `count`. */
+    int make_leaf = best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count);
+    if (best.axis >= 0 && !make_leaf) {
+        const box *sb = in_frame ? &fcb : cb;
+        uint32_t *left = tmp + t.begin;
+        uint32_t nl = 0, nr = 0;
+        for (uint32_t i = t.begin; i < t.end; ++i) {
+            const float c =
+                in_frame ? p->fcent[i - t.begin][best.axis] : cent[order[i]][best.axis];
+            if (split_bin(c, sb, best.axis, best.nb) < best.bin)
+                left[nl++] = order[i];
+            else
+                tmp[t.end - 1 - nr++] = order[i];
+        }
+        memcpy(order + t.begin, tmp + t.begin, (size_t)count * sizeof *order);
+        *mid = t.begin + nl;
+    } else if (count > MAX_LEAF && t.depth < MAX_DEPTH) {
+        /* All centroids equal on every axis: split by index. */
+        *mid = t.begin + count / 2;
+        make_leaf = 0;
+    } else {
+        make_leaf = 1;
+    }
+    return make_leaf;
+}
+
+/* Builds task root's subtree into part p (root.node one of p's nodes, counted in p->nnodes):
+ * binned SAH splits, top down. Returns 0 when out of memory. */
+static int build_tasks(const build_in *in, build_part *p, task root)
+{
+    const box *boxes = in->boxes;
+    float(*cent)[3] = in->cent;
+    const uint32_t *order = in->order;
     brt_bvh_node *nodes = p->nodes;
     uint32_t *range = p->range;
     task *stack = p->stack;
@@ -353,99 +447,8 @@ static int build_tasks(const build_in *in, build_part *p, task root)
         node_set_box(nd, &bounds);
         if (t.depth > p->depth_max)
             p->depth_max = t.depth;
-
-        /* The best binned SAH split over the world's axes, and in the lower tree over those of
-         * the frame of the node's own hairs (the frame brt__bvh_widen may give a wide node
-         * about them), where the boxes of parallel hairs side by side do not overlap: the split
-         * whose children's boxes have the smaller area for the node's box in the same frame
-         * wins. */
-        const double area = box_area(&bounds);
-        if (in->pts && count == 2 && t.depth < MAX_DEPTH) {
-            /* Medium, two references: the one split there is, priced in their frame, then in
-             * the world's axes, as the bins would price it (without filling them). */
-            double c2 = SAH_TRAVERSAL + brt__pair_frame_cost(&in->pts[order[t.begin]],
-                                                             &in->pts[order[t.begin + 1]],
-                                                             &bounds);
-            if (c2 >= 2.0 && area > 0) {
-                const double w = SAH_TRAVERSAL + (box_area(&boxes[order[t.begin]]) +
-                                                  box_area(&boxes[order[t.begin + 1]])) /
-                                                     area;
-                c2 = w < c2 ? w : c2;
-            }
-            if (!(c2 < 2.0)) {
-                nd->first = t.begin;
-                nd->count = count;
-                ++p->leaves;
-                continue;
-            }
-            nd->first = p->nnodes;
-            nd->count = 0;
-            stack[sp++] = (task){p->nnodes + 1, t.begin + 1, t.end, t.depth + 1};
-            stack[sp++] = (task){p->nnodes, t.begin, t.begin + 1, t.depth + 1};
-            p->nnodes += 2;
-            continue;
-        }
-        split best = {-1, 0, INFINITY, BINS};
-        double split_cost = INFINITY; /* SAH_TRAVERSAL + sum of area x count / area */
-        /* At medium quality (in->pts) the lower tree bins in the frame first (below). */
-        if (count > 1 && t.depth < MAX_DEPTH && !(in->pts && count <= FRAME_REFS)) {
-            best = par ? par_best
-                       : brt__sah_split(boxes, cent, order + t.begin, count, &cb, BINS);
-            if (best.axis >= 0 && area > 0)
-                split_cost = SAH_TRAVERSAL + best.cost / area;
-        }
-        int in_frame = 0;
-        box fcb;
-        if (count > 1 && count <= FRAME_REFS && t.depth < MAX_DEPTH) {
-            double farea;
-            const split fs =
-                in->pts ? brt__frame_split_pts(in->pts, order + t.begin, count, &bounds, p->fbox,
-                                               p->fcent, &fcb, &farea)
-                        : brt__frame_split(curves, ref_seg, ref_piece, order + t.begin, count,
-                                           &bounds, p->fbox, p->fcent, &fcb, &farea);
-            if (fs.axis >= 0 && farea > 0 && SAH_TRAVERSAL + fs.cost / farea < split_cost) {
-                best = fs;
-                split_cost = SAH_TRAVERSAL + fs.cost / farea;
-                in_frame = 1;
-            }
-            /* Medium: the world's axes too where the frame's split finds none or would make a
-             * leaf (hairs crossing, whose mean direction suits neither). */
-            if (in->pts && t.depth < MAX_DEPTH &&
-                (best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count))) {
-                const split ws = brt__sah_split(boxes, cent, order + t.begin, count, &cb,
-                                                brt__bins_for(count));
-                if (ws.axis >= 0 && area > 0 && SAH_TRAVERSAL + ws.cost / area < split_cost) {
-                    best = ws;
-                    split_cost = SAH_TRAVERSAL + ws.cost / area;
-                    in_frame = 0;
-                }
-            }
-        }
-        /* SAH with traversal cost SAH_TRAVERSAL and intersection cost 1 against a leaf of
-         * `count`. */
-        int make_leaf = best.axis < 0 || (count <= MAX_LEAF && split_cost >= (double)count);
         uint32_t mid = 0;
-        if (best.axis >= 0 && !make_leaf) {
-            const box *sb = in_frame ? &fcb : &cb;
-            uint32_t *left = tmp + t.begin;
-            uint32_t nl = 0, nr = 0;
-            for (uint32_t i = t.begin; i < t.end; ++i) {
-                const float c =
-                    in_frame ? p->fcent[i - t.begin][best.axis] : cent[order[i]][best.axis];
-                if (split_bin(c, sb, best.axis, best.nb) < best.bin)
-                    left[nl++] = order[i];
-                else
-                    tmp[t.end - 1 - nr++] = order[i];
-            }
-            memcpy(order + t.begin, tmp + t.begin, (size_t)count * sizeof *order);
-            mid = t.begin + nl;
-        } else if (count > MAX_LEAF && t.depth < MAX_DEPTH) {
-            /* All centroids equal on every axis: split by index. */
-            mid = t.begin + count / 2;
-            make_leaf = 0;
-        } else {
-            make_leaf = 1;
-        }
+        const int make_leaf = node_split(in, p, t, &bounds, &cb, par, par_best, &mid);
         if (make_leaf) {
             nd->first = t.begin;
             nd->count = count;

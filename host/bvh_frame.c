@@ -99,15 +99,39 @@ void brt__frame_box(const brt__bvh *b, const brt_curve *curves, uint32_t i, cons
     }
 }
 
-/* Adds segment c's chord to z, turned to agree with the sum so far. */
+/* Adds direction d to z, turned to agree with the sum so far. */
+static void dir_add(const double d[3], double z[3])
+{
+    const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
+    for (int a = 0; a < 3; ++a)
+        z[a] += sgn * d[a];
+}
+
+/* Adds segment c's chord to z (dir_add). */
 static void chord_add(const brt_curve *c, double z[3])
 {
     double d[3];
     for (int a = 0; a < 3; ++a)
         d[a] = (double)c->cp[3][a] - c->cp[0][a];
-    const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
-    for (int a = 0; a < 3; ++a)
-        z[a] += sgn * d[a];
+    dir_add(d, z);
+}
+
+/* The best split of `count` references whose boxes in a frame are fbox, their centroids fcent,
+ * on nb bins an axis: the centroids' bounds in *fcb, the boxes' union's area in *farea. */
+static split frame_boxes_split(const box *fbox, float (*fcent)[3], uint32_t count, int nb,
+                               box *fcb, double *farea)
+{
+    box fbounds;
+    box_empty(&fbounds);
+    box_empty(fcb);
+    for (uint32_t i = 0; i < count; ++i) {
+        box_grow(&fbounds, &fbox[i]);
+        const box c = {{fcent[i][0], fcent[i][1], fcent[i][2]},
+                       {fcent[i][0], fcent[i][1], fcent[i][2]}};
+        box_grow(fcb, &c);
+    }
+    *farea = box_area(&fbounds);
+    return brt__sah_split(fbox, fcent, NULL, count, fcb, nb);
 }
 
 /* The frame whose third axis is the direction of zs and whose origin is the centre of box bb
@@ -158,9 +182,6 @@ split brt__frame_split(const brt_curve *curves, const uint32_t *ref_seg, const u
     frame f;
     if (!frame_make(z, bounds, &f))
         return none;
-    box fbounds;
-    box_empty(&fbounds);
-    box_empty(fcb);
     for (uint32_t i = 0; i < count; ++i) {
         double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
         ref_frame_grow(&curves[ref_seg[ix[i]]], ref_piece[ix[i]], &f, lo, hi);
@@ -169,21 +190,15 @@ split brt__frame_split(const brt_curve *curves, const uint32_t *ref_seg, const u
             fbox[i].hi[k] = (float)hi[k];
             fcent[i][k] = (float)(0.5 * (lo[k] + hi[k]));
         }
-        box_grow(&fbounds, &fbox[i]);
-        const box c = {{fcent[i][0], fcent[i][1], fcent[i][2]},
-                       {fcent[i][0], fcent[i][1], fcent[i][2]}};
-        box_grow(fcb, &c);
     }
-    *farea = box_area(&fbounds);
-    return brt__sah_split(fbox, fcent, NULL, count, fcb, BINS);
+    return frame_boxes_split(fbox, fcent, count, BINS, fcb, farea);
 }
 
 /* Adds chord d to z, turned to agree with the sum so far (chord_add's rule, from floats). */
 static void pts_chord_add(const float d[3], double z[3])
 {
-    const double sgn = d[0] * z[0] + d[1] * z[1] + d[2] * z[2] < 0 ? -1.0 : 1.0;
-    for (int a = 0; a < 3; ++a)
-        z[a] += sgn * d[a];
+    const double dd[3] = {d[0], d[1], d[2]};
+    dir_add(dd, z);
 }
 
 int brt__pts_chords_dir(const ref_pts *pts, uint32_t k0, uint32_t k1, uint32_t step, double z[3])
@@ -218,21 +233,13 @@ split brt__frame_split_pts(const ref_pts *pts, const uint32_t *ix, uint32_t coun
     frame f;
     if (!frame_make(z, bounds, &f))
         return none;
-    box fbounds;
-    box_empty(&fbounds);
-    box_empty(fcb);
     for (uint32_t i = 0; i < count; ++i) {
         box_empty(&fbox[i]);
         ref_pts_grow(&pts[ix[i]], &f, fbox[i].lo, fbox[i].hi);
         for (int k = 0; k < 3; ++k)
             fcent[i][k] = 0.5f * (fbox[i].lo[k] + fbox[i].hi[k]);
-        box_grow(&fbounds, &fbox[i]);
-        const box c = {{fcent[i][0], fcent[i][1], fcent[i][2]},
-                       {fcent[i][0], fcent[i][1], fcent[i][2]}};
-        box_grow(fcb, &c);
     }
-    *farea = box_area(&fbounds);
-    return brt__sah_split(fbox, fcent, NULL, count, fcb, brt__bins_for(count));
+    return frame_boxes_split(fbox, fcent, count, brt__bins_for(count), fcb, farea);
 }
 
 /* The float box of binary node i's references in frame f, from their float points, grown by a
