@@ -410,7 +410,7 @@ static void test_crossed_bundles_get_frames(void **state)
 }
 
 /* The tree is the same however many threads build it ($BRT_BUILD_THREADS): the binary nodes,
- * the reference order and the counts, and so the hits; a bad value is refused, naming it. */
+ * the reference order and the counts, and so the hits. */
 static void build_threads_same_tree(brt_context *ctx, brt_build_quality quality)
 {
     bvh_rng = 77;
@@ -471,6 +471,18 @@ static void build_threads_same_tree(brt_context *ctx, brt_build_quality quality)
         brt_scene_release(sc[k]);
         free(hits[k]);
     }
+    free(rays);
+    free(c);
+}
+
+/* The same tree on any number of threads at every quality; a bad $BRT_BUILD_THREADS is refused,
+ * naming it. */
+static void test_build_threads_same_tree(void **state)
+{
+    brt_context *ctx = *state;
+    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q)
+        build_threads_same_tree(ctx, (brt_build_quality)q);
+    brt_curve *c = bvh_random_soup(16, 4.0f, 0.3f, 0.01f);
     static const char *const bad[] = {"0", "257", "two", "2x", "-1"};
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
         setenv("BRT_BUILD_THREADS", bad[k], 1);
@@ -482,14 +494,7 @@ static void build_threads_same_tree(brt_context *ctx, brt_build_quality quality)
         assert_non_null(strstr(brt_last_error(ctx), want));
     }
     unsetenv("BRT_BUILD_THREADS");
-    free(rays);
     free(c);
-}
-
-static void test_build_threads_same_tree(void **state)
-{
-    for (int q = BRT_BUILD_QUALITY_LOW; q <= BRT_BUILD_QUALITY_HIGH; ++q)
-        build_threads_same_tree(*state, (brt_build_quality)q);
 }
 
 /* The build qualities: chosen by the descriptor, else by $BRT_BUILD_QUALITY, else medium; a bad
